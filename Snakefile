@@ -1,0 +1,30 @@
+# UDM: grounded word classifiers on a VAE embedding of RGB-D features.
+# `snakemake --cores 2` runs every experiment in config/config.yaml on the
+# embedded synthetic dataset and writes the paper's tables and figures.
+
+from snakemake.utils import min_version
+
+min_version("9.11")
+
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/dataset.smk"
+include: "workflow/rules/tokens.smk"
+include: "workflow/rules/negatives.smk"
+include: "workflow/rules/features.smk"
+include: "workflow/rules/vae.smk"
+include: "workflow/rules/classifiers.smk"
+include: "workflow/rules/evaluation.smk"
+include: "workflow/rules/tables.smk"
+include: "workflow/rules/figures.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        rules.dataset.input,
+        rules.tables.input,
+        rules.figures.input,

@@ -1,0 +1,102 @@
+# The default experiment set, on the embedded synthetic RGB-D dataset.
+# Every key is explained in config/README.md and checked against
+# workflow/schemas/config.schema.yaml before any job runs.
+
+seed: 20240521
+
+datasets:
+  synthetic:
+    source: synthetic
+    languages: [en, es, hi]
+    synthetic:
+      preset: default
+  synthetic_large:
+    source: synthetic
+    languages: [en]
+    synthetic:
+      preset: large
+
+cv:
+  n_folds: 4
+
+tokenize:
+  stem: false
+  extra_keep_words: []
+
+labels:
+  min_mentions: 2
+  min_positive_instances: 3
+
+negatives:
+  keep_fraction: 0.5
+  pvdm:
+    vector_size: 50
+    window: 5
+    epochs: 40
+    min_count: 1
+
+features:
+  cnn:
+    batch_size: 32
+
+vae:
+  hidden_units: 500
+  epochs: 100
+  batch_size: 32
+  learning_rate: 0.001
+
+classifier:
+  solver: batched
+  C: 1.0
+  class_weight: balanced
+  max_iter: 100
+  category_groups:
+    colour: color
+    shape: shape
+    object: object
+
+evaluation:
+  n_trials: 10
+  positives: [3, 4]
+  negatives: [4, 6]
+  threshold: 0.5
+
+experiments:
+  table1:
+    dataset: synthetic
+    languages: [en]
+    features: [kernel]
+    negatives: [pvdm]
+    fractions: [1.0]
+    latent_dims: [12, 50, 100]
+    methods: [predefined, lr, udm]
+    figures: [f1_vs_labelled_examples, f1_by_category, probability_matrix, vae_loss]
+  low_resource:
+    dataset: synthetic
+    languages: [en]
+    features: [kernel, cnn, kernel+cnn]
+    negatives: [all, pvdm]
+    fractions: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 1.0]
+    latent_dims: [50]
+    methods: [lr, udm]
+    figures: [low_resource_curves, f1_vs_annotation_frequency]
+  multilingual:
+    dataset: synthetic
+    languages: [es, hi]
+    features: [kernel]
+    negatives: [pvdm]
+    fractions: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]
+    latent_dims: [50]
+    methods: [lr, udm]
+    figures: [low_resource_curves]
+  larger:
+    dataset: synthetic_large
+    languages: [en]
+    features: [cnn]
+    negatives: [pvdm]
+    fractions: [0.1]
+    latent_dims: [50]
+    methods: [lr, udm]
+    figures: []
+
+run_experiments: [table1, low_resource, multilingual, larger]

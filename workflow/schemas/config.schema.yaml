@@ -1,0 +1,249 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  Configuration of the UDM grounded-language pipeline. Every key is explained in
+  config/README.md. Unknown keys are errors (additionalProperties: false).
+type: object
+additionalProperties: false
+required: [seed, datasets, experiments, run_experiments]
+
+$defs:
+  language:
+    type: string
+    pattern: "^[a-z]{2,3}$"
+  fraction:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 1
+  probability:
+    type: number
+    minimum: 0
+    maximum: 1
+  file_description_source:
+    type: object
+    additionalProperties: false
+    required: [path, format]
+    properties:
+      path: {type: string}
+      format: {type: string, enum: [gls, table]}
+      id_column: {type: string}
+      text_column: {type: string}
+      delimiter: {type: string}
+      encoding: {type: string, default: utf-8}
+  dataset:
+    type: object
+    additionalProperties: false
+    required: [source, languages]
+    properties:
+      source: {type: string, enum: [synthetic, files]}
+      languages:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/$defs/language"}
+      synthetic:
+        description: generator parameters (synthetic source only); see config/README.md
+        type: object
+      descriptions:
+        type: object
+        additionalProperties: {$ref: "#/$defs/file_description_source"}
+      images:
+        type: object
+        additionalProperties: false
+        required: [root, rgb_pattern]
+        properties:
+          root: {type: string}
+          rgb_pattern: {type: string}
+          depth_pattern: {type: string}
+      features:
+        type: object
+        additionalProperties: false
+        required: [path, id_column, instance_regex, groups]
+        properties:
+          path: {type: string}
+          id_column: {type: string}
+          instance_regex: {type: string}
+          groups:
+            type: object
+            minProperties: 1
+            additionalProperties: {type: string}
+      categories:
+        type: object
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [path, format]
+          properties:
+            path: {type: string}
+            format: {type: string, enum: [table, annotation]}
+            token_column: {type: string}
+            category_column: {type: string}
+  experiment:
+    type: object
+    additionalProperties: false
+    required: [dataset, languages, features, negatives, fractions, methods]
+    properties:
+      dataset: {type: string}
+      languages:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/$defs/language"}
+      features:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items:
+          type: string
+          pattern: "^(kernel|cnn|external)(\\+(kernel|cnn|external))*$"
+      negatives:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [all, pvdm]}
+      fractions:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/$defs/fraction"}
+      latent_dims:
+        type: array
+        uniqueItems: true
+        default: [50]
+        items: {type: integer, minimum: 1, maximum: 4096}
+      methods:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [predefined, lr, udm]}
+      figures:
+        type: array
+        default: []
+        uniqueItems: true
+        items:
+          type: string
+          enum:
+            - f1_vs_labelled_examples
+            - f1_by_category
+            - probability_matrix
+            - vae_loss
+            - low_resource_curves
+            - f1_vs_annotation_frequency
+
+properties:
+  seed:
+    type: integer
+    minimum: 0
+  datasets:
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
+    additionalProperties: {$ref: "#/$defs/dataset"}
+  cv:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      n_folds: {type: integer, minimum: 2, maximum: 20, default: 4}
+  tokenize:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      stem: {type: boolean, default: false}
+      extra_keep_words:
+        type: array
+        default: []
+        items: {type: string}
+  labels:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      min_mentions: {type: integer, minimum: 1, default: 2}
+      min_positive_instances: {type: integer, minimum: 1, default: 3}
+  negatives:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      keep_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5}
+      pvdm:
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          vector_size: {type: integer, minimum: 2, maximum: 1000, default: 50}
+          window: {type: integer, minimum: 1, maximum: 50, default: 5}
+          epochs: {type: integer, minimum: 1, maximum: 1000, default: 40}
+          min_count: {type: integer, minimum: 1, default: 1}
+  features:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      kernel:
+        type: object
+        default: {}
+      cnn:
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          batch_size: {type: integer, minimum: 1, maximum: 1024, default: 32}
+  vae:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      hidden_units: {type: integer, minimum: 1, maximum: 10000, default: 500}
+      epochs: {type: integer, minimum: 1, maximum: 100000, default: 100}
+      batch_size: {type: integer, minimum: 1, maximum: 100000, default: 32}
+      learning_rate: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.001}
+  classifier:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      solver: {type: string, enum: [batched, sklearn], default: batched}
+      C: {type: number, exclusiveMinimum: 0, default: 1.0}
+      class_weight:
+        enum: [balanced, null]
+        default: balanced
+      max_iter: {type: integer, minimum: 1, maximum: 100000, default: 100}
+      category_groups:
+        type: object
+        additionalProperties: false
+        default: {colour: color, shape: shape, object: object}
+        properties:
+          colour: {type: string}
+          shape: {type: string}
+          object: {type: string}
+  evaluation:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      n_trials: {type: integer, minimum: 1, maximum: 1000, default: 10}
+      positives:
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: integer, minimum: 1}
+        default: [3, 4]
+      negatives:
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: integer, minimum: 1}
+        default: [4, 6]
+      threshold: {$ref: "#/$defs/probability", default: 0.5}
+  experiments:
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
+    additionalProperties: {$ref: "#/$defs/experiment"}
+  run_experiments:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string}

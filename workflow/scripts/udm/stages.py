@@ -1,0 +1,273 @@
+"""One entry point per workflow rule: read the rule's inputs, call the library,
+write its outputs.  Each takes the rule's inputs / outputs / params / wildcards as
+plain dicts (see workflow/scripts/<rule>.py) so it can also be called from tests.
+Heavy imports (torch, gensim, cv2, matplotlib) happen inside the stage that needs
+them, so light jobs start fast.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .artifacts import read_metadata, read_table, write_table
+from .subsets import training_images
+
+log = logging.getLogger(__name__)
+
+
+def _as_list(value) -> list[str]:
+    if value is None:
+        return []
+    if isinstance(value, (str, Path)):
+        return [str(value)]
+    return [str(v) for v in value]
+
+
+def _fraction(pct: str) -> float:
+    return int(pct[1:]) / 100.0
+
+
+# --- tokens ---------------------------------------------------------------------------
+
+def tokenize_descriptions(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    from .text.tokenize import keep_words_with, mention_counts, tokenize_descriptions as tokenize_all
+
+    language = wildcards["lang"]
+    options = params["tokenize"]
+    descriptions = read_table(inputs["descriptions"], "descriptions")
+    descriptions = descriptions[descriptions["language"] == language]
+    if descriptions.empty:
+        from .errors import InputError
+
+        raise InputError(inputs["descriptions"], f"no descriptions in language '{language}'")
+    tokens = tokenize_all(
+        descriptions,
+        language,
+        stem=options.get("stem", False),
+        keep_words=keep_words_with(options.get("extra_keep_words", [])),
+    )
+    n_empty = int((tokens["tokens"].map(len) == 0).sum())
+    log.info("%s: %d descriptions, %d with no token left after stop words", language, len(tokens), n_empty)
+    write_table(tokens, outputs["tokens"], "tokens")
+    write_table(mention_counts(tokens), outputs["mentions"], "mentions")
+
+
+# --- labels and negatives ---------------------------------------------------------------
+
+def select_negatives(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    from .subsets import fraction_label
+    from .text.negatives import labels_and_negatives
+
+    language = wildcards["lang"]
+    tokens = read_table(inputs["tokens"], "tokens")
+    descriptions = read_table(inputs["descriptions"], "descriptions")
+    descriptions = descriptions[descriptions["language"] == language]
+    folds = read_table(inputs["folds"], "folds")
+    all_labels, all_negatives, all_vectors = [], [], []
+    for fraction in params["fractions"]:
+        labels, negatives, vectors = labels_and_negatives(
+            tokens,
+            folds,
+            descriptions,
+            fraction,
+            params["seed"],
+            label_params=params["labels"],
+            pvdm_params=params["negatives"].get("pvdm", {}),
+            keep_fraction=params["negatives"].get("keep_fraction", 0.5),
+            strategies=params["strategies"],
+        )
+        for frame in (labels, negatives, vectors):
+            frame.insert(0, "fraction", np.float32(fraction))
+        n_concepts = labels.groupby("fold")["concept"].nunique().to_dict()
+        log.info("%s %s: concepts per fold %s", language, fraction_label(fraction), n_concepts)
+        all_labels.append(labels)
+        all_negatives.append(negatives)
+        all_vectors.append(vectors)
+    write_table(_sorted_by_fraction(all_labels), outputs["labels"], "labels")
+    write_table(_sorted_by_fraction(all_negatives), outputs["negatives"], "negatives")
+    write_table(_sorted_by_fraction(all_vectors), outputs["vectors"], "paragraph_vectors")
+
+
+def _sorted_by_fraction(frames: list[pd.DataFrame]) -> pd.DataFrame:
+    # write_table sorts by the schema keys; fraction leads so keep it stable first
+    out = pd.concat(frames, ignore_index=True)
+    return out.sort_values("fraction", kind="mergesort").reset_index(drop=True)
+
+
+def read_fraction(path: str, artifact: str, fraction: float) -> pd.DataFrame:
+    df = read_table(path, artifact)
+    return df[np.isclose(df["fraction"].astype(float), fraction)].drop(columns="fraction").reset_index(drop=True)
+
+
+# --- features ----------------------------------------------------------------------------
+
+def extract_features(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    base = wildcards["base"]
+    images = read_table(inputs["images"], "images")
+    if base == "external":
+        table = read_table(inputs["feature_table"], "feature_table")
+        groups = read_metadata(inputs["feature_table"]).get("groups", {})
+        if not groups:
+            from .errors import InputError
+
+            raise InputError(inputs["feature_table"], "the dataset has no external feature table (set datasets.<name>.features)")
+    elif base == "kernel":
+        from .features.kernel import extract_kernel_features
+
+        table, groups = extract_kernel_features(images, params=params.get("options") or None, threads=threads)
+    elif base == "cnn":
+        from .features.cnn import extract_cnn_features
+
+        table, groups = extract_cnn_features(images, batch_size=params["options"].get("batch_size", 32), threads=threads)
+    else:  # the wildcard constraint makes this unreachable
+        raise ValueError(base)
+    log.info("%s features: %d images, groups %s", base, len(table), groups)
+    write_table(table, outputs["table"], "feature_table", metadata={"groups": groups})
+
+
+def load_features(paths: list[str]) -> tuple[pd.DataFrame, dict[str, int]]:
+    from .features.combine import load_feature_set
+
+    return load_feature_set(paths)
+
+
+def fold_training_images(images: pd.DataFrame, folds: pd.DataFrame, fraction: float, seed: int) -> dict[int, np.ndarray]:
+    return {int(k): training_images(images, folds, int(k), fraction, seed) for k in sorted(folds["fold"].unique())}
+
+
+# --- VAE -----------------------------------------------------------------------------------
+
+def pretrain_vae(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    import torch
+
+    from .embed import pretrain_fold_vaes
+
+    features, _ = load_features(_as_list(inputs["features"]))
+    images = read_table(inputs["images"], "images")
+    folds = read_table(inputs["folds"], "folds")
+    fraction = _fraction(wildcards["pct"])
+    latent = int(wildcards["latent"])
+    train_ids = fold_training_images(images[images["image_id"].isin(features["image_id"])], folds, fraction, params["seed"])
+    embeddings, losses, states = pretrain_fold_vaes(
+        features, train_ids, latent_dims=[latent], params=params["vae"], seed=params["seed"], threads=threads
+    )
+    write_table(embeddings[latent], outputs["embeddings"], "embeddings", metadata={"latent_dim": latent})
+    write_table(losses, outputs["loss"], "vae_loss")
+    from .artifacts import atomic_path
+    import os
+
+    tmp = atomic_path(outputs["model"])
+    torch.save(states, tmp)
+    os.replace(tmp, outputs["model"])
+
+
+# --- classifiers ---------------------------------------------------------------------------
+
+def train_classifiers(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    from .classify import train_and_predict
+    from .text.tokenize import normalize_token
+
+    fraction = _fraction(wildcards["pct"])
+    settings = params["settings"]
+    features, groups = load_features(_as_list(inputs["features"]))
+    images = read_table(inputs["images"], "images")
+    folds = read_table(inputs["folds"], "folds")
+    embeddings = {}
+    for path in _as_list(inputs.get("embeddings")):
+        latent = int(read_metadata(path)["latent_dim"])
+        embeddings[latent] = read_table(path, "embeddings")
+    languages = sorted({s["language"] for s in settings})
+    labels = {lang: read_fraction(p, "labels", fraction) for lang, p in zip(languages, _as_list(inputs["labels"]))}
+    negatives = {lang: read_fraction(p, "negatives", fraction) for lang, p in zip(languages, _as_list(inputs["negatives"]))}
+    categories = read_table(inputs["categories"], "concept_categories")
+    stem = params["tokenize"].get("stem", False)
+    if len(categories):
+        categories = categories.assign(
+            token=[normalize_token(t, lang, stem) for t, lang in zip(categories["token"], categories["language"])]
+        ).drop_duplicates(["language", "token"])
+    train_ids = fold_training_images(images[images["image_id"].isin(features["image_id"])], folds, fraction, params["seed"])
+    predictions, summary = train_and_predict(
+        features=features,
+        groups=groups,
+        embeddings=embeddings,
+        images=images,
+        folds=folds,
+        labels=labels,
+        negatives=negatives,
+        categories=categories,
+        train_image_ids=train_ids,
+        settings=settings,
+        params=params["classifier"],
+        feature_set=wildcards["fs"],
+        fraction=fraction,
+        threads=threads,
+    )
+    log.info("%d predictions; %d (setting, fold, concept) rows", len(predictions), len(summary))
+    write_table(predictions, outputs["predictions"], "predictions")
+    _write_summary(summary, outputs["summary"])
+
+
+def _write_summary(summary: pd.DataFrame, path: str) -> None:
+    import pyarrow as pa
+
+    from .artifacts import write_parquet_atomic
+
+    keys = ["language", "features", "negatives", "fraction", "fold", "concept"]
+    out = summary.sort_values(keys, kind="mergesort").reset_index(drop=True)
+    write_parquet_atomic(pa.Table.from_pandas(out, preserve_index=False).replace_schema_metadata({}), path)
+
+
+# --- evaluation ----------------------------------------------------------------------------
+
+def evaluate_predictions(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    from .evaluation import evaluate
+
+    predictions = pd.concat([read_table(p, "predictions") for p in _as_list(inputs["predictions"])], ignore_index=True)
+    summary = pd.concat([pd.read_parquet(p) for p in _as_list(inputs["summaries"])], ignore_index=True)
+    images = read_table(inputs["images"], "images")
+    labels = {}
+    for path in _as_list(inputs["labels"]):
+        df = read_table(path, "labels")
+        # test labels come from the test instances' own descriptions: the same at every fraction
+        test = df[df["split"] == "test"].drop(columns="fraction").drop_duplicates(["fold", "concept", "instance_id"])
+        language = Path(path).stem
+        labels[language] = test.reset_index(drop=True)
+    ev = params["evaluation"]
+    trials, scores, skipped = evaluate(
+        predictions,
+        labels,
+        images,
+        summary,
+        dataset=wildcards["dataset"],
+        seed=params["seed"],
+        n_trials=ev.get("n_trials", 10),
+        positives=tuple(ev.get("positives", (3, 4))),
+        negatives=tuple(ev.get("negatives", (4, 6))),
+        threshold=ev.get("threshold", 0.5),
+    )
+    log.info("%d trial rows, %d score rows, %d (concept, fold) skipped", len(trials), len(scores), len(skipped))
+    write_table(trials, outputs["trials"], "trials")
+    write_table(scores, outputs["scores"], "scores")
+    from .artifacts import write_parquet_atomic
+    import pyarrow as pa
+
+    write_parquet_atomic(pa.Table.from_pandas(skipped.reset_index(drop=True), preserve_index=False).replace_schema_metadata({}), outputs["skipped"])
+
+
+# --- tables and figures ---------------------------------------------------------------------
+
+def make_tables(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    from .report_tables import experiment_tables
+
+    scores = read_table(inputs["scores"], "scores")
+    experiment_tables(scores, params["experiment"], outputs, seed=params["seed"])
+
+
+def plot_figure(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    from .report_figures import experiment_figure
+
+    experiment_figure(wildcards["figure"], inputs, params["experiment"], outputs["png"], outputs["pdf"])

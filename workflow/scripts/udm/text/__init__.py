@@ -1,0 +1,1 @@
+"""Text side of the pipeline: tokens, per-fold concept labels, PV-DM negatives."""

@@ -1,0 +1,189 @@
+"""Training-side negatives per concept, and the per-(language, fraction) driver.
+
+Strategies:
+
+- ``all``: every non-positive training instance (label 0 *and* label -1) is a
+  candidate and selected; similarity is NaN.
+- ``pvdm``: candidates are the training instances that never use the token
+  (label 0).  Each is scored by the mean cosine similarity of its PV-DM vector to
+  the vectors of the concept's positive training instances; the
+  ``max(1, floor(keep_fraction * n_candidates + 0.5))`` least similar (round half
+  up, at least one; ties broken by instance_id) are selected.  All candidates stay
+  in the table with their similarity and the selected flag.
+
+Test-fold negatives for evaluation are the test instances with label 0 in the
+labels table; this module only covers the training side.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from ..errors import InputError
+from ..seeds import derive_seed
+from ..subsets import fraction_label, training_descriptions
+from .labels import build_fold_labels
+from .pvdm import train_paragraph_vectors
+
+STRATEGIES = ("all", "pvdm")
+NEGATIVE_COLUMNS = ["fold", "strategy", "concept", "instance_id", "similarity", "selected"]
+
+
+def n_selected(n_candidates: int, keep_fraction: float) -> int:
+    """How many pvdm candidates are kept: round half up, at least one, at most all."""
+    if n_candidates == 0:
+        return 0
+    return min(n_candidates, max(1, math.floor(keep_fraction * n_candidates + 0.5)))
+
+
+def _unit_rows(vectors: pd.DataFrame) -> tuple[pd.Index, np.ndarray]:
+    index = pd.Index(vectors["instance_id"].astype(str))
+    mat = np.vstack([np.asarray(v, dtype=np.float64) for v in vectors["vector"]]) if len(vectors) else np.zeros((0, 0))
+    norms = np.linalg.norm(mat, axis=1, keepdims=True) if len(mat) else np.zeros((0, 1))
+    return index, np.divide(mat, norms, out=np.zeros_like(mat), where=norms > 0)
+
+
+def select_negatives(
+    labels_fold: pd.DataFrame,
+    vectors: pd.DataFrame | None,
+    *,
+    strategy: str,
+    keep_fraction: float = 0.5,
+) -> pd.DataFrame:
+    """"negatives" rows of one fold and strategy from that fold's labels rows."""
+    if strategy not in STRATEGIES:
+        raise InputError(None, f"unknown negatives strategy {strategy!r}; allowed: {list(STRATEGIES)}")
+    if not 0.0 < keep_fraction <= 1.0:
+        raise InputError(None, f"negatives.keep_fraction must be in (0, 1], got {keep_fraction}")
+    folds = labels_fold["fold"].unique()
+    if len(folds) > 1:
+        raise InputError(None, f"select_negatives expects one fold's labels, got folds {sorted(folds)}")
+    train = labels_fold[labels_fold["split"] == "train"]
+    if strategy == "all":
+        out = train[train["label"] != 1][["fold", "concept", "instance_id"]].copy()
+        out["similarity"] = np.float32(np.nan)
+        out["selected"] = True
+    else:
+        out = _pvdm_negatives(train, vectors, keep_fraction)
+    out.insert(1, "strategy", strategy)
+    out["fold"] = out["fold"].astype("int16")
+    out["similarity"] = out["similarity"].astype("float32")
+    out["selected"] = out["selected"].astype(bool)
+    out = out[NEGATIVE_COLUMNS].sort_values(["fold", "strategy", "concept", "instance_id"], kind="mergesort")
+    return out.reset_index(drop=True)
+
+
+def _pvdm_negatives(train: pd.DataFrame, vectors: pd.DataFrame | None, keep_fraction: float) -> pd.DataFrame:
+    if vectors is None:
+        raise InputError(None, "negatives strategy 'pvdm' needs paragraph vectors")
+    index, unit = _unit_rows(vectors)
+    needed = train.loc[train["label"] != -1, "instance_id"].astype(str).unique()
+    absent = pd.Index(needed).difference(index)
+    if len(absent):
+        raise InputError(None, f"no paragraph vector for training instance {absent[0]!r}")
+    parts = []
+    for (fold, concept), rows in train.groupby(["fold", "concept"], sort=True):
+        pos = index.get_indexer(rows.loc[rows["label"] == 1, "instance_id"].astype(str))
+        cand_ids = np.sort(rows.loc[rows["label"] == 0, "instance_id"].astype(str).to_numpy())
+        if len(cand_ids) == 0:
+            continue
+        cand = index.get_indexer(cand_ids)
+        sims = (unit[cand] @ unit[pos].T).mean(axis=1) if len(pos) else np.zeros(len(cand))
+        order = np.lexsort((cand_ids, sims))  # least similar first, ties by id
+        selected = np.zeros(len(cand_ids), dtype=bool)
+        selected[order[: n_selected(len(cand_ids), keep_fraction)]] = True
+        parts.append(
+            pd.DataFrame(
+                {"fold": fold, "concept": concept, "instance_id": cand_ids,
+                 "similarity": sims.astype(np.float32), "selected": selected}
+            )
+        )
+    if not parts:
+        return pd.DataFrame({c: [] for c in ["fold", "concept", "instance_id", "similarity", "selected"]})
+    return pd.concat(parts, ignore_index=True)
+
+
+def labels_and_negatives(
+    tokens: pd.DataFrame,
+    folds: pd.DataFrame,
+    descriptions: pd.DataFrame,
+    fraction: float,
+    seed: int,
+    *,
+    label_params: Mapping[str, object],
+    pvdm_params: Mapping[str, object],
+    keep_fraction: float,
+    strategies: Sequence[str],
+) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """(labels, negatives, paragraph_vectors) of every fold for one language's
+    tokens at one training fraction.
+
+    `descriptions` are the same language's rows of the "descriptions" artifact
+    (needed to draw the fraction's kept training descriptions).  PV-DM is trained
+    per fold on the kept training documents only, with seed
+    ``derive_seed(seed, "pvdm", language, fold, fraction_label(fraction))``, and
+    skipped when "pvdm" is not among `strategies`.
+    """
+    unknown = [s for s in strategies if s not in STRATEGIES]
+    if unknown:
+        raise InputError(None, f"unknown negatives strategy {unknown[0]!r}; allowed: {list(STRATEGIES)}")
+    if not 0.0 < fraction <= 1.0:
+        raise InputError(None, f"training fraction must be in (0, 1], got {fraction}")
+    languages = descriptions["language"].unique() if "language" in descriptions else []
+    if len(languages) != 1:
+        raise InputError(None, f"expected descriptions of exactly one language, got {sorted(map(str, languages))}")
+    language = str(languages[0])
+    label_parts, negative_parts, vector_parts = [], [], []
+    for fold in sorted(int(f) for f in folds["fold"].unique()):
+        kept = None if fraction >= 1.0 else training_descriptions(descriptions, folds, fold, fraction, seed)
+        labels = build_fold_labels(tokens, folds, fold, kept, **label_params)
+        label_parts.append(labels)
+        vectors = None
+        if "pvdm" in strategies:
+            train_tokens = _kept_train_tokens(tokens, folds, fold, kept)
+            vectors = train_paragraph_vectors(
+                train_tokens, sorted(train_tokens["instance_id"].astype(str).unique()),
+                seed=derive_seed(seed, "pvdm", language, fold, fraction_label(fraction)),
+                **pvdm_params,
+            )
+            vectors.insert(0, "fold", np.int16(fold))
+            vector_parts.append(vectors)
+        for strategy in strategies:
+            negative_parts.append(
+                select_negatives(labels, vectors, strategy=strategy, keep_fraction=keep_fraction)
+            )
+    labels = pd.concat(label_parts, ignore_index=True)
+    negatives = pd.concat(negative_parts, ignore_index=True) if negative_parts else _empty_negatives()
+    vectors = pd.concat(vector_parts, ignore_index=True) if vector_parts else _empty_vectors()
+    vectors["fold"] = vectors["fold"].astype("int16")
+    return labels, negatives, vectors
+
+
+def _kept_train_tokens(tokens: pd.DataFrame, folds: pd.DataFrame, fold: int, kept) -> pd.DataFrame:
+    fold_of = folds.set_index("instance_id")["fold"]
+    train = tokens[tokens["instance_id"].map(fold_of).to_numpy() != fold]
+    if kept is not None:
+        train = train[train["description_id"].isin(np.asarray(kept, dtype=object).astype(str))]
+    return train
+
+
+def _empty_negatives() -> pd.DataFrame:
+    return pd.DataFrame(
+        {
+            "fold": pd.Series([], dtype="int16"),
+            "strategy": pd.Series([], dtype=str),
+            "concept": pd.Series([], dtype=str),
+            "instance_id": pd.Series([], dtype=str),
+            "similarity": pd.Series([], dtype="float32"),
+            "selected": pd.Series([], dtype=bool),
+        }
+    )
+
+
+def _empty_vectors() -> pd.DataFrame:
+    return pd.DataFrame({"fold": pd.Series([], dtype="int16"), "instance_id": pd.Series([], dtype=str),
+                         "vector": pd.Series([], dtype=object)})
