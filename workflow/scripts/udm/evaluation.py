@@ -203,67 +203,83 @@ def evaluate(
     if missing_lang:
         raise InputError("predictions", f"no labels given for language(s) {missing_lang}")
 
-    keys = predictions[GROUP_KEYS].drop_duplicates()
-    pools = test_pools(labels, images, keys)
-    skipped = skipped_concepts(keys, pools)
+    # Work on integer codes: gid = classifier (settings, method, fold, concept),
+    # img = image, sid = sampled (language, fold, concept).  String joins on millions
+    # of rows are what would make this slow.
+    gid = _group_codes(predictions, GROUP_KEYS)
+    n_groups = int(gid.max()) + 1 if len(gid) else 0
+    first_row = np.unique(gid, return_index=True)[1]
+    groups = predictions.iloc[first_row][GROUP_KEYS].reset_index(drop=True)
+    img, img_ids = pd.factorize(predictions["image_id"])
+    _check_unique_images(predictions, gid, img, len(img_ids))
+
+    pools = test_pools(labels, images, groups)
+    skipped = skipped_concepts(groups, pools)
     samples = sample_trials(pools, dataset=dataset, seed=seed, n_trials=n_trials,
                             positives=positives, negatives=negatives)
 
-    # One integer per (language, fold, concept) and per image, so the big join is on
-    # a single int64 column.
     sample_groups = samples[POOL_KEYS].drop_duplicates().reset_index(drop=True)
     sample_groups["sid"] = np.arange(len(sample_groups), dtype=np.int64)
-    image_codes = pd.Index(np.unique(samples["image_id"].to_numpy().astype(str)))
-    s = samples.merge(sample_groups, on=POOL_KEYS)
-    s_img = image_codes.get_indexer(s["image_id"])
-    s["key"] = s["sid"] * len(image_codes) + s_img
+    s = samples.merge(sample_groups, on=POOL_KEYS, how="left")
+    radix = len(img_ids) + 1  # +1: a sampled image nobody predicted gets code 0
+    s_img = pd.Index(img_ids).get_indexer(s["image_id"]) + 1
+    s_sid = s["sid"].to_numpy()
+    group_sid = groups.merge(sample_groups, on=POOL_KEYS, how="left")["sid"].fillna(-1).to_numpy(np.int64)
 
-    pred = predictions.merge(sample_groups, on=POOL_KEYS, how="inner")  # drops skipped
-    p_img = image_codes.get_indexer(pred["image_id"].astype(str))
-    pred = pred[p_img >= 0].copy()  # images never sampled play no part
-    pred["key"] = pred["sid"] * len(image_codes) + p_img[p_img >= 0]
-    pred["gid"] = pred.groupby(GROUP_KEYS, sort=True, dropna=False).ngroup().astype(np.int64)
+    row_sid = group_sid[gid]
+    rows = np.flatnonzero(row_sid >= 0)  # classifiers of skipped concepts drop out here
+    left = pd.DataFrame({"row": rows, "key": row_sid[rows] * radix + img[rows] + 1})
+    right = pd.DataFrame({"key": s_sid * radix + s_img, "trial": s["trial"].to_numpy(),
+                          "label": s["label"].to_numpy()})
+    joined = left.merge(right, on="key", how="inner")
+    j_row = joined["row"].to_numpy()
+    j_gid = gid[j_row]
 
-    joined = pred[["gid", "sid", "key", "probability"]].merge(
-        s[["key", "trial", "label"]], on="key", how="inner")
-    _check_complete(pred, s, joined, n_trials)
+    # paired comparison: a classifier must have scored every sampled image
+    expected = np.bincount(s_sid, minlength=len(sample_groups))
+    got = np.bincount(j_gid, minlength=n_groups)
+    scored = group_sid >= 0
+    short = np.flatnonzero(scored & (got < expected[np.maximum(group_sid, 0)]))
+    if len(short):
+        _raise_incomplete(groups.iloc[short[0]], set(predictions["image_id"].iloc[np.flatnonzero(gid == short[0])]),
+                          s.loc[s_sid == group_sid[short[0]], "image_id"])
 
-    positive = joined["probability"].to_numpy() > threshold
+    positive = predictions["probability"].to_numpy()[j_row] > threshold
     truth = joined["label"].to_numpy() == 1
-    cell = joined["gid"].to_numpy() * n_trials + joined["trial"].to_numpy()
-    n_groups = int(pred["gid"].max()) + 1 if len(pred) else 0
+    cell = j_gid * n_trials + joined["trial"].to_numpy()
     size = n_groups * n_trials
 
     def count(mask):
-        return np.bincount(cell[mask], minlength=size)
+        return np.bincount(cell[mask], minlength=size).reshape(n_groups, n_trials)
 
     tp, fp = count(positive & truth), count(positive & ~truth)
     fn, tn = count(~positive & truth), count(~positive & ~truth)
 
-    groups = pred.drop_duplicates("gid").sort_values("gid")[GROUP_KEYS + ["gid", "sid"]]
-    trial_sizes = s.drop_duplicates(["sid", "trial"])[["sid", "trial", "n_pos", "n_neg"]]
-    trials = groups.loc[groups.index.repeat(n_trials)].reset_index(drop=True)
-    trials["trial"] = np.tile(np.arange(n_trials, dtype=np.int16), len(groups))
-    trials = trials.merge(trial_sizes, on=["sid", "trial"], how="left")
-    trials = trials.sort_values(["gid", "trial"], kind="mergesort").reset_index(drop=True)
-    cells = trials["gid"].to_numpy() * n_trials + trials["trial"].to_numpy()
-    for name, values in (("tp", tp), ("fp", fp), ("fn", fn), ("tn", tn)):
-        trials[name] = values[cells].astype(np.int32)
-    precision, recall, f1 = binary_metrics(trials["tp"], trials["fp"], trials["fn"])
-    trials["precision"], trials["recall"], trials["f1"] = precision, recall, f1
+    keep = np.flatnonzero(scored)
+    sizes = s.drop_duplicates(["sid", "trial"])
+    n_pos = np.zeros((len(sample_groups), n_trials), dtype=np.int16)
+    n_neg = np.zeros((len(sample_groups), n_trials), dtype=np.int16)
+    n_pos[sizes["sid"], sizes["trial"]] = sizes["n_pos"]
+    n_neg[sizes["sid"], sizes["trial"]] = sizes["n_neg"]
 
-    trials = _attach_summary(trials, summary)
-    scores = (
-        trials.groupby("gid", sort=True)
-        .agg(n_trials=("trial", "size"), tp=("tp", "sum"), fp=("fp", "sum"), fn=("fn", "sum"),
-             tn=("tn", "sum"), precision=("precision", "mean"), recall=("recall", "mean"),
-             f1=("f1", "mean"))
-        .reset_index()
-    )
-    info = trials.drop_duplicates("gid")[
-        ["gid"] + GROUP_KEYS + ["category", "n_train_pos", "n_train_neg", "n_train_mentions", "n_pos_instances"]]
-    scores = info.merge(scores, on="gid").drop(columns="gid")
-    scores["n_trials"] = scores["n_trials"].astype(np.int16)
+    info = _attach_summary(groups.iloc[keep].reset_index(drop=True), summary)
+    counts = {"tp": tp[keep], "fp": fp[keep], "fn": fn[keep], "tn": tn[keep]}
+    precision, recall, f1 = binary_metrics(counts["tp"], counts["fp"], counts["fn"])
+
+    trials = info.loc[info.index.repeat(n_trials), GROUP_KEYS + ["category"]].reset_index(drop=True)
+    trials["trial"] = np.tile(np.arange(n_trials, dtype=np.int16), len(info))
+    trials["n_pos"] = n_pos[group_sid[keep]].ravel()
+    trials["n_neg"] = n_neg[group_sid[keep]].ravel()
+    for name, values in counts.items():
+        trials[name] = values.ravel().astype(np.int32)
+    trials["precision"], trials["recall"], trials["f1"] = precision.ravel(), recall.ravel(), f1.ravel()
+
+    scores = info.copy()
+    scores["n_trials"] = np.int16(n_trials)
+    for name, values in counts.items():
+        scores[name] = values.sum(axis=1).astype(np.int32)
+    scores["precision"], scores["recall"], scores["f1"] = precision.mean(1), recall.mean(1), f1.mean(1)
+
     scores = scores[[
         "language", "features", "negatives", "fraction", "latent_dim", "fold", "concept", "category",
         "method", "n_trials", "n_train_pos", "n_train_neg", "tp", "fp", "fn", "precision", "recall",
@@ -277,6 +293,17 @@ def evaluate(
     trials = trials.sort_values(sort + ["trial"], kind="mergesort", na_position="first").reset_index(drop=True)
     scores = scores.sort_values(sort, kind="mergesort", na_position="first").reset_index(drop=True)
     return trials, scores, skipped
+
+
+def _group_codes(df: pd.DataFrame, columns: list[str]) -> np.ndarray:
+    """A dense int64 code per distinct combination of `columns` (NA is a value)."""
+    code = np.zeros(len(df), dtype=np.int64)
+    for column in columns:
+        codes, uniques = pd.factorize(df[column], use_na_sentinel=False)
+        code = code * (len(uniques) + 1) + codes
+        if code.size and code.max() > 2**40:  # keep the mixed radix far from overflow
+            code = np.unique(code, return_inverse=True)[1].astype(np.int64)
+    return np.unique(code, return_inverse=True)[1].astype(np.int64).ravel()
 
 
 # ---------------------------------------------------------------- checks and joins
@@ -307,31 +334,22 @@ def _check_predictions(predictions: pd.DataFrame) -> None:
     if wrong.any():
         i = int(np.flatnonzero(wrong)[0])
         raise InputError("predictions", "latent_dim must be set for method 'udm' and null for the baselines", where=f"row {i}")
-    dup = predictions.duplicated(GROUP_KEYS + ["image_id"])
+
+
+def _check_unique_images(predictions: pd.DataFrame, gid: np.ndarray, img: np.ndarray, n_images: int) -> None:
+    dup = pd.Index(gid * (n_images + 1) + img).duplicated()
     if dup.any():
-        i = int(np.flatnonzero(dup.to_numpy())[0])
-        raise InputError("predictions", f"second probability for image {predictions['image_id'].iloc[i]!r} of the same classifier", where=f"row {i}")
+        i = int(np.flatnonzero(dup)[0])
+        raise InputError("predictions", f"second probability for image {predictions['image_id'].iloc[i]!r} "
+                         "from the same classifier", where=f"row {i}")
 
 
-def _check_complete(pred: pd.DataFrame, s: pd.DataFrame, joined: pd.DataFrame, n_trials: int) -> None:
+def _raise_incomplete(group: pd.Series, have: set, need: pd.Series) -> None:
     """Every classifier must have a probability for every sampled image of its
     (language, fold, concept), otherwise the comparison would not be paired."""
-    expected = s.groupby("sid").size()
-    got = joined.groupby("gid").size()
-    gid_sid = pred.drop_duplicates("gid").set_index("gid")["sid"]
-    short = got.reindex(gid_sid.index, fill_value=0) < expected.reindex(gid_sid.to_numpy()).to_numpy()
-    if short.any():
-        gid = short[short].index[0]
-        row = pred[pred["gid"] == gid].iloc[0]
-        have = set(pred.loc[pred["gid"] == gid, "image_id"].astype(str))
-        need = s.loc[s["sid"] == row["sid"], "image_id"].astype(str)
-        lacking = sorted(set(need) - have)
-        raise InputError(
-            "predictions",
-            f"classifier (language={row['language']}, features={row['features']}, negatives={row['negatives']}, "
-            f"fraction={row['fraction']}, method={row['method']}, latent_dim={row['latent_dim']}, fold={row['fold']}, "
-            f"concept={row['concept']!r}) has no probability for sampled test image(s) {lacking[:5]}",
-        )
+    lacking = sorted(set(need.astype(str)) - {str(x) for x in have})
+    described = ", ".join(f"{k}={group[k]}" for k in GROUP_KEYS)
+    raise InputError("predictions", f"classifier ({described}) has no probability for sampled test image(s) {lacking[:5]}")
 
 
 def _attach_summary(trials: pd.DataFrame, summary: pd.DataFrame) -> pd.DataFrame:

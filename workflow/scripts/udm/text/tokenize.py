@@ -103,8 +103,14 @@ def _stemmer(language: str):
     return snowballstemmer.stemmer(SNOWBALL_ALGORITHMS[language])
 
 
+@lru_cache(maxsize=200_000)
+def _stem_word(word: str, language: str) -> str:
+    # snowballstemmer is pure Python: cache, crowd vocabularies are small
+    return _stemmer(language).stemWord(word)
+
+
 def _stem_all(words: list[str], language: str) -> list[str]:
-    return _stemmer(language).stemWords(words) if words else words
+    return [_stem_word(w, language) for w in words]
 
 
 def tokenize(

@@ -1,0 +1,274 @@
+"""Ingest a real dataset described by config: check everything, return the tables.
+
+`ingest_dataset` reads the images / feature table first (they define the
+instance list), then the descriptions (whose ids must name those instances or
+their images), works out each instance's class from every source that states
+it, checks coverage, and reads the optional categories.  All problems are found
+here, before any expensive stage runs, each as one `InputError` naming file and
+line / row.
+
+The spec (``datasets.<name>`` in the config, ``source: files``)::
+
+    source: files
+    instance_regex: '^(?P<instance>.+)_\\d+_\\d+$'  # optional: image id -> instance id
+    class_regex: '^(?P<class>.+)_\\d+$'            # optional: instance id -> class
+    descriptions:                                  # one file per language
+      en: {path: d/en.txt, format: gls}
+      es: {path: d/es.csv, format: table, id_column: item_id, text_column: description, delimiter: ","}
+    images:                                        # optional
+      root: d/rgbd
+      rgb_pattern: "{class}/{instance}/{image}_crop.png"
+      depth_pattern: "{class}/{instance}/{image}_depthcrop.png"   # optional
+      verify: decode                               # decode (default) | exists
+    features:                                      # optional
+      path: d/features.csv                         # .csv or .parquet (or format: csv|parquet)
+      id_column: image_name
+      instance_regex: '^(?P<instance>.+)_\\d+_\\d+$'
+      groups: {object: '^feature_\\d+$'}
+    categories:                                    # optional, per language
+      en: {path: d/categories.csv, format: table}  # columns token,category
+      es: {path: d/annotation_es.txt, format: annotation}
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping
+
+import pandas as pd
+
+from ..errors import InputError
+from .categories import GT_COLUMNS, load_categories, merge_categories
+from .descriptions import load_descriptions, resolve_descriptions
+from .feature_table import read_feature_table
+from .ids import DEFAULT_INSTANCE_REGEX, InstanceIndex, captured, check_class_name, compile_id_regex
+from .images import assign_views, discover_images, verify_readable
+
+ALLOWED_KEYS: dict[str, set[str]] = {
+    "": {"source", "descriptions", "images", "features", "categories", "instance_regex", "class_regex"},
+    "descriptions": {"path", "format", "id_column", "text_column", "delimiter"},
+    "images": {"root", "rgb_pattern", "depth_pattern", "verify"},
+    "features": {"path", "format", "id_column", "instance_regex", "groups"},
+    "categories": {"path", "format", "delimiter", "token_column", "category_column"},
+}
+REQUIRED_KEYS = {"descriptions": {"path"}, "images": {"root", "rgb_pattern"}, "features": {"path", "id_column", "groups"}, "categories": {"path"}}
+
+
+def ingest_dataset(spec: Mapping[str, Any], languages: list[str], base_dir: str | Path = ".") -> dict[str, Any]:
+    """Read and check a file-based dataset.
+
+    Returns a dict with the DataFrames "instances", "images", "descriptions",
+    "ground_truth", "concept_categories" (columns as in `udm.artifacts.SCHEMAS`),
+    "feature_table" and "feature_groups" ({group: n_columns}, config order) when a
+    feature table is configured, and "summary" (a JSON-able dict of counts to log:
+    skipped empty descriptions, unused image files, category conflicts, ...).
+    Relative paths in `spec` are relative to `base_dir`; image paths in the
+    output are ``base_dir/root/...`` as given, not resolved.
+    """
+    check_spec(spec, languages)
+    base = Path(base_dir)
+    feat_spec = spec.get("features")
+    instance_rx = compile_id_regex(
+        spec.get("instance_regex") or (feat_spec or {}).get("instance_regex") or DEFAULT_INSTANCE_REGEX,
+        "instance", "instance_regex",
+    )
+    summary: dict[str, Any] = {}
+    result: dict[str, Any] = {}
+
+    # 1. images and features: the instance list
+    features = None
+    if feat_spec:
+        feat_rx = compile_id_regex(feat_spec.get("instance_regex") or instance_rx.pattern, "instance", "features.instance_regex")
+        features, groups = read_feature_table(
+            base / feat_spec["path"], feat_spec["id_column"], feat_spec["groups"], feat_rx, feat_spec.get("format")
+        )
+        result["feature_table"] = features.sort_values("image_id", kind="mergesort").reset_index(drop=True)
+        result["feature_groups"] = groups
+    files = None
+    if spec.get("images"):
+        img = spec["images"]
+        files = discover_images(base / img["root"], img["rgb_pattern"], img.get("depth_pattern"), instance_rx)
+        if features is not None:
+            files = _match_files_to_features(files, features, base / feat_spec["path"], summary)
+        if img.get("verify", "decode") == "decode":
+            verify_readable(files)
+        summary["images_verified"] = img.get("verify", "decode")
+    images = files if files is not None else _images_from_features(features)
+    index = InstanceIndex(frozenset(images["instance_id"]), dict(zip(images["image_id"], images["instance_id"])), instance_rx)
+
+    # 2. descriptions, per requested language
+    described, counts = [], {}
+    for lang in languages:
+        entry = spec["descriptions"][lang]
+        path = base / entry["path"]
+        raw, n = load_descriptions(entry, path)
+        described.append((path, resolve_descriptions(raw, lang, path, index)))
+        counts[lang] = {"n": int(len(described[-1][1])), **n}
+    summary["descriptions"] = counts
+    # 3. categories (annotations also state classes)
+    cat_tables, gt_tables, conflicts, unannotated = [], [], {}, {}
+    annotated = []
+    for lang in languages:
+        entry = (spec.get("categories") or {}).get(lang)
+        if not entry:
+            continue
+        path = base / entry["path"]
+        cats, gt, clash = load_categories(entry, path, lang, index)
+        cat_tables.append(cats)
+        conflicts.update(clash)
+        if gt is not None:
+            annotated.append((path, gt))
+            gt_tables.append(gt[GT_COLUMNS])
+            unannotated[lang] = sorted(index.instances - set(gt["instance_id"]))
+    summary["category_conflicts"] = conflicts
+    summary["instances_without_annotation"] = {k: len(v) for k, v in unannotated.items()}
+
+    # 4. classes, from every source that states one
+    spec_class_rx = spec.get("class_regex")
+    class_rx = compile_id_regex(spec_class_rx, "class", "class_regex") if spec_class_rx else None
+    classes = resolve_classes(sorted(index.instances), images, described + annotated, class_rx)
+    instances = pd.DataFrame({"instance_id": list(classes), "class": list(classes.values())}).astype("str")
+
+    # 5. coverage: every instance described in every language
+    for path, d in described:
+        check_coverage(index.instances, set(d["instance_id"]), path, d["language"].iloc[0] if len(d) else "?")
+
+    images = assign_views(images)
+    summary["n_instances"], summary["n_images"] = len(instances), len(images)
+
+    descriptions = pd.concat([d for _, d in described], ignore_index=True)
+    result.update(
+        instances=instances.sort_values("instance_id").reset_index(drop=True),
+        images=images[["image_id", "instance_id", "view", "rgb_path", "depth_path"]].astype(
+            {"image_id": "str", "instance_id": "str", "rgb_path": "str", "depth_path": "str"}
+        ),
+        descriptions=descriptions[["description_id", "instance_id", "language", "annotator", "text"]]
+        .sort_values(["language", "description_id"]).reset_index(drop=True),
+        ground_truth=(
+            pd.concat(gt_tables, ignore_index=True) if gt_tables
+            else pd.DataFrame({c: pd.Series(dtype="str") for c in GT_COLUMNS})
+        ),
+        concept_categories=merge_categories(cat_tables),
+        summary=summary,
+    )
+    return result
+
+
+def check_spec(spec: Mapping[str, Any], languages: list[str]) -> None:
+    """Unknown or missing keys, and languages without a description file."""
+    if not isinstance(spec, Mapping):
+        raise InputError(None, "dataset spec must be a mapping")
+    if spec.get("source", "files") != "files":
+        raise InputError(None, f"dataset spec: source must be 'files' here, got {spec.get('source')!r}")
+    _check_keys(spec, "", "dataset spec")
+    for section in ("images", "features"):
+        if spec.get(section) is not None:
+            _check_keys(spec[section], section, section)
+    for section in ("descriptions", "categories"):
+        for lang, entry in (spec.get(section) or {}).items():
+            _check_keys(entry, section, f"{section}.{lang}")
+    if not languages:
+        raise InputError(None, "no languages requested")
+    missing = [lang for lang in languages if lang not in (spec.get("descriptions") or {})]
+    if missing:
+        raise InputError(
+            None, f"descriptions: no file configured for language(s) {missing} (configured: {sorted(spec.get('descriptions') or {})})"
+        )
+    if not spec.get("images") and not spec.get("features"):
+        raise InputError(None, "dataset spec: give images and/or features (no visual data configured)")
+
+
+def _check_keys(entry: Any, section: str, name: str) -> None:
+    if not isinstance(entry, Mapping):
+        raise InputError(None, f"{name} must be a mapping")
+    unknown = sorted(set(entry) - ALLOWED_KEYS[section])
+    if unknown:
+        raise InputError(None, f"{name}: unknown key {unknown[0]!r} (allowed: {sorted(ALLOWED_KEYS[section])})")
+    missing = sorted(REQUIRED_KEYS.get(section, set()) - set(entry))
+    if missing:
+        raise InputError(None, f"{name}: missing key {missing[0]!r}")
+
+
+def _images_from_features(features: pd.DataFrame) -> pd.DataFrame:
+    """Images of a feature-table-only dataset: ids from the table, no files."""
+    none = pd.Series([None] * len(features), dtype="str")
+    return pd.DataFrame(
+        {"image_id": features["image_id"], "instance_id": features["instance_id"], "image_class": none,
+         "rgb_path": none, "depth_path": none}
+    )
+
+
+def _match_files_to_features(files: pd.DataFrame, features: pd.DataFrame, table: Path, summary: dict) -> pd.DataFrame:
+    """The feature table defines the image set: each of its images needs a file;
+    extra files (e.g. the other frames of a UW video) are ignored and counted."""
+    have = set(files["image_id"])
+    lacking = [i for i in features["image_id"] if i not in have]
+    if lacking:
+        raise InputError(
+            table,
+            f"{len(lacking)} image id(s) of the feature table have no image file matching images.rgb_pattern, "
+            f"e.g. {', '.join(sorted(lacking)[:5])}",
+        )
+    wanted = set(features["image_id"])
+    out = files[files["image_id"].isin(wanted)].reset_index(drop=True)
+    summary["unused_image_files"] = int(len(files) - len(out))
+    inst = dict(zip(features["image_id"], features["instance_id"]))
+    for image, instance, rgb in zip(out["image_id"], out["instance_id"], out["rgb_path"]):
+        if inst[image] != instance:
+            raise InputError(
+                rgb, f"image {image!r} is in instance {instance!r} by its path but {inst[image]!r} by the feature table"
+            )
+    return out
+
+
+def resolve_classes(
+    instances: list[str],
+    images: pd.DataFrame,
+    sources: list[tuple[Path, pd.DataFrame]],
+    class_rx,
+) -> dict[str, str]:
+    """instance -> class from folder names, class_regex, and the ``<class>/`` prefixes
+    of description / annotation ids; any disagreement or a missing class is an error."""
+    known: dict[str, tuple[str, str]] = {}  # instance -> (class, where it came from)
+
+    def state(instance: str, cls: str, path: object, where: object) -> None:
+        if instance not in known:
+            known[instance] = (cls, f"{path}" + (f":{where}" if where is not None else ""))
+        elif known[instance][0] != cls:
+            raise InputError(
+                path, f"instance {instance!r} has class {cls!r} here but {known[instance][0]!r} at {known[instance][1]}", where
+            )
+
+    for instance, cls, rgb in zip(images["instance_id"], images["image_class"], images["rgb_path"]):
+        if isinstance(cls, str):  # only with a {class} folder in the pattern
+            state(instance, cls, rgb, None)
+    if class_rx is not None:
+        for instance in instances:
+            cls = captured(class_rx, instance, "class")
+            if cls is None:
+                raise InputError(None, f"class_regex {class_rx.pattern!r} does not match instance id {instance!r}")
+            check_class_name(cls, None, None)
+            state(instance, cls, "class_regex", None)
+    for path, df in sources:
+        for instance, cls, line in zip(df["instance_id"], df["item_class"], df["line"]):
+            if isinstance(cls, str):
+                state(instance, cls, path, int(line))
+    lacking = [i for i in instances if i not in known]
+    if lacking:
+        raise InputError(
+            None,
+            f"no class known for {len(lacking)} instance(s), e.g. {', '.join(lacking[:5])}: use a {{class}} folder "
+            "in images.rgb_pattern, '<class>/<instance>' description ids, or class_regex",
+        )
+    return {i: known[i][0] for i in instances}
+
+
+def check_coverage(instances: frozenset[str], described: set[str], path: Path, language: str) -> None:
+    """Every instance with images / features has descriptions in this language."""
+    lacking = sorted(instances - described)
+    if lacking:
+        raise InputError(
+            path,
+            f"{len(lacking)} instance(s) with images/features have no {language} description in this file, "
+            f"e.g. {', '.join(lacking[:5])}",
+        )
