@@ -47,6 +47,11 @@ KEEP_WORDS_BY_LANGUAGE: dict[str, frozenset[str]] = {
 }
 DEFAULT_KEEP_WORDS: frozenset[str] = frozenset().union(*KEEP_WORDS_BY_LANGUAGE.values())
 
+def keep_words_with(extra_words=()) -> frozenset[str]:
+    """`DEFAULT_KEEP_WORDS` plus user-given words (config), normalized like text."""
+    return DEFAULT_KEEP_WORDS | frozenset(_normalize(str(w)) for w in extra_words)
+
+
 SNOWBALL_ALGORITHMS: dict[str, str] = {"en": "english", "es": "spanish", "hi": "hindi"}
 
 
