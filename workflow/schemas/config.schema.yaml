@@ -176,6 +176,11 @@ properties:
           window: {type: integer, minimum: 1, maximum: 50, default: 5}
           epochs: {type: integer, minimum: 1, maximum: 1000, default: 40}
           min_count: {type: integer, minimum: 1, default: 1}
+          negative: {type: integer, minimum: 0, default: 5}
+          hs: {type: integer, enum: [0, 1], default: 0}
+          sample: {type: number, minimum: 0, default: 0}
+          alpha: {type: number, exclusiveMinimum: 0, default: 0.025}
+          min_alpha: {type: number, exclusiveMinimum: 0, default: 0.0001}
   features:
     type: object
     additionalProperties: false

@@ -186,9 +186,13 @@ def train_classifiers(*, inputs, outputs, params, wildcards, threads=1) -> None:
     categories = read_table(inputs["categories"], "concept_categories")
     stem = params["tokenize"].get("stem", False)
     if len(categories):
-        categories = categories.assign(
-            token=[normalize_token(t, lang, stem) for t, lang in zip(categories["token"], categories["language"])]
-        ).drop_duplicates(["language", "token"])
+        normalized = [normalize_token(t, lang, stem) for t, lang in zip(categories["token"], categories["language"])]
+        unusable = categories[[t is None for t in normalized]]
+        if len(unusable):
+            log.warning("%d category words are not one token and are left out: %s",
+                        len(unusable), ", ".join(unusable["token"].head(5)))
+        categories = categories.assign(token=normalized).dropna(subset=["token"])
+        categories = categories.drop_duplicates(["language", "token"])
     train_ids = fold_training_images(images[images["image_id"].isin(features["image_id"])], folds, fraction, params["seed"])
     predictions, summary = train_and_predict(
         features=features,

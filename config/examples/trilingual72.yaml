@@ -1,0 +1,57 @@
+# Example: the trilingual 72-object RGB-D set (18 classes x 4 instances, 2-6 views
+# each), with English, Spanish and Hindi crowd-sourced descriptions.
+#
+# The data files are NOT in this repository; put them under data/trilingual72/
+# (paths are relative to the directory snakemake runs in):
+#   descriptions_en.txt, descriptions_es.txt, descriptions_hi.txt
+#       GLS descriptions, UTF-8 (a byte-order mark is fine), no header, one per line:
+#       "<class>/<instance>,<text>", e.g. "banana/banana_2,this is a yellow banana"
+#   rgbd/<class>/<instance>/<image>_crop.png and <image>_depthcrop.png
+#       RGB and depth PNG per view, image ids "<instance>_<video>_<frame>"
+#       (UW RGB-D layout); a parallel tree works too:
+#       rgb_pattern "rgb/{class}/{instance}/{image}.png",
+#       depth_pattern "depth/{class}/{instance}/{image}.png"
+#   annotation.txt
+#       per-instance ground truth, one line per instance:
+#       "<class>/<instance>,<colour> <object> <shape>", e.g. "banana/banana_2,yellow banana curved"
+#       It gives the predefined categories (colour / object / shape) of those words;
+#       a word in two categories (e.g. "orange") takes the one it has for most instances.
+#       For Spanish and Hindi give an annotation in that language, or a table
+#       "token,category" (format: table), or leave the language out: its concepts
+#       are then reported without a category.
+#
+# Run:   snakemake --cores 2 --configfile config/examples/trilingual72.yaml
+
+datasets:
+  trilingual72:
+    source: files
+    descriptions:
+      en: {path: data/trilingual72/descriptions_en.txt, format: gls}
+      es: {path: data/trilingual72/descriptions_es.txt, format: gls}
+      hi: {path: data/trilingual72/descriptions_hi.txt, format: gls}
+      # a spreadsheet export works too:
+      # es: {path: data/trilingual72/es.csv, format: table, id_column: item_id,
+      #      text_column: description, delimiter: ","}
+    images:
+      root: data/trilingual72/rgbd
+      rgb_pattern: "{class}/{instance}/{image}_crop.png"
+      depth_pattern: "{class}/{instance}/{image}_depthcrop.png"
+      verify: decode
+    # Or, instead of (or beside) the images, a precomputed feature table, e.g. the
+    # paper's 703 classical features in three groups:
+    # features:
+    #   path: data/trilingual72/features.csv
+    #   id_column: image_id
+    #   instance_regex: '^(?P<instance>.+)_\d+_\d+$'
+    #   groups: {colour: '^rgb_', shape: '^depth_kd_', object: '^rgb_kd_'}
+    categories:
+      en: {path: data/trilingual72/annotation.txt, format: annotation}
+      # es: {path: data/trilingual72/annotation_es.txt, format: annotation}
+      # hi: {path: data/trilingual72/categories_hi.csv, format: table}   # token,category
+
+# Suggested experiments (the lead's config schema is authoritative):
+# dataset: trilingual72
+# experiments:
+#   table1:       {dataset: trilingual72, languages: [en], features: [classical], latent_dims: [12, 50, 100]}
+#   multilingual: {dataset: trilingual72, languages: [en, es, hi], features: [classical],
+#                  fractions: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]}

@@ -1,0 +1,51 @@
+# Example: the 300-object UW RGB-D subset (51 classes, 5 images per instance).
+#
+# The data files are NOT in this repository; put them under data/uw300/ (paths are
+# relative to the directory snakemake runs in):
+#   data/uw300/descriptions_en.txt  GLS descriptions, UTF-8, no header, one per line:
+#                                   "<class>/<class>_<inst>,<text>", e.g.
+#                                   "apple/apple_1,a red apple on a table"
+#                                   (split at the first comma; the text may hold commas;
+#                                   an id may also name one image, "apple/apple_1_1_1")
+#   data/uw300/features.csv         one row per image: image_name,feature_0,...,feature_N
+#                                   with image ids "<class>_<inst>_<video>_<frame>",
+#                                   e.g. "coffee_mug_2_1_13"
+#   data/rgbd-dataset/ (optional)   the UW RGB-D object images, to run the workflow's own
+#                                   feature extraction instead of the table (see below)
+#
+# Run:   snakemake --cores 2 --configfile config/examples/uw300.yaml
+#
+# Ingestion checks every file before any expensive stage runs and stops with one
+# error naming file and line (e.g. a description id naming no image of the table,
+# a NaN in the feature table, an instance without descriptions).
+
+datasets:
+  uw300:
+    source: files
+    descriptions:
+      en: {path: data/uw300/descriptions_en.txt, format: gls}
+    features:
+      path: data/uw300/features.csv
+      id_column: image_name
+      # image id -> instance id: strip the trailing _<video>_<frame>
+      instance_regex: '^(?P<instance>.+)_\d+_\d+$'
+      # every non-id column must match exactly one group; columns become object__0..
+      groups: {object: '^feature_\d+$'}
+    # Optional: the images themselves (UW layout). With a feature table present the
+    # table defines the image set; the other frames on disk are ignored (and counted).
+    # images:
+    #   root: data/rgbd-dataset
+    #   rgb_pattern: "{class}/{instance}/{image}_crop.png"
+    #   depth_pattern: "{class}/{instance}/{image}_depthcrop.png"
+    #   verify: decode        # decode every PNG (about 0.25 ms per crop) | exists
+
+# Suggested experiment (the lead's config schema is authoritative):
+# dataset: uw300
+# experiments:
+#   uw300_low_resource:
+#     dataset: uw300
+#     languages: [en]
+#     features: [external]
+#     negatives: [all]
+#     fractions: [0.1]
+#     latent_dims: [50]
