@@ -25,6 +25,7 @@
 datasets:
   trilingual72:
     source: files
+    languages: [en, es, hi]
     descriptions:
       en: {path: data/trilingual72/descriptions_en.txt, format: gls}
       es: {path: data/trilingual72/descriptions_es.txt, format: gls}
@@ -36,7 +37,7 @@ datasets:
       root: data/trilingual72/rgbd
       rgb_pattern: "{class}/{instance}/{image}_crop.png"
       depth_pattern: "{class}/{instance}/{image}_depthcrop.png"
-      verify: decode
+      # verify: decode       # decode every PNG (default) | exists
     # Or, instead of (or beside) the images, a precomputed feature table, e.g. the
     # paper's 703 classical features in three groups:
     # features:

@@ -22,6 +22,7 @@
 datasets:
   uw300:
     source: files
+    languages: [en]
     descriptions:
       en: {path: data/uw300/descriptions_en.txt, format: gls}
     features:

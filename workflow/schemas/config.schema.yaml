@@ -21,14 +21,14 @@ $defs:
   file_description_source:
     type: object
     additionalProperties: false
-    required: [path, format]
+    required: [path]
     properties:
       path: {type: string}
-      format: {type: string, enum: [gls, table]}
+      format: {type: string, enum: [gls, table], default: gls}
       id_column: {type: string}
       text_column: {type: string}
       delimiter: {type: string}
-      encoding: {type: string, default: utf-8}
+      encoding: {type: string, enum: [utf-8], default: utf-8}
   dataset:
     type: object
     additionalProperties: false
@@ -43,6 +43,12 @@ $defs:
       synthetic:
         description: generator parameters (synthetic source only); see config/README.md
         type: object
+      instance_regex:
+        description: image id -> instance id, for image files without an {instance} field
+        type: string
+      class_regex:
+        description: instance id -> class, for bare instance ids
+        type: string
       descriptions:
         type: object
         additionalProperties: {$ref: "#/$defs/file_description_source"}
@@ -54,12 +60,14 @@ $defs:
           root: {type: string}
           rgb_pattern: {type: string}
           depth_pattern: {type: string}
+          verify: {type: string, enum: [decode, exists], default: decode}
       features:
         type: object
         additionalProperties: false
-        required: [path, id_column, instance_regex, groups]
+        required: [path, id_column, groups]
         properties:
           path: {type: string}
+          format: {type: string, enum: [csv, parquet]}
           id_column: {type: string}
           instance_regex: {type: string}
           groups:
@@ -75,6 +83,7 @@ $defs:
           properties:
             path: {type: string}
             format: {type: string, enum: [table, annotation]}
+            delimiter: {type: string}
             token_column: {type: string}
             category_column: {type: string}
   experiment:

@@ -45,11 +45,15 @@ def read_category_table(
         category = ALIASES.get(raw, raw)
         if category not in CATEGORIES:
             raise InputError(
-                path, f"category {row[category_column]!r} of token {token!r} is not one of {list(CATEGORIES)}", line
+                path,
+                f"category {row[category_column]!r} of token {token!r} is not one of {list(CATEGORIES)}",
+                line,
             )
         if token in seen and seen[token][0] != category:
             raise InputError(
-                path, f"token {token!r} is {category!r} here but {seen[token][0]!r} on line {seen[token][1]}", line
+                path,
+                f"token {token!r} is {category!r} here but {seen[token][0]!r} on line {seen[token][1]}",
+                line,
             )
         seen.setdefault(token, (category, line))
     return pd.DataFrame(
@@ -76,7 +80,8 @@ def read_annotation(path: str | os.PathLike, language: str, index: InstanceIndex
         if instance is None:
             raise InputError(path, f"id {item!r} names no known instance", line)
         if instance in first_line:
-            raise InputError(path, f"instance {instance!r} is annotated twice (first on line {first_line[instance]})", line)
+            problem = f"instance {instance!r} is annotated twice (first on line {first_line[instance]})"
+            raise InputError(path, problem, line)
         first_line[instance] = line
         rows.append((instance, language, *parts, cls, line))
     df = pd.DataFrame(rows, columns=GT_COLUMNS + ["item_class", "line"])
@@ -86,7 +91,9 @@ def read_annotation(path: str | os.PathLike, language: str, index: InstanceIndex
 def categories_from_ground_truth(ground_truth: pd.DataFrame) -> tuple[pd.DataFrame, dict[str, list[str]]]:
     """Categories implied by the annotation words, and per language the words
     annotated in more than one category."""
-    long = ground_truth.melt(id_vars=["language", "instance_id"], value_vars=list(CATEGORIES), var_name="category", value_name="token")
+    long = ground_truth.melt(
+        id_vars=["language", "instance_id"], value_vars=list(CATEGORIES), var_name="category", value_name="token"
+    )
     counts = long.groupby(["language", "token", "category"]).size().rename("n").reset_index()
     counts["rank"] = counts["category"].map({c: i for i, c in enumerate(CATEGORIES)})
     counts = counts.sort_values(["language", "token", "n", "rank"], ascending=[True, True, False, True])
@@ -113,7 +120,11 @@ def load_categories(
     fmt = entry.get("format", "table")
     if fmt == "table":
         table = read_category_table(
-            path, language, entry.get("delimiter"), entry.get("token_column", "token"), entry.get("category_column", "category")
+            path,
+            language,
+            entry.get("delimiter"),
+            entry.get("token_column", "token"),
+            entry.get("category_column", "category"),
         )
         return table, None, {}
     if fmt == "annotation":

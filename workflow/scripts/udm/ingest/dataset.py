@@ -32,6 +32,7 @@ The spec (``datasets.<name>`` in the config, ``source: files``)::
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -45,16 +46,29 @@ from .ids import DEFAULT_INSTANCE_REGEX, InstanceIndex, captured, check_class_na
 from .images import assign_views, discover_images, verify_readable
 
 ALLOWED_KEYS: dict[str, set[str]] = {
-    "": {"source", "descriptions", "images", "features", "categories", "instance_regex", "class_regex"},
-    "descriptions": {"path", "format", "id_column", "text_column", "delimiter"},
+    # "languages" (the dataset's languages) and "synthetic" are the config's; the
+    # `languages` argument decides what is read
+    "": {
+        "source", "languages", "synthetic", "descriptions", "images", "features", "categories",
+        "instance_regex", "class_regex",
+    },
+    "descriptions": {"path", "format", "id_column", "text_column", "delimiter", "encoding"},
     "images": {"root", "rgb_pattern", "depth_pattern", "verify"},
     "features": {"path", "format", "id_column", "instance_regex", "groups"},
     "categories": {"path", "format", "delimiter", "token_column", "category_column"},
 }
-REQUIRED_KEYS = {"descriptions": {"path"}, "images": {"root", "rgb_pattern"}, "features": {"path", "id_column", "groups"}, "categories": {"path"}}
+REQUIRED_KEYS: dict[str, set[str]] = {
+    "descriptions": {"path"},
+    "images": {"root", "rgb_pattern"},
+    "features": {"path", "id_column", "groups"},
+    "categories": {"path"},
+}
+VERIFY_MODES = ("decode", "exists")
 
 
-def ingest_dataset(spec: Mapping[str, Any], languages: list[str], base_dir: str | Path = ".") -> dict[str, Any]:
+def ingest_dataset(
+    spec: Mapping[str, Any], languages: list[str], base_dir: str | Path = "."
+) -> dict[str, Any]:
     """Read and check a file-based dataset.
 
     Returns a dict with the DataFrames "instances", "images", "descriptions",
@@ -67,47 +81,52 @@ def ingest_dataset(spec: Mapping[str, Any], languages: list[str], base_dir: str 
     """
     check_spec(spec, languages)
     base = Path(base_dir)
-    feat_spec = spec.get("features")
-    instance_rx = compile_id_regex(
-        spec.get("instance_regex") or (feat_spec or {}).get("instance_regex") or DEFAULT_INSTANCE_REGEX,
-        "instance", "instance_regex",
-    )
     summary: dict[str, Any] = {}
     result: dict[str, Any] = {}
 
-    # 1. images and features: the instance list
+    # 1. images and / or the feature table define the instance list
+    feat = spec.get("features") or {}
+    instance_rx = compile_id_regex(
+        spec.get("instance_regex") or feat.get("instance_regex") or DEFAULT_INSTANCE_REGEX,
+        "instance", "instance_regex",
+    )
     features = None
-    if feat_spec:
-        feat_rx = compile_id_regex(feat_spec.get("instance_regex") or instance_rx.pattern, "instance", "features.instance_regex")
+    if feat:
+        feat_rx = compile_id_regex(
+            feat.get("instance_regex") or instance_rx.pattern, "instance", "features.instance_regex"
+        )
         features, groups = read_feature_table(
-            base / feat_spec["path"], feat_spec["id_column"], feat_spec["groups"], feat_rx, feat_spec.get("format")
+            base / feat["path"], feat["id_column"], feat["groups"], feat_rx, feat.get("format")
         )
         result["feature_table"] = features.sort_values("image_id", kind="mergesort").reset_index(drop=True)
         result["feature_groups"] = groups
-    files = None
     if spec.get("images"):
         img = spec["images"]
-        files = discover_images(base / img["root"], img["rgb_pattern"], img.get("depth_pattern"), instance_rx)
+        images = discover_images(base / img["root"], img["rgb_pattern"], img.get("depth_pattern"), instance_rx)
         if features is not None:
-            files = _match_files_to_features(files, features, base / feat_spec["path"], summary)
+            images = _match_files_to_features(images, features, base / feat["path"], summary)
         if img.get("verify", "decode") == "decode":
-            verify_readable(files)
+            verify_readable(images)
         summary["images_verified"] = img.get("verify", "decode")
-    images = files if files is not None else _images_from_features(features)
-    index = InstanceIndex(frozenset(images["instance_id"]), dict(zip(images["image_id"], images["instance_id"])), instance_rx)
+    else:
+        images = _images_from_features(features)
+    index = InstanceIndex(
+        frozenset(images["instance_id"]), dict(zip(images["image_id"], images["instance_id"])), instance_rx
+    )
 
-    # 2. descriptions, per requested language
+    # 2. descriptions of the requested languages: ids must name those instances / images
     described, counts = [], {}
     for lang in languages:
         entry = spec["descriptions"][lang]
         path = base / entry["path"]
         raw, n = load_descriptions(entry, path)
-        described.append((path, resolve_descriptions(raw, lang, path, index)))
-        counts[lang] = {"n": int(len(described[-1][1])), **n}
+        resolved = resolve_descriptions(raw, lang, path, index)
+        described.append((path, resolved))
+        counts[lang] = {"n": int(len(resolved)), **n}
     summary["descriptions"] = counts
-    # 3. categories (annotations also state classes)
-    cat_tables, gt_tables, conflicts, unannotated = [], [], {}, {}
-    annotated = []
+
+    # 3. categories; an annotation also gives ground truth and states classes
+    cat_tables, annotated, conflicts, unannotated = [], [], {}, {}
     for lang in languages:
         entry = (spec.get("categories") or {}).get(lang)
         if not entry:
@@ -118,34 +137,32 @@ def ingest_dataset(spec: Mapping[str, Any], languages: list[str], base_dir: str 
         conflicts.update(clash)
         if gt is not None:
             annotated.append((path, gt))
-            gt_tables.append(gt[GT_COLUMNS])
-            unannotated[lang] = sorted(index.instances - set(gt["instance_id"]))
+            unannotated[lang] = len(index.instances - set(gt["instance_id"]))
     summary["category_conflicts"] = conflicts
-    summary["instances_without_annotation"] = {k: len(v) for k, v in unannotated.items()}
+    summary["instances_without_annotation"] = unannotated
 
-    # 4. classes, from every source that states one
-    spec_class_rx = spec.get("class_regex")
-    class_rx = compile_id_regex(spec_class_rx, "class", "class_regex") if spec_class_rx else None
+    # 4. classes, from every source that states one, must agree
+    class_rx = compile_id_regex(spec["class_regex"], "class", "class_regex") if spec.get("class_regex") else None
     classes = resolve_classes(sorted(index.instances), images, described + annotated, class_rx)
-    instances = pd.DataFrame({"instance_id": list(classes), "class": list(classes.values())}).astype("str")
 
-    # 5. coverage: every instance described in every language
-    for path, d in described:
-        check_coverage(index.instances, set(d["instance_id"]), path, d["language"].iloc[0] if len(d) else "?")
+    # 5. coverage: every instance is described in every language
+    for lang, (path, d) in zip(languages, described):
+        check_coverage(index.instances, set(d["instance_id"]), path, lang)
 
     images = assign_views(images)
-    summary["n_instances"], summary["n_images"] = len(instances), len(images)
-
+    summary["n_instances"], summary["n_images"] = len(classes), len(images)
     descriptions = pd.concat([d for _, d in described], ignore_index=True)
     result.update(
-        instances=instances.sort_values("instance_id").reset_index(drop=True),
+        instances=pd.DataFrame({"instance_id": list(classes), "class": list(classes.values())}).astype("str"),
         images=images[["image_id", "instance_id", "view", "rgb_path", "depth_path"]].astype(
             {"image_id": "str", "instance_id": "str", "rgb_path": "str", "depth_path": "str"}
         ),
         descriptions=descriptions[["description_id", "instance_id", "language", "annotator", "text"]]
-        .sort_values(["language", "description_id"]).reset_index(drop=True),
+        .sort_values(["language", "description_id"])
+        .reset_index(drop=True),
         ground_truth=(
-            pd.concat(gt_tables, ignore_index=True) if gt_tables
+            pd.concat([gt[GT_COLUMNS] for _, gt in annotated], ignore_index=True)
+            if annotated
             else pd.DataFrame({c: pd.Series(dtype="str") for c in GT_COLUMNS})
         ),
         concept_categories=merge_categories(cat_tables),
@@ -167,15 +184,23 @@ def check_spec(spec: Mapping[str, Any], languages: list[str]) -> None:
     for section in ("descriptions", "categories"):
         for lang, entry in (spec.get(section) or {}).items():
             _check_keys(entry, section, f"{section}.{lang}")
+    for lang, entry in (spec.get("descriptions") or {}).items():
+        encoding = str(entry.get("encoding", "utf-8")).lower().replace("_", "-")
+        if encoding not in ("utf-8", "utf8", "utf-8-sig"):
+            raise InputError(None, f"descriptions.{lang}.encoding: only UTF-8 is read, got {entry['encoding']!r}")
     if not languages:
         raise InputError(None, "no languages requested")
-    missing = [lang for lang in languages if lang not in (spec.get("descriptions") or {})]
+    configured = sorted(spec.get("descriptions") or {})
+    missing = [lang for lang in languages if lang not in configured]
     if missing:
         raise InputError(
-            None, f"descriptions: no file configured for language(s) {missing} (configured: {sorted(spec.get('descriptions') or {})})"
+            None, f"descriptions: no file configured for language(s) {missing} (configured: {configured})"
         )
     if not spec.get("images") and not spec.get("features"):
         raise InputError(None, "dataset spec: give images and/or features (no visual data configured)")
+    verify = (spec.get("images") or {}).get("verify", "decode")
+    if verify not in VERIFY_MODES:
+        raise InputError(None, f"images.verify must be one of {list(VERIFY_MODES)}, got {verify!r}")
 
 
 def _check_keys(entry: Any, section: str, name: str) -> None:
@@ -183,7 +208,8 @@ def _check_keys(entry: Any, section: str, name: str) -> None:
         raise InputError(None, f"{name} must be a mapping")
     unknown = sorted(set(entry) - ALLOWED_KEYS[section])
     if unknown:
-        raise InputError(None, f"{name}: unknown key {unknown[0]!r} (allowed: {sorted(ALLOWED_KEYS[section])})")
+        allowed = sorted(ALLOWED_KEYS[section])
+        raise InputError(None, f"{name}: unknown key {unknown[0]!r} (allowed: {allowed})")
     missing = sorted(REQUIRED_KEYS.get(section, set()) - set(entry))
     if missing:
         raise InputError(None, f"{name}: missing key {missing[0]!r}")
@@ -192,13 +218,15 @@ def _check_keys(entry: Any, section: str, name: str) -> None:
 def _images_from_features(features: pd.DataFrame) -> pd.DataFrame:
     """Images of a feature-table-only dataset: ids from the table, no files."""
     none = pd.Series([None] * len(features), dtype="str")
-    return pd.DataFrame(
-        {"image_id": features["image_id"], "instance_id": features["instance_id"], "image_class": none,
-         "rgb_path": none, "depth_path": none}
-    )
+    return pd.DataFrame({
+        "image_id": features["image_id"], "instance_id": features["instance_id"],
+        "image_class": none, "rgb_path": none, "depth_path": none,
+    })
 
 
-def _match_files_to_features(files: pd.DataFrame, features: pd.DataFrame, table: Path, summary: dict) -> pd.DataFrame:
+def _match_files_to_features(
+    files: pd.DataFrame, features: pd.DataFrame, table: Path, summary: dict[str, Any]
+) -> pd.DataFrame:
     """The feature table defines the image set: each of its images needs a file;
     extra files (e.g. the other frames of a UW video) are ignored and counted."""
     have = set(files["image_id"])
@@ -206,8 +234,8 @@ def _match_files_to_features(files: pd.DataFrame, features: pd.DataFrame, table:
     if lacking:
         raise InputError(
             table,
-            f"{len(lacking)} image id(s) of the feature table have no image file matching images.rgb_pattern, "
-            f"e.g. {', '.join(sorted(lacking)[:5])}",
+            f"{len(lacking)} image id(s) of the feature table have no image file matching "
+            f"images.rgb_pattern, e.g. {', '.join(sorted(lacking)[:5])}",
         )
     wanted = set(features["image_id"])
     out = files[files["image_id"].isin(wanted)].reset_index(drop=True)
@@ -216,7 +244,8 @@ def _match_files_to_features(files: pd.DataFrame, features: pd.DataFrame, table:
     for image, instance, rgb in zip(out["image_id"], out["instance_id"], out["rgb_path"]):
         if inst[image] != instance:
             raise InputError(
-                rgb, f"image {image!r} is in instance {instance!r} by its path but {inst[image]!r} by the feature table"
+                rgb, f"image {image!r} is in instance {instance!r} by its path but {inst[image]!r} "
+                "by the feature table's instance_regex",
             )
     return out
 
@@ -225,7 +254,7 @@ def resolve_classes(
     instances: list[str],
     images: pd.DataFrame,
     sources: list[tuple[Path, pd.DataFrame]],
-    class_rx,
+    class_rx: re.Pattern | None,
 ) -> dict[str, str]:
     """instance -> class from folder names, class_regex, and the ``<class>/`` prefixes
     of description / annotation ids; any disagreement or a missing class is an error."""
@@ -233,11 +262,12 @@ def resolve_classes(
 
     def state(instance: str, cls: str, path: object, where: object) -> None:
         if instance not in known:
-            known[instance] = (cls, f"{path}" + (f":{where}" if where is not None else ""))
+            origin = f"{path or '<config>'}" + (f":{where}" if where is not None else "")
+            known[instance] = (cls, origin)
         elif known[instance][0] != cls:
-            raise InputError(
-                path, f"instance {instance!r} has class {cls!r} here but {known[instance][0]!r} at {known[instance][1]}", where
-            )
+            first, origin = known[instance]
+            problem = f"instance {instance!r} has class {cls!r} here but {first!r} at {origin}"
+            raise InputError(path, problem, where)
 
     for instance, cls, rgb in zip(images["instance_id"], images["image_class"], images["rgb_path"]):
         if isinstance(cls, str):  # only with a {class} folder in the pattern
@@ -246,9 +276,10 @@ def resolve_classes(
         for instance in instances:
             cls = captured(class_rx, instance, "class")
             if cls is None:
-                raise InputError(None, f"class_regex {class_rx.pattern!r} does not match instance id {instance!r}")
-            check_class_name(cls, None, None)
-            state(instance, cls, "class_regex", None)
+                problem = f"regex {class_rx.pattern!r} does not match instance id {instance!r}"
+                raise InputError(None, problem, "class_regex")
+            check_class_name(cls, None, "class_regex")
+            state(instance, cls, None, "class_regex")
     for path, df in sources:
         for instance, cls, line in zip(df["instance_id"], df["item_class"], df["line"]):
             if isinstance(cls, str):
@@ -257,8 +288,8 @@ def resolve_classes(
     if lacking:
         raise InputError(
             None,
-            f"no class known for {len(lacking)} instance(s), e.g. {', '.join(lacking[:5])}: use a {{class}} folder "
-            "in images.rgb_pattern, '<class>/<instance>' description ids, or class_regex",
+            f"no class known for {len(lacking)} instance(s), e.g. {', '.join(lacking[:5])}: use a "
+            "{class} folder in images.rgb_pattern, '<class>/<instance>' description ids, or class_regex",
         )
     return {i: known[i][0] for i in instances}
 
@@ -269,6 +300,6 @@ def check_coverage(instances: frozenset[str], described: set[str], path: Path, l
     if lacking:
         raise InputError(
             path,
-            f"{len(lacking)} instance(s) with images/features have no {language} description in this file, "
-            f"e.g. {', '.join(lacking[:5])}",
+            f"{len(lacking)} instance(s) with images/features have no {language} description in this "
+            f"file, e.g. {', '.join(lacking[:5])}",
         )

@@ -36,11 +36,13 @@ def read_feature_table(
     and the group sizes {group: n_columns} in config order."""
     path = Path(path)
     fmt = fmt or ("parquet" if path.suffix.lower() in (".parquet", ".pq") else "csv")
-    raw = _read_raw(path, fmt)
+    raw = _read_raw(path, fmt, id_column)
     place = _placer(fmt)  # data row index -> "line N" (CSV) or "row N" (Parquet)
     if id_column not in raw.columns:
         raise InputError(
-            path, f"id column {id_column!r} named in config is not in the table (columns start {list(raw.columns[:5])})",
+            path,
+            f"id column {id_column!r} named in config is not in the table "
+            f"(columns start {list(raw.columns[:5])})",
             place(None),
         )
     assignment = assign_groups([c for c in raw.columns if c != id_column], groups, path, place(None))
@@ -56,7 +58,10 @@ def read_feature_table(
                 place(row),
             )
         check_item_id(inst, path, place(row), "instance id")
-    columns: dict[str, np.ndarray] = {"image_id": ids.to_numpy(dtype=object), "instance_id": np.array(instance, dtype=object)}
+    columns: dict[str, np.ndarray] = {
+        "image_id": ids.to_numpy(dtype=object),
+        "instance_id": np.array(instance, dtype=object),
+    }
     sizes: dict[str, int] = {}
     for group, source_columns in assignment.items():
         sizes[group] = len(source_columns)
@@ -90,7 +95,9 @@ def assign_groups(
         if len(hits) != 1:
             problem = "matches no feature group" if not hits else f"matches several feature groups {hits}"
             raise InputError(
-                path, f"column {col!r} {problem}; every non-id column must match exactly one of {dict(groups)}", where
+                path,
+                f"column {col!r} {problem}; every non-id column must match exactly one of {dict(groups)}",
+                where,
             )
         out[hits[0]].append(col)
     empty = [name for name, cols in out.items() if not cols]
@@ -99,7 +106,9 @@ def assign_groups(
     return out
 
 
-def _read_raw(path: Path, fmt: str) -> pd.DataFrame:
+def _read_raw(path: Path, fmt: str, id_column: str) -> pd.DataFrame:
+    """The table as read; CSV cells that are not plain numbers stay strings
+    (no NA guessing) so the checks can name them."""
     if not path.is_file():
         raise InputError(path, "feature table file does not exist")
     if fmt == "parquet":
@@ -112,7 +121,9 @@ def _read_raw(path: Path, fmt: str) -> pd.DataFrame:
     if fmt != "csv":
         raise InputError(None, f"features.format must be csv or parquet, got {fmt!r}")
     try:
-        return pd.read_csv(path, dtype=str, na_filter=False, skip_blank_lines=False, encoding="utf-8")
+        return pd.read_csv(
+            path, dtype={id_column: str}, na_filter=False, skip_blank_lines=False, encoding="utf-8"
+        )
     except UnicodeDecodeError:
         read_text(path)  # raises with the line number
         raise
@@ -132,10 +143,12 @@ def _check_ids(ids: pd.Series, path: Path, place, instance_regex: re.Pattern) ->
     dup = ids[ids.duplicated(keep=False)]
     if len(dup):
         first = dup.iloc[0]
-        rows = [place(r) for r in np.flatnonzero((ids == first).to_numpy())]
+        rows = [place(int(r)) for r in np.flatnonzero((ids == first).to_numpy())]
+        unit = "lines" if isinstance(rows[0], int) else "rows"
+        listed = ", ".join(str(r).removeprefix("row ") for r in rows)
         raise InputError(
             path,
-            f"image id {first!r} appears more than once (at {', '.join(map(str, rows))}); "
+            f"image id {first!r} appears more than once ({unit} {listed}); "
             f"{dup.nunique()} id(s) are duplicated",
             rows[0],
         )
@@ -147,7 +160,11 @@ def _numeric_column(values: pd.Series, col: str, path: Path, place) -> np.ndarra
         pd.api.types.is_numeric_dtype(values) or pd.api.types.is_string_dtype(values) or values.dtype == object
     ):
         raise InputError(path, f"column {col!r} has non-numeric type {values.dtype}", place(None))
-    as_float = pd.to_numeric(values, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
+    if pd.api.types.is_numeric_dtype(values):  # the fast path: the reader parsed every cell
+        as_float = values.to_numpy(dtype=np.float64, na_value=np.nan)
+    else:
+        values = values.astype("str").str.strip()
+        as_float = pd.to_numeric(values, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
     with np.errstate(over="ignore"):
         out = as_float.astype(np.float32)
     bad = np.flatnonzero(~np.isfinite(out))

@@ -42,7 +42,8 @@ def compile_pattern(pattern: str, key: str) -> tuple[str, re.Pattern]:
             continue
         if name not in PLACEHOLDERS or spec or conv:
             raise InputError(
-                None, f"{key}: unknown placeholder {{{name}}} in {pattern!r} (use {{class}}, {{instance}}, {{image}})"
+                None,
+                f"{key}: unknown placeholder {{{name}}} in {pattern!r} (use {{class}}, {{instance}}, {{image}})",
             )
         glob_parts.append("*")
         rx_parts.append(f"(?P={name})" if name in seen else f"(?P<{name}>[^/]+)")
@@ -58,6 +59,8 @@ def _match_files(root: Path, pattern: str, key: str) -> dict[str, tuple[dict[str
     found: dict[str, tuple[dict[str, str], str]] = {}
     for p in sorted(root.glob(glob)):
         rel = p.relative_to(root).as_posix()
+        if any(part.startswith(".") for part in rel.split("/")):
+            continue  # hidden files, e.g. macOS "._x.png" resource forks
         m = rx.fullmatch(rel)
         if m is None or not p.is_file():
             continue
