@@ -36,8 +36,10 @@ negatives:
     min_count: 1
 
 features:
+  kernel:
+    work_size: 128
   cnn:
-    batch_size: 32
+    batch_size: 4  # measured faster per image than 32 on this 2-core CPU
 
 vae:
   hidden_units: 500

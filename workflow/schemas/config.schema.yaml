@@ -197,13 +197,20 @@ properties:
     properties:
       kernel:
         type: object
+        additionalProperties: false
         default: {}
+        properties:
+          work_size: {type: integer, minimum: 32, maximum: 512, default: 128}
+          focal_length_px: {type: number, exclusiveMinimum: 0, default: 570.0}
+          depth_tolerance_mm: {type: number, minimum: 0, default: 30.0}
+          depth_edge_mm: {type: number, exclusiveMinimum: 0, default: 15.0}
+          min_object_fraction: {type: number, minimum: 0, maximum: 0.5, default: 0.01}
       cnn:
         type: object
         additionalProperties: false
         default: {}
         properties:
-          batch_size: {type: integer, minimum: 1, maximum: 1024, default: 32}
+          batch_size: {type: integer, minimum: 1, maximum: 1024, default: 4}
   vae:
     type: object
     additionalProperties: false

@@ -122,7 +122,7 @@ def extract_features(*, inputs, outputs, params, wildcards, threads=1) -> None:
     elif base == "cnn":
         from .features.cnn import extract_cnn_features
 
-        table, groups = extract_cnn_features(images, batch_size=params["options"].get("batch_size", 32), threads=threads)
+        table, groups = extract_cnn_features(images, batch_size=params["options"].get("batch_size", 4), threads=threads)
     else:  # the wildcard constraint makes this unreachable
         raise ValueError(base)
     log.info("%s features: %d images, groups %s", base, len(table), groups)

@@ -16,10 +16,13 @@ Preprocessing, and why:
   (efficientnet_lite_builder.py) uses MEAN_RGB = 127, STDDEV_RGB = 128, not the
   ImageNet mean/std of the B0-B7 models.  Checked on scikit-learn's two sample
   photos: with (127, 128) the flower photo's top-1 class is "daisy" (0.28), with
-  ImageNet mean/std it is not (top-1 "vase"/"honeycomb").
+  ImageNet mean/std daisy is not top-1 (0.10 at best).
 
 Inference is in eval mode under torch.inference_mode, batched, with
-torch.set_num_threads(threads); the result is deterministic on a given machine.
+torch.set_num_threads(threads); the result is deterministic on a given machine and
+batch size (other batch sizes differ by ~1e-6, float rounding).  Small batches are
+faster on this CPU (1 thread: ~27 ms/image at batch 4, ~60 ms at batch 32: the
+activations of big batches fall out of cache), hence the default of 4.
 """
 
 from __future__ import annotations
@@ -94,7 +97,7 @@ def embed(model, batch: np.ndarray) -> np.ndarray:
 def extract_cnn_features(
     images: pd.DataFrame,
     *,
-    batch_size: int = 32,
+    batch_size: int = 4,
     threads: int = 1,
     base_dir: str | Path | None = None,
 ) -> tuple[pd.DataFrame, dict[str, int]]:

@@ -81,6 +81,9 @@ LAYOUT: dict[str, list[tuple[str, int]]] = {
     ],
     "object": [("grey_hog", 180), ("lbp", 69), ("gabor", D.N_GABOR), ("edges", 2)],
 }
+# concept category (udm.ingest.categories spelling) -> kernel feature group, for the
+# predefined-category baseline
+CATEGORY_GROUPS: dict[str, str] = {"colour": "color", "shape": "shape", "object": "object"}
 GROUP_SIZES: dict[str, int] = {g: sum(n for _, n in blocks) for g, blocks in LAYOUT.items()}
 CROP = 64  # side of the resized bounding-box crop for HOG / Gabor
 
