@@ -54,7 +54,7 @@ def micro_f1(tp, fp, fn) -> float:
 # ---------------------------------------------------------------- pools and sampling
 
 
-def test_pools(
+def image_pools(
     labels: Mapping[str, pd.DataFrame],
     images: pd.DataFrame,
     keys: pd.DataFrame | None = None,
@@ -213,7 +213,7 @@ def evaluate(
     img, img_ids = pd.factorize(predictions["image_id"])
     _check_unique_images(predictions, gid, img, len(img_ids))
 
-    pools = test_pools(labels, images, groups)
+    pools = image_pools(labels, images, groups)
     skipped = skipped_concepts(groups, pools)
     samples = sample_trials(pools, dataset=dataset, seed=seed, n_trials=n_trials,
                             positives=positives, negatives=negatives)

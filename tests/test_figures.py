@@ -1,0 +1,119 @@
+"""Each figure function writes a non-empty PNG and PDF from small synthetic inputs."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from udm import figures
+
+CONCEPTS = {"red": "colour", "green": "colour", "cube": "shape", "arch": "shape",
+            "banana": "object", "lemon": "object", "the": None, "picture": None}
+
+
+def synthetic_scores():
+    r = np.random.default_rng(0)
+    rows = []
+    for features in ("classical", "cnn"):
+        for negatives in ("all", "pvdm"):
+            for fraction in (0.1, 0.2, 1.0):
+                for method, dim in (("predefined", None), ("lr", None), ("udm", 12), ("udm", 50)):
+                    for concept, category in CONCEPTS.items():
+                        if method == "predefined" and category is None:
+                            continue
+                        for fold in range(2):
+                            f1 = float(r.random())
+                            rows.append({"language": "en", "features": features, "negatives": negatives,
+                                         "fraction": fraction, "latent_dim": dim, "fold": fold,
+                                         "concept": concept, "category": category, "method": method,
+                                         "n_trials": 10, "n_train_pos": int(r.integers(1, 60)),
+                                         "n_train_neg": 40, "tp": 5, "fp": 3, "fn": 2,
+                                         "precision": f1, "recall": f1, "f1": f1,
+                                         "n_train_mentions": int(r.integers(2, 300)), "n_pos_instances": 3})
+    df = pd.DataFrame(rows)
+    df["latent_dim"] = df["latent_dim"].astype("Int16")
+    return df
+
+
+def check(tmp_path, name):
+    png, pdf = tmp_path / f"{name}.png", tmp_path / f"{name}.pdf"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+    assert pdf.read_bytes()[:5] == b"%PDF-" and pdf.stat().st_size > 1000
+    assert not list(tmp_path.glob(".*.tmp"))  # atomic: no temporary file left behind
+    return png, pdf
+
+
+def paths(tmp_path, name):
+    return tmp_path / f"{name}.png", tmp_path / f"{name}.pdf"
+
+
+SCORES = synthetic_scores()
+SLICE = dict(language="en", features="classical", negatives="all", fraction=1.0)
+
+
+def test_f1_vs_labelled_examples_is_reproducible(tmp_path):
+    figures.plot_f1_vs_labelled_examples(SCORES, *paths(tmp_path, "a"), **SLICE)
+    png, pdf = check(tmp_path, "a")
+    first = png.read_bytes(), pdf.read_bytes()
+    figures.plot_f1_vs_labelled_examples(SCORES, *paths(tmp_path, "a"), **SLICE)
+    assert (png.read_bytes(), pdf.read_bytes()) == first
+    assert b"CreationDate" not in first[1]
+
+
+def test_low_resource_curves(tmp_path):
+    figures.plot_low_resource_curves(SCORES, *paths(tmp_path, "b"), language="en")
+    check(tmp_path, "b")
+
+
+def test_f1_vs_annotation_frequency(tmp_path):
+    figures.plot_f1_vs_annotation_frequency(SCORES, *paths(tmp_path, "c"), language="en", negatives="all")
+    check(tmp_path, "c")
+
+
+def test_f1_by_category(tmp_path):
+    figures.plot_f1_by_category(SCORES, *paths(tmp_path, "d"), **SLICE)
+    check(tmp_path, "d")
+
+
+def test_choose_concepts_mixes_categories():
+    positives = pd.Series({"red": 9, "green": 8, "blue": 7, "cube": 3, "banana": 1, "the": 10})
+    cats = {"red": "colour", "green": "colour", "blue": "colour", "cube": "shape", "banana": "object"}
+    assert figures.choose_concepts(positives, 4, cats) == ["red", "cube", "banana", "the"]
+    assert figures.choose_concepts(positives, 2) == ["the", "red"]
+
+
+def test_probability_matrix(tmp_path):
+    insts = [f"obj_{i}" for i in range(8)]
+    images = pd.DataFrame([(f"{x}_1_{v}", x) for x in insts for v in (1, 2)], columns=["image_id", "instance_id"])
+    fold_of = {x: i % 2 for i, x in enumerate(insts)}
+    r = np.random.default_rng(1)
+    preds, labels = [], []
+    for concept in CONCEPTS:
+        for x in insts:
+            labels.append((fold_of[x], concept, x, "test", int(r.integers(-1, 2)), 1))
+            for v in (1, 2):
+                preds.append(("en", "classical", "all", 1.0, fold_of[x], concept, "udm", 50, f"{x}_1_{v}",
+                              float(r.random())))
+    preds = pd.DataFrame(preds, columns=["language", "features", "negatives", "fraction", "fold", "concept",
+                                         "method", "latent_dim", "image_id", "probability"])
+    preds["latent_dim"] = preds["latent_dim"].astype("Int16")
+    labels = pd.DataFrame(labels, columns=["fold", "concept", "instance_id", "split", "label", "n_mentions"])
+    figures.plot_probability_matrix(preds, images, labels, *paths(tmp_path, "e"), language="en",
+                                    features="classical", negatives="all", n_concepts=5, categories=CONCEPTS)
+    check(tmp_path, "e")
+    figures.plot_probability_matrix(preds, images, labels, *paths(tmp_path, "f"), concepts=["red", "cube"],
+                                    fold=0, language="en", features="classical", negatives="all")
+    check(tmp_path, "f")
+
+
+def test_vae_loss(tmp_path):
+    losses = pd.DataFrame([(f, d, e, 100.0 / (e + 1) + f) for f in range(4) for d in (12, 50) for e in range(20)],
+                          columns=["fold", "latent_dim", "epoch", "loss"])
+    figures.plot_vae_loss(losses, *paths(tmp_path, "g"))
+    check(tmp_path, "g")
+
+
+def test_missing_columns_is_an_input_error(tmp_path):
+    from udm.errors import InputError
+    with pytest.raises(InputError, match="n_train_mentions"):
+        figures.plot_f1_vs_annotation_frequency(SCORES.drop(columns="n_train_mentions"), *paths(tmp_path, "h"),
+                                                language="en", negatives="all")
