@@ -60,7 +60,7 @@ def test_f1_vs_labelled_examples_is_reproducible(tmp_path):
 
 
 def test_low_resource_curves(tmp_path):
-    figures.plot_low_resource_curves(SCORES, *paths(tmp_path, "b"), language="en")
+    figures.plot_low_resource_curves(SCORES, *paths(tmp_path, "b"), languages=["en"])
     check(tmp_path, "b")
 
 

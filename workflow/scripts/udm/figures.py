@@ -144,36 +144,39 @@ def plot_low_resource_curves(
     png_path: str | os.PathLike,
     pdf_path: str | os.PathLike,
     *,
-    language: str,
+    languages: Sequence[str],
     latent_dim: int = 50,
     baseline: str = "lr",
 ) -> None:
-    """Mean concept F1 against the training fraction: a solid line per UDM variant
-    (features x negatives) and a dashed line per baseline setting."""
-    sub = select(scores, language=language)
-    udm = select(sub, method="udm", latent_dim=latent_dim)
-    base = select(sub, method=baseline, latent_dim=None)
-    per = pd.concat([concept_scores(udm, by=["features", "negatives", "fraction"]),
-                     concept_scores(base, by=["features", "negatives", "fraction"])], ignore_index=True)
-    fig, ax = plt.subplots(figsize=(9.0, 4.2))
-    variants = per[["features", "negatives"]].drop_duplicates().sort_values(["features", "negatives"])
+    """Mean concept F1 against the training fraction, one panel per language: a
+    solid line per UDM variant (features x negatives) and a dashed line per
+    baseline setting."""
+    fig, axes = plt.subplots(1, len(languages), figsize=(6.5 * len(languages) + 2.5, 4.2), squeeze=False)
     palette = plt.get_cmap("tab10")
-    n_concepts = []
-    for i, (feats, negs) in enumerate(variants.itertuples(index=False)):
-        for method, dim, style in (("udm", latent_dim, "-"), (baseline, None, "--")):
-            part = select(per, features=feats, negatives=negs, method=method)
-            if part.empty:
-                continue
-            curve = part.groupby("fraction").agg(f1=("f1", "mean"), n=("concept", "nunique"))
-            n_concepts += list(curve["n"])
-            ax.plot(curve.index * 100, curve["f1"], style, marker="o", ms=4, color=palette(i % 10),
-                    label=f"{method_name(method, dim)}, {feats} features, {negs} negatives")
-    n_text = _n_range(n_concepts)
-    ax.set_xlabel("training data (% of the training folds)")
-    ax.set_ylabel("mean F1 over concepts")
-    ax.set_ylim(0, 1)
-    ax.set_title(f"Low-resource learning curves - {language} (n = {n_text} concepts)")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    for ax, language in zip(axes[0], languages):
+        sub = select(scores, language=language)
+        udm = select(sub, method="udm", latent_dim=latent_dim)
+        base = select(sub, method=baseline, latent_dim=None)
+        per = pd.concat([concept_scores(udm, by=["features", "negatives", "fraction"]),
+                         concept_scores(base, by=["features", "negatives", "fraction"])], ignore_index=True)
+        variants = per[["features", "negatives"]].drop_duplicates().sort_values(["features", "negatives"])
+        n_concepts = []
+        for i, (feats, negs) in enumerate(variants.itertuples(index=False)):
+            for method, dim, style in (("udm", latent_dim, "-"), (baseline, None, "--")):
+                part = select(per, features=feats, negatives=negs, method=method)
+                if part.empty:
+                    continue
+                curve = part.groupby("fraction").agg(f1=("f1", "mean"), n=("concept", "nunique"))
+                n_concepts += list(curve["n"])
+                ax.plot(curve.index * 100, curve["f1"], style, marker="o", ms=4, color=palette(i % 10),
+                        label=f"{method_name(method, dim)}, {feats} features, {negs} negatives")
+        ax.set_xlabel("training data (% of the training folds)")
+        ax.set_ylabel("mean F1 over concepts")
+        ax.set_ylim(0, 1)
+        ax.set_title(f"{language} (n = {_n_range(n_concepts)} concepts)")
+    handles, labels = axes[0][-1].get_legend_handles_labels()
+    axes[0][-1].legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.suptitle("Low-resource learning curves: mean F1 vs training fraction")
     fig.tight_layout()
     save(fig, png_path, pdf_path)
 

@@ -56,13 +56,13 @@ def _per_setting(builder, scores: pd.DataFrame, experiment: dict, fraction: floa
 
 def summary_tables(scores: pd.DataFrame, experiment: dict, seed: int) -> dict[str, pd.DataFrame]:
     (fraction,) = experiment["fractions"]
-    latents = list(experiment["latent_dims"])
+    latents = list(experiment["latent_dims"]) if "udm" in experiment["methods"] else []
+    baselines = [m for m in ("predefined", "lr") if m in experiment["methods"]]
+    common = dict(latent_dims=latents, baselines=baselines)
     out = {
-        "table": _per_setting(tables.table1, scores, experiment, fraction, latent_dims=latents, with_category_only=True),
-        "table_all_concepts": _per_setting(
-            tables.table1, scores, experiment, fraction, latent_dims=latents, with_category_only=False
-        ),
-        "table_per_category": _per_setting(tables.per_category_table, scores, experiment, fraction, latent_dims=latents),
+        "table": _per_setting(tables.table1, scores, experiment, fraction, with_category_only=True, **common),
+        "table_all_concepts": _per_setting(tables.table1, scores, experiment, fraction, with_category_only=False, **common),
+        "table_per_category": _per_setting(tables.per_category_table, scores, experiment, fraction, **common),
         "table_paired": _paired(scores, experiment, [fraction], seed),
     }
     return out
