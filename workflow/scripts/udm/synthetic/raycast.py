@@ -120,10 +120,10 @@ def _quadric(o, d, w):
     sq = np.sqrt(np.where(ok, disc, 0))
     t0 = np.where(ok, (-b - sq) / (2 * a), INF)
     t1 = np.where(ok, (-b + sq) / (2 * a), -INF)
-    n0 = (o + t0[:, None] * d) * w
-    n1 = (o + t1[:, None] * d) * w
-    n0[~ok] = 0
-    n1[~ok] = 0
+    n0 = np.zeros((n, 3))
+    n1 = np.zeros((n, 3))
+    n0[ok] = (o[ok] + t0[ok, None] * d) * w
+    n1[ok] = (o[ok] + t1[ok, None] * d) * w
     return t0, t1, n0, n1
 
 
@@ -168,37 +168,75 @@ def _normalize(v):
     return v / np.where(length > 0, length, 1)
 
 
+def _bound(solid: Solid) -> tuple[np.ndarray, float] | None:
+    """A bounding sphere of a solid (None if it is made of half-spaces only)."""
+    best = None
+    for prim in solid.parts:
+        if prim.kind == "planes":
+            continue
+        radius = float(np.linalg.norm(prim.axes, axis=0).sum()) if prim.kind == "box" else float(
+            np.linalg.norm(prim.axes, axis=0).max() * (1.5 if prim.kind == "cylinder" else 1.0))
+        if best is None or radius < best[1]:
+            best = (prim.center, radius)
+    return best
+
+
+def reach(solids: list[Solid], fallback: float) -> float:
+    """A radius around the object origin that contains every solid."""
+    out = 0.0
+    for solid in solids:
+        bound = _bound(solid)
+        out = max(out, fallback if bound is None else float(np.linalg.norm(bound[0]) + bound[1]))
+    return out
+
+
+def _cull(solid: Solid, origin: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Indices of the rays that pass within the solid's bounding sphere."""
+    bound = _bound(solid)
+    if bound is None:
+        return np.arange(len(origin))
+    rel = origin - bound[0]
+    along = rel @ direction
+    dist2 = np.einsum("ij,ij->i", rel, rel) - along**2
+    return np.flatnonzero(dist2 <= bound[1] ** 2)
+
+
+def _solid_interval(parts, origin, direction):
+    iv = _interval(parts[0], origin, direction)
+    for prim in parts[1:]:
+        iv = _intersect(iv, _interval(prim, origin, direction))
+    return iv
+
+
 def cast(solids: list[Solid], origin: np.ndarray, direction: np.ndarray):
     """First hit of each ray on the union of ``solids``.
 
     Returns (t, normal, solid_index); t = inf and index -1 where nothing is hit.
-    Normals are outward, in the object frame.
+    Normals are outward, in the object frame.  ``direction`` must be a unit
+    vector (then t is the distance along the ray).
     """
     n = len(origin)
     best_t = np.full(n, INF)
     best_n = np.zeros((n, 3))
     best_i = np.full(n, -1)
     for index, solid in enumerate(solids):
-        iv = _interval(solid.parts[0], origin, direction)
-        for prim in solid.parts[1:]:
-            iv = _intersect(iv, _interval(prim, origin, direction))
-        t, t_out, nrm, _ = iv
+        rays = _cull(solid, origin, direction)
+        if not len(rays):
+            continue
+        o = origin[rays]
+        t, t_out, nrm, _ = _solid_interval(solid.parts, o, direction)
         t = np.where(t <= t_out, t, INF)
         # subtract convex holes: a hit inside a hole moves to the hole's exit
-        holes = []
-        for hole in solid.holes:
-            h = _interval(hole[0], origin, direction)
-            for prim in hole[1:]:
-                h = _intersect(h, _interval(prim, origin, direction))
-            holes.append(h)
+        holes = [_solid_interval(hole, o, direction) for hole in solid.holes]
         for _ in range(2):
             for h0, h1, _, hn1 in holes:
                 inside = (t >= h0) & (t < h1) & np.isfinite(t)
                 t = np.where(inside, h1, t)
                 nrm = np.where(inside[:, None], -hn1, nrm)
             t = np.where(t <= t_out, t, INF)
-        closer = t < best_t
-        best_t = np.where(closer, t, best_t)
-        best_n = np.where(closer[:, None], nrm, best_n)
-        best_i = np.where(closer, index, best_i)
+        closer = t < best_t[rays]
+        sel = rays[closer]
+        best_t[sel] = t[closer]
+        best_n[sel] = nrm[closer]
+        best_i[sel] = index
     return best_t, best_n, best_i

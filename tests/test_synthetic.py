@@ -1,0 +1,222 @@
+"""Tests of the embedded synthetic RGB-D dataset generator."""
+
+from __future__ import annotations
+
+import unicodedata
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pandas as pd
+import pytest
+
+from udm.artifacts import SCHEMAS
+from udm.contact_sheet import write_contact_sheet
+from udm.errors import InputError
+from udm.synthetic import default_params, generate_synthetic, resolve_params
+from udm.synthetic.generate import instance_colours
+from udm.synthetic.lexicon import inflect
+from udm.synthetic.stats import description_stats
+
+LANGS = ["en", "es", "hi"]
+SMALL = {
+    "classes": ["banana", "cube", "cabbage", "eggplant"],
+    "n_instances": 16,
+    "views": {"min": 2, "mean": 3, "max": 4},
+    "descriptions_per_instance": {"en": [5, 8, 10], "es": [5, 8, 10], "hi": [5, 8, 10]},
+    "image_size": 64,
+}
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    out_dir = tmp_path_factory.mktemp("default")
+    return out_dir, generate_synthetic({}, LANGS, 11, out_dir / "images")
+
+
+def _small(tmp_path: Path, name: str, seed: int = 3):
+    return generate_synthetic(SMALL, LANGS, seed, tmp_path / name)
+
+
+def test_tables_have_schema_columns(default_run):
+    _, out = default_run
+    for name in ("instances", "images", "descriptions", "ground_truth", "concept_categories"):
+        assert tuple(out[name].columns) == SCHEMAS[name][0], name
+
+
+def test_default_counts(default_run):
+    _, out = default_run
+    inst = out["instances"]
+    assert len(inst) == 72 and inst["class"].nunique() == 18
+    assert (inst.groupby("class").size() == 4).all()
+    views = out["images"].groupby("instance_id").size()
+    assert views.min() >= 2 and views.max() <= 6
+    assert abs(views.mean() - 4.5) < 0.1
+    assert len(out["images"]) == 324
+    assert set(inst["class"]) >= {"arch", "semicylinder", "banana", "tomato"}
+
+
+def test_ids_consistent_and_files_exist(default_run):
+    _, out = default_run
+    inst_ids = set(out["instances"].instance_id)
+    images = out["images"]
+    assert images.image_id.is_unique
+    assert set(images.instance_id) == inst_ids
+    for path in list(images.rgb_path) + list(images.depth_path):
+        assert Path(path).is_file(), path
+    d = out["descriptions"]
+    assert d.description_id.is_unique
+    assert set(d.instance_id) <= inst_ids
+    for iid, image_id in zip(images.instance_id, images.image_id):
+        assert image_id.startswith(iid + "_")
+    assert set(out["ground_truth"].instance_id) == inst_ids
+
+
+def test_images_differ_across_views_and_depth_is_sane(default_run):
+    _, out = default_run
+    banana = out["images"][out["images"].instance_id == "banana_1"].sort_values("view")
+    rgbs = [cv2.imread(p, cv2.IMREAD_COLOR) for p in banana.rgb_path]
+    assert rgbs[0].shape == (128, 128, 3) and rgbs[0].dtype == np.uint8
+    assert np.abs(rgbs[0].astype(int) - rgbs[1].astype(int)).mean() > 5
+    for path in out["images"].depth_path[:40]:
+        depth = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+        assert depth.dtype == np.uint16 and depth.shape == (128, 128)
+        valid = depth[depth > 0]
+        near = valid[valid < 1200]
+        assert 0.05 < len(near) / depth.size < 0.9, path  # the object fills part of the crop
+        assert 550 <= near.min() and near.max() <= 1000, path
+        assert valid.max() >= 1400  # far background
+        assert (depth == 0).sum() > 0  # holes exist
+
+
+def test_every_language_present_and_devanagari_nfc(default_run):
+    _, out = default_run
+    d = out["descriptions"]
+    assert set(d.language) == set(LANGS)
+    hi = d[d.language == "hi"].text
+    assert all(unicodedata.is_normalized("NFC", t) for t in hi)
+    assert all(any("\u0900" <= ch <= "\u097f" for ch in t) for t in hi)
+    assert not any("{" in t for t in d.text)  # no unfilled template markers
+
+
+def test_inflection_agrees_with_gender():
+    assert [inflect("हर{aa}", "hi", g, o) for g, o in (("m", False), ("f", False), ("m", True))] == \
+        ["हरा", "हरी", "हरे"]
+    assert inflect("लाल", "hi", "f") == "लाल"
+    assert [inflect("roj{o}", "es", g) for g in "mf"] == ["rojo", "roja"]
+
+
+def test_ground_truth_agreement_and_categories(default_run):
+    _, out = default_run
+    gt = out["ground_truth"]
+    eggplant = gt[(gt.language == "es") & gt.instance_id.str.startswith("eggplant_")]
+    assert set(eggplant.colour) == {"morada"} and set(eggplant.object) == {"berenjena"}
+    cabbage_hi = gt[(gt.language == "hi") & gt.instance_id.str.startswith("cabbage_")]
+    assert set(cabbage_hi.colour) <= {"हरी", "बैंगनी"}  # गोभी is feminine
+    banana_hi = gt[(gt.language == "hi") & gt.instance_id.str.startswith("banana_")]
+    assert set(banana_hi.colour) <= {"हरा", "पीला"}  # केला is masculine
+    assert set(gt[gt.language == "en"].colour) <= {"yellow", "blue", "green", "red", "orange", "purple",
+                                                  "white", "brown"}
+    cats = out["concept_categories"]
+    assert cats.groupby("language").token.apply(lambda s: s.is_unique).all()
+    assert set(cats.category) == {"colour", "shape", "object"}
+    known = set(zip(cats.language, cats.token))
+    for col in ("colour", "object", "shape"):
+        for lang, word in zip(gt.language, gt[col]):
+            assert (lang, word) in known, (lang, word)
+            assert len(word.split()) == 1
+    # colour alone does not identify a class: every colour but brown (potatoes,
+    # as in the real data) is worn by several classes
+    colours = instance_colours(out["instances"], 11)
+    cls = dict(zip(out["instances"].instance_id, out["instances"]["class"]))
+    classes_per_colour = pd.Series({c: {cls[i] for i, v in colours.items() if v == c} for c in set(colours.values())})
+    assert (classes_per_colour.drop("brown").apply(len) >= 2).all()
+    assert len(classes_per_colour["yellow"]) >= 5 and len(classes_per_colour["green"]) >= 5
+
+
+def test_description_statistics_match_config(default_run):
+    _, out = default_run
+    p = default_params("default")
+    colours = instance_colours(out["instances"], 11)
+    stats = {lang: description_stats(out["descriptions"], out["instances"], colours, lang) for lang in LANGS}
+    en = stats["en"]
+    assert abs(en["share_name_class"] - p["p_name_class"]) < 0.06
+    assert abs(en["share_true_colour"] - p["p_true_colour"]) < 0.06
+    assert abs(en["share_wrong_colour"] - p["p_wrong_colour"]) < 0.05
+    for lang in LANGS:
+        lo, mean, hi = p["descriptions_per_instance"][lang]
+        assert lo <= stats[lang]["per_instance_min"] and stats[lang]["per_instance_max"] <= hi
+        assert abs(stats[lang]["per_instance_mean"] - mean) < 3
+        assert abs(stats[lang]["words_per_description"] - p["words_per_description"][lang]) < 0.35
+        assert 0.3 < stats[lang]["hapax_share"] < 0.6
+    # annotators describe several instances and differ in habits
+    d = out["descriptions"][out["descriptions"].language == "en"]
+    per_annotator = d.groupby("annotator").instance_id.nunique()
+    assert per_annotator.median() >= 3
+    assert d.text.str.contains(r"\bapple\b").any()  # class confusions happen
+
+
+def test_same_seed_identical_other_seed_differs(tmp_path):
+    a, b, c = _small(tmp_path, "a"), _small(tmp_path, "b"), _small(tmp_path, "c", seed=4)
+    for name in a:
+        left, right = a[name].copy(), b[name].copy()
+        if name == "images":
+            for col in ("rgb_path", "depth_path"):
+                left[col] = [Path(p).relative_to(tmp_path / "a").as_posix() for p in left[col]]
+                right[col] = [Path(p).relative_to(tmp_path / "b").as_posix() for p in right[col]]
+        pd.testing.assert_frame_equal(left, right)
+    for pa, pb in zip(a["images"].rgb_path.tolist() + a["images"].depth_path.tolist(),
+                      b["images"].rgb_path.tolist() + b["images"].depth_path.tolist()):
+        assert Path(pa).read_bytes() == Path(pb).read_bytes()
+    assert not a["descriptions"].text.equals(c["descriptions"].text)
+    first_a, first_c = a["images"].rgb_path[0], c["images"].rgb_path[0]
+    assert Path(first_a).read_bytes() != Path(first_c).read_bytes()
+
+
+def test_small_custom_params(tmp_path):
+    out = _small(tmp_path, "s")
+    assert sorted(out["instances"]["class"].unique()) == sorted(SMALL["classes"])
+    assert len(out["images"]) == 48
+    img = cv2.imread(out["images"].rgb_path[0], cv2.IMREAD_COLOR)
+    assert img.shape == (64, 64, 3)
+    counts = out["descriptions"].groupby(["language", "instance_id"]).size()
+    assert counts.min() >= 5 and counts.max() <= 10
+
+
+def test_relative_image_dir_gives_relative_paths(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    out = generate_synthetic({**SMALL, "classes": ["cube"], "n_instances": 4}, ["en"], 1, "imgs")
+    assert all(not Path(p).is_absolute() and p.startswith("imgs") for p in out["images"].rgb_path)
+    assert set(out["descriptions"].language) == {"en"}
+
+
+def test_unknown_or_bad_params_raise_input_error():
+    with pytest.raises(InputError, match="colour_noise"):
+        resolve_params({"colour_noise": 0.3})
+    with pytest.raises(InputError, match="de"):
+        resolve_params({"words_per_description": {"de": 5.0}})
+    with pytest.raises(InputError, match="preset"):
+        resolve_params({"preset": "huge"})
+    with pytest.raises(InputError, match="p_wrong_colour"):
+        resolve_params({"p_wrong_colour": 1.5})
+    with pytest.raises(InputError, match="classes"):
+        resolve_params({"classes": ["unicorn"]})
+    with pytest.raises(InputError, match="languages"):
+        generate_synthetic({}, ["fr"], 1, "unused")
+
+
+def test_large_preset_defaults():
+    p = default_params("large")
+    assert p["n_instances"] == 300 and p["views"] == {"min": 5, "mean": 5.0, "max": 5}
+    assert len(resolve_params({"preset": "large"})) == len(default_params("default"))
+
+
+def test_contact_sheet(tmp_path):
+    out = _small(tmp_path, "sheet")
+    path = tmp_path / "sheet" / "contact.png"
+    write_contact_sheet(out["images"], out["instances"], path, columns=4)
+    sheet = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    assert sheet.shape == ((128 + 14) * 4, 2 * 128 * 4, 3)
+    assert not list(path.parent.glob(".*.tmp"))
+    # the depth half of the first tile shows a colour-mapped object, not a flat image
+    assert sheet[14:142, 128:256].std() > 20

@@ -1,0 +1,12 @@
+"""The embedded synthetic RGB-D dataset (the pipeline's default ``synthetic``).
+
+`generate_synthetic(params, languages, seed, image_dir)` renders RGB and depth
+PNGs of toy blocks, produce and (preset "large") everyday objects, and writes
+simulated crowd descriptions in English, Spanish and Hindi whose noise
+(typos, synonyms, wrong colours and names, annotator habits) is set by
+documented parameters (`default_params`).
+"""
+
+from .generate import default_params, generate_synthetic, resolve_params
+
+__all__ = ["default_params", "generate_synthetic", "resolve_params"]

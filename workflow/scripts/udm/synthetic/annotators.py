@@ -1,0 +1,213 @@
+"""Simulated crowd workers and the descriptions they write.
+
+Each annotator has habits drawn once: how often they name the object, its
+colour (some never do), a wrong colour, a shape word; how verbose they are;
+their favourite frames; how often they misspell (some often, and they repeat
+their own misspellings).  Habit probabilities are Beta-distributed around the
+configured population shares, so the shares over all descriptions match the
+configuration while individual workers differ.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..seeds import rng
+from .classes import NEIGHBOURS, ClassSpec
+from .language import Plan, misspell, realize
+from .lexicon import COLOURS, EXTRAS_POST, EXTRAS_PRE, FRAMES, GENERIC, NOUNS, PREDICATIVE, RARE
+
+
+@dataclass(frozen=True)
+class Annotator:
+    annotator_id: str
+    activity: float
+    p_name: float
+    p_colour: float
+    p_wrong: float
+    p_shape_block: float
+    p_shape_other: float
+    verbosity: float
+    typo_rate: float
+    frame_weights: np.ndarray
+
+
+def _beta(g: np.random.Generator, mean: float, concentration: float) -> float:
+    mean = float(np.clip(mean, 1e-3, 1 - 1e-3))
+    return float(g.beta(mean * concentration, (1 - mean) * concentration))
+
+
+def make_annotators(n: int, lang: str, p: dict, seed: int) -> list[Annotator]:
+    k = p["annotator_concentration"]
+    no_colour = p["p_annotator_no_colour"]
+    out = []
+    for i in range(n):
+        g = rng(seed, "annotator", lang, i)
+        silent = g.random() < no_colour
+        frames = np.array([w for _, w in FRAMES[lang]], float)
+        out.append(Annotator(
+            annotator_id=f"{lang}-a{i:03d}",
+            activity=float(g.lognormal(0, 0.8)),
+            p_name=_beta(g, p["p_name_class"], k),
+            p_colour=0.0 if silent else _beta(g, p["p_true_colour"] / (1 - no_colour), k),
+            p_wrong=_beta(g, p["p_wrong_colour"], k),
+            p_shape_block=_beta(g, p["p_shape_word_block"], k),
+            p_shape_other=_beta(g, p["p_shape_word_other"], k),
+            verbosity=float(g.lognormal(0, 0.2)),
+            typo_rate=float(min(0.5, g.gamma(0.6, p["typo_rate"] / 0.6))),
+            frame_weights=g.dirichlet(frames / frames.sum() * p["frame_habit_concentration"]),
+        ))
+    return out
+
+
+def _pick(g: np.random.Generator, items, weights):
+    w = np.asarray(weights, float)
+    return items[int(g.choice(len(items), p=w / w.sum()))]
+
+
+def _colour_word(g, lang: str, colour: str) -> str:
+    variants = COLOURS[lang][colour]
+    if len(variants) == 1 or g.random() < 0.85:
+        return variants[0]
+    return variants[1 + int(g.integers(len(variants) - 1))]
+
+
+def _wrong_colour(g, colour: str, palette: tuple[str, ...]) -> str:
+    if g.random() < 0.6:
+        return NEIGHBOURS[colour][int(g.integers(len(NEIGHBOURS[colour])))]
+    others = [c for c in palette if c != colour]
+    return others[int(g.integers(len(others)))]
+
+
+def plan_description(g, a: Annotator, spec: ClassSpec, colour: str, lang: str, p: dict,
+                     palette: tuple[str, ...]) -> Plan:
+    """Decide what this annotator says about this instance (language-neutral
+    choices; words picked from the language's lexicon)."""
+    u = g.random()
+    noun = None
+    confusions = [c for c in spec.confusions if c[2] is None or c[2] == colour]
+    if u < a.p_name:
+        names = NOUNS[lang][spec.name]
+        text, gender, _ = _pick(g, names, [w for *_, w in names])
+        noun = (text, gender)
+    elif confusions and u < a.p_name + p["p_confusion"]:
+        key = _pick(g, [c[0] for c in confusions], [c[1] for c in confusions])
+        text, gender, _ = NOUNS[lang][key][0]
+        noun = (text, gender)
+    elif g.random() < p["p_generic_noun"]:
+        text, gender, _ = GENERIC[lang][spec.generic[int(g.integers(len(spec.generic)))]]
+        noun = (text, gender)
+    colours = []
+    if g.random() < a.p_colour:
+        colours.append(_colour_word(g, lang, colour))
+    if g.random() < a.p_wrong:
+        wrong = _colour_word(g, lang, _wrong_colour(g, colour, palette))
+        colours.insert(int(g.integers(len(colours) + 1)), wrong)
+    p_shape = a.p_shape_block if spec.kind == "block" else a.p_shape_other
+    shape = None
+    if g.random() < p_shape:
+        shape = _pick(g, [s for s, _ in spec.shape_words], [w for _, w in spec.shape_words])
+    if noun is not None:
+        frame = _pick(g, [f for f, _ in FRAMES[lang]], a.frame_weights)
+    else:
+        frame = _pick(g, [f for f, _ in PREDICATIVE[lang]], [w for _, w in PREDICATIVE[lang]])
+    return Plan(frame=frame, noun=noun, colours=colours, shape=shape,
+                colour_phrase=g.random() < (0.4 if lang == "hi" else 0.1 if lang == "es" else 0.0))
+
+
+def _zipf_pick(g, items: tuple[str, ...], exponent: float) -> str:
+    ranks = np.arange(1, len(items) + 1, dtype=float)
+    w = ranks**-exponent
+    return items[int(g.choice(len(items), p=w / w.sum()))]
+
+
+def write_description(g, a: Annotator, plan: Plan, spec: ClassSpec, lang: str, p: dict,
+                      target_words: float, habitual: dict) -> str:
+    """Realize the plan, pad it with modifiers to the annotator's length, add typos."""
+    length = max(1, int(round(g.normal(target_words * a.verbosity, p["words_sd"]))))
+    pool = EXTRAS_PRE[lang]["common"] + EXTRAS_PRE[lang][spec.kind]
+    text = realize(plan, lang)
+    for _ in range(6):
+        if len(text.split()) >= length:
+            break
+        r = g.random()
+        if r < p["p_rare_word"]:
+            extra, where = _zipf_pick(g, RARE[lang], p["rare_word_zipf"]), plan.pre
+        elif r < 0.75 or not EXTRAS_POST[lang] or plan.noun is None:
+            extra, where = _pick(g, [t for t, _ in pool], [w for _, w in pool]), plan.pre
+        else:
+            extra, where = _pick(g, [t for t, _ in EXTRAS_POST[lang]], [w + 0.01 for _, w in EXTRAS_POST[lang]]), plan.post
+        if extra in plan.pre or extra in plan.post:
+            continue  # nobody writes "big big"
+        if where is plan.pre:
+            where.insert(0, extra)
+        else:
+            where.append(extra)
+        text = realize(plan, lang)
+    words = text.split()
+    for i, word in enumerate(words):
+        if g.random() < a.typo_rate:
+            key = (a.annotator_id, word)
+            if key in habitual and g.random() < p["p_habitual_typo"]:
+                words[i] = habitual[key]
+            else:
+                words[i] = misspell(word, lang, g)
+                habitual.setdefault(key, words[i])
+    text = " ".join(words)
+    if lang != "hi" and g.random() < p["p_capitalized"]:
+        text = text[0].upper() + text[1:]
+    if g.random() < p["p_full_stop"]:
+        text += "।" if lang == "hi" else "."
+    return text
+
+
+def _count(g, lo: int, mean: float, hi: int) -> int:
+    """A count in [lo, hi] with the given mean (scaled Beta)."""
+    if hi <= lo:
+        return lo
+    m = float(np.clip((mean - lo) / (hi - lo), 0.02, 0.98))
+    return int(round(lo + (hi - lo) * g.beta(m * 4, (1 - m) * 4)))
+
+
+def describe_instances(instances: pd.DataFrame, colours: dict[str, str], specs: dict[str, ClassSpec],
+                       lang: str, p: dict, seed: int, palette: tuple[str, ...]) -> pd.DataFrame:
+    """All descriptions of all instances in one language."""
+    lo, mean, hi = p["descriptions_per_instance"][lang]
+    counts = {iid: _count(rng(seed, "n_descriptions", lang, iid), lo, mean, hi) for iid in instances.instance_id}
+    total = sum(counts.values())
+    n_annot = max(hi + 1, int(np.ceil(total / p["descriptions_per_annotator"])))
+    annotators = make_annotators(n_annot, lang, p, seed)
+    activity = np.array([a.activity for a in annotators])
+    activity /= activity.sum()
+    target = p["words_per_description"][lang]
+    # the padding length is calibrated so that the realized mean words per
+    # description meets the configured one (cores can already be longer)
+    pad_to, previous = target, None
+    for _ in range(3):
+        rows = _describe(instances, counts, annotators, activity, specs, colours, lang, p, seed, palette, pad_to)
+        realized = float(np.mean([len(r[4].split()) for r in rows]))
+        if abs(realized - target) < 0.05:
+            break
+        slope = 0.5  # padding moves the mean about half as much (cores can be longer)
+        if previous is not None and abs(pad_to - previous[0]) > 1e-6:
+            slope = float(np.clip((realized - previous[1]) / (pad_to - previous[0]), 0.1, 1.0))
+        previous = (pad_to, realized)
+        pad_to += (target - realized) / slope
+    return pd.DataFrame(rows, columns=["description_id", "instance_id", "language", "annotator", "text"])
+
+
+def _describe(instances, counts, annotators, activity, specs, colours, lang, p, seed, palette, pad_to):
+    habitual: dict = {}
+    rows = []
+    for iid, cls in zip(instances.instance_id, instances["class"]):
+        g = rng(seed, "descriptions", lang, iid)
+        who = g.choice(len(annotators), size=counts[iid], replace=False, p=activity)
+        for k, ai in enumerate(who):
+            a = annotators[int(ai)]
+            plan = plan_description(g, a, specs[cls], colours[iid], lang, p, palette)
+            text = write_description(g, a, plan, specs[cls], lang, p, pad_to, habitual)
+            rows.append((f"{lang}-{iid}-{k + 1:03d}", iid, lang, a.annotator_id, text))
+    return rows
