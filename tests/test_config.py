@@ -93,3 +93,11 @@ def test_workflow_stops_on_a_bad_key_before_any_job(tmp_path):
     )
     assert result.returncode != 0
     assert "'epoch' was unexpected" in result.stdout + result.stderr
+
+
+def test_plan_rejects_unknown_synthetic_parameter():
+    config = default_config()
+    validate(config, SCHEMA)
+    config["datasets"]["synthetic"]["synthetic"]["viewz"] = 3
+    with pytest.raises(InputError, match=r"datasets\.synthetic\.synthetic.*viewz"):
+        Plan(config)

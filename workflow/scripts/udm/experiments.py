@@ -42,6 +42,17 @@ def _fail(key: str, problem: str) -> None:
     raise InputError(None, f"config key '{key}': {problem}")
 
 
+def check_synthetic_params(dataset: str, params: dict) -> None:
+    """The generator's parameters are checked here, at parse time, so a typo
+    stops the run before any job starts."""
+    from .synthetic import resolve_params
+
+    try:
+        resolve_params(params)
+    except InputError as err:
+        _fail(f"datasets.{dataset}.synthetic", err.problem)
+
+
 def load_experiments(config: dict) -> dict[str, Experiment]:
     """The experiments named in `run_experiments`, checked against the datasets."""
     datasets = config["datasets"]
@@ -81,6 +92,9 @@ def load_experiments(config: dict) -> dict[str, Experiment]:
             methods=tuple(raw["methods"]),
             figures=tuple(raw.get("figures", [])),
         )
+    for name, spec in datasets.items():
+        if spec["source"] == "synthetic":
+            check_synthetic_params(name, spec.get("synthetic", {}))
     ev = config.get("evaluation", {})
     for which in ("positives", "negatives"):
         lo, hi = ev.get(which, [3, 4] if which == "positives" else [4, 6])
