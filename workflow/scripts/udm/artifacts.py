@@ -61,6 +61,14 @@ SCHEMAS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
             "method", "latent_dim", "image_id",
         ),
     ),
+    "classifier_summary": (
+        (
+            "language", "features", "negatives", "fraction", "fold", "concept", "category",
+            "n_train_pos", "n_train_neg", "n_pos_instances", "n_train_mentions",
+            "predefined_available", "trained",
+        ),
+        ("language", "negatives", "fold", "concept"),
+    ),
     "trials": (
         (
             "language", "features", "negatives", "fraction", "latent_dim", "fold",
@@ -138,7 +146,13 @@ def write_parquet_atomic(table: pa.Table, path: str | os.PathLike) -> None:
 
 def read_table(path: str | os.PathLike, artifact: str, columns: Sequence[str] | None = None) -> pd.DataFrame:
     """Read an artifact and check that its schema columns are present."""
-    df = pd.read_parquet(path, columns=list(columns) if columns else None)
+    table = pq.read_table(path, columns=list(columns) if columns else None)
+    df = table.to_pandas()
+    # without pandas metadata, integer columns with nulls come back as float:
+    # restore them as nullable integers (e.g. latent_dim, null for baselines)
+    for field in table.schema:
+        if pa.types.is_integer(field.type) and table.column(field.name).null_count:
+            df[field.name] = df[field.name].astype(f"Int{field.type.bit_width}")
     expected = SCHEMAS[artifact][0] if columns is None else columns
     missing = [c for c in expected if c not in df.columns]
     if missing:

@@ -27,8 +27,11 @@ from typing import Literal
 import numpy as np
 import torch
 
-# concepts solved per chunk: bounds memory at about chunk * N^2 * 8 bytes * a few
-DEFAULT_CHUNK = 256
+# at most this many concepts per batch, and at most this many float64 elements in
+# a batch's main tensor (K x n x n): small batches stay in cache, while big fresh
+# allocations page-fault and made the solver several times slower
+DEFAULT_CHUNK = 64
+DEFAULT_BUDGET = 300_000
 
 
 def class_weights(Y: np.ndarray, included: np.ndarray, mode: Literal["balanced"] | None) -> np.ndarray:
@@ -110,9 +113,9 @@ def _line_search(
     max_halvings: int = 50,
 ) -> torch.Tensor:
     """Per-concept Armijo backtracking: the largest t in 1, 1/2, ... with
-    f(t) <= f0 - 1e-4 * t * decrement.  Concepts that find no such t (only at
-    round-off level, i.e. converged) get t = 0."""
-    t = torch.ones_like(f0)
+    f(t) <= f0 - 1e-4 * t * decrement.  Inactive concepts, and those that find
+    no such t (only at round-off level, i.e. converged), get t = 0."""
+    t = active.to(f0.dtype)
     done = ~active
     for _ in range(max_halvings):
         ok = value_at(t) <= f0 - 1e-4 * t * decrement
@@ -123,105 +126,134 @@ def _line_search(
     return torch.where(done & active, t, torch.zeros_like(t))
 
 
-def _fit_dual(X, Y, S, C, max_iter, tol):
-    """Newton in alpha (w = X^T alpha) with Woodbury + Schur solves; see module doc."""
-    K, N = Y.shape
-    G = X @ X.T  # N x N, shared by all concepts
+def _step_sizes(f, decrement, info, active, tol, value_at):
+    """Newton step sizes and the concepts still active after this step.
+
+    A concept whose half decrement (~ f - f*) is below tol * max(1, |f|) takes
+    the full Newton step once more (quadratic convergence: the error is squared)
+    and stops; the others take a line-searched step."""
+    ok = info == 0
+    small = 0.5 * decrement <= tol * torch.clamp(f.abs(), min=1.0)
+    finishing = active & small & ok
+    active = active & ~small & ok
+    t = _line_search(f, decrement, value_at, active) if bool(active.any()) else torch.zeros_like(f)
+    t = torch.where(finishing, torch.ones_like(t), t)
+    return t, active
+
+
+def _fit_dual(G, Y, S, C, max_iter, tol):
+    """Newton in alpha (w = X^T alpha) with Woodbury + Schur solves; see module doc.
+
+    G is the batch of per-concept Gram matrices (K x n x n) of the rows kept for
+    each concept; returns alpha (K x n) and b (K)."""
+    K, n = Y.shape
     pos = (S * Y).sum(1)
     neg = (S * (1 - Y)).sum(1)
-    alpha = torch.zeros((K, N), dtype=X.dtype)
+    alpha = torch.zeros((K, n), dtype=G.dtype)
     b = torch.log(pos / neg)
-    eye = torch.eye(N, dtype=X.dtype)
     active = torch.ones(K, dtype=torch.bool)
-
-    def parts(alpha, b):
-        Ga = alpha @ G  # K x N (G symmetric)
-        m = Ga + b[:, None]
-        f = 0.5 * (alpha * Ga).sum(1) + _loss_sum(m, Y, S, C)
-        return Ga, m, f
-
-    Ga, m, f = parts(alpha, b)
+    Ga = torch.zeros_like(alpha)  # G @ alpha, kept up to date
+    m = Ga + b[:, None]
+    f = _loss_sum(m, Y, S, C)
     for _ in range(max_iter):
         p = torch.sigmoid(m)
         e = C * S * (p - Y)  # gradient of the loss part w.r.t. the margins
         dvec = S * p * (1 - p)
-        r = torch.sqrt(dvec)
-        M = eye + C * (r[:, :, None] * G[None] * r[:, None, :])
+        r = torch.sqrt(C * dvec)
+        # M = I + R G R with R = diag(sqrt(C d)): SPD, eigenvalues >= 1
+        M = torch.bmm(r[:, :, None], r[:, None, :]).mul_(G)
+        M.diagonal(dim1=1, dim2=2).add_(1.0)
         L, info = torch.linalg.cholesky_ex(M)
-        # right-hand sides in alpha coordinates: gradient (alpha + e) and C*d (column of H for b)
-        V = torch.stack([alpha + e, C * dvec], dim=2)  # K x N x 2
-        GV = torch.einsum("ij,kjr->kir", G, V)
-        Z = torch.cholesky_solve(r[:, :, None] * GV, L)
-        Z = V - C * r[:, :, None] * Z  # A^{-1} applied, in alpha coordinates
-        z1, z2 = Z[..., 0], Z[..., 1]
-        Gz1 = z1 @ G
-        Gz2 = z2 @ G
+        # A^{-1} X^T v = X^T (v - R M^{-1} R G v) for the two right-hand sides
+        # v = alpha + e (the gradient) and v = C d (the Hessian's column for b)
+        V = torch.stack([alpha + e, C * dvec], dim=2)  # K x n x 2
+        GV = torch.bmm(G, V)
+        Z = V - r[:, :, None] * torch.cholesky_solve(r[:, :, None] * GV, L)
+        GZ = torch.bmm(G, Z)
+        z1, z2, Gz1, Gz2 = Z[..., 0], Z[..., 1], GZ[..., 0], GZ[..., 1]
+        # Schur complement for the unpenalized intercept
         gb = e.sum(1)
-        schur = C * dvec.sum(1) - C * (dvec * Gz2).sum(1)
-        schur = torch.clamp(schur, min=1e-300)
+        schur = torch.clamp(C * (dvec.sum(1) - (dvec * Gz2).sum(1)), min=1e-300)
         db = (gb - C * (dvec * Gz1).sum(1)) / schur
         dalpha = z1 - z2 * db[:, None]
-        Gda = Gz1 - Gz2 * db[:, None]  # G @ dalpha
-        # Newton decrement g^T H^{-1} g, in alpha coordinates
-        decrement = ((alpha + e) * Gda).sum(1) + gb * db
-        active = active & (0.5 * decrement > tol * torch.clamp(f.abs(), min=1.0)) & (info == 0)
-        if not bool(active.any()):
-            break
+        Gda = Gz1 - Gz2 * db[:, None]
+        decrement = ((alpha + e) * Gda).sum(1) + gb * db  # g^T H^{-1} g
         dm = Gda + db[:, None]
-        aGa = (alpha * Ga).sum(1)
-        aGd = (alpha * Gda).sum(1)
-        dGd = (dalpha * Gda).sum(1)
+        aGa, aGd, dGd = (alpha * Ga).sum(1), (alpha * Gda).sum(1), (dalpha * Gda).sum(1)
 
         def value_at(t):
-            mt = m - t[:, None] * dm
-            return 0.5 * (aGa - 2 * t * aGd + t * t * dGd) + _loss_sum(mt, Y, S, C)
+            quad = 0.5 * (aGa - 2 * t * aGd + t * t * dGd)
+            return quad + _loss_sum(m - t[:, None] * dm, Y, S, C)
 
-        t = _line_search(f, decrement, value_at, active)
+        t, active = _step_sizes(f, decrement, info, active, tol, value_at)
         alpha = alpha - t[:, None] * dalpha
+        Ga = Ga - t[:, None] * Gda
         b = b - t * db
-        Ga, m, f = parts(alpha, b)
-    return alpha @ X, b
+        m = Ga + b[:, None]
+        f = 0.5 * (alpha * Ga).sum(1) + _loss_sum(m, Y, S, C)
+        if not bool(active.any()):
+            break
+    return alpha, b
 
 
-def _fit_primal(X, Y, S, C, max_iter, tol):
-    """Newton with the exact (d+1) x (d+1) Hessian, intercept last and unpenalized."""
-    K, N = Y.shape
-    d = X.shape[1]
-    X1 = torch.cat([X, torch.ones((N, 1), dtype=X.dtype)], dim=1)
-    P = torch.eye(d + 1, dtype=X.dtype)
-    P[d, d] = 0.0
+def _fit_primal(X1, Y, S, C, max_iter, tol):
+    """Newton with the exact (d+1) x (d+1) Hessian, intercept last and unpenalized.
+
+    X1 is the batch of per-concept rows with a trailing column of ones (K x n x d+1);
+    returns theta = [w, b] (K x d+1)."""
+    K, n, d1 = X1.shape
+    d = d1 - 1
     pos = (S * Y).sum(1)
     neg = (S * (1 - Y)).sum(1)
-    theta = torch.zeros((K, d + 1), dtype=X.dtype)
+    theta = torch.zeros((K, d1), dtype=X1.dtype)
     theta[:, d] = torch.log(pos / neg)
     active = torch.ones(K, dtype=torch.bool)
+    X1T = X1.transpose(1, 2)
 
-    def value(theta):
-        m = theta @ X1.T
-        return m, 0.5 * (theta[:, :d] ** 2).sum(1) + _loss_sum(m, Y, S, C)
+    def margins(th):
+        return torch.bmm(X1, th.unsqueeze(2)).squeeze(2)
 
-    m, f = value(theta)
+    m = margins(theta)
+    f = _loss_sum(m, Y, S, C)
     for _ in range(max_iter):
         p = torch.sigmoid(m)
-        g = C * (S * (p - Y)) @ X1 + theta @ P
-        dvec = C * S * p * (1 - p)
-        H = torch.einsum("ni,kn,nj->kij", X1, dvec, X1) + P
+        g = torch.bmm(X1T, (C * S * (p - Y)).unsqueeze(2)).squeeze(2)
+        g[:, :d] += theta[:, :d]
+        H = torch.bmm(X1T, (C * S * p * (1 - p)).unsqueeze(2) * X1)
+        H.diagonal(dim1=1, dim2=2)[:, :d].add_(1.0)
         L, info = torch.linalg.cholesky_ex(H)
-        step = torch.cholesky_solve(g[:, :, None], L)[..., 0]
+        step = torch.cholesky_solve(g.unsqueeze(2), L).squeeze(2)
         decrement = (g * step).sum(1)
-        active = active & (0.5 * decrement > tol * torch.clamp(f.abs(), min=1.0)) & (info == 0)
-        if not bool(active.any()):
-            break
-        dm = step @ X1.T
+        dm = margins(step)
 
         def value_at(t):
-            th = theta[:, :d] - t[:, None] * step[:, :d]
-            return 0.5 * (th**2).sum(1) + _loss_sum(m - t[:, None] * dm, Y, S, C)
+            w = theta[:, :d] - t[:, None] * step[:, :d]
+            return 0.5 * (w * w).sum(1) + _loss_sum(m - t[:, None] * dm, Y, S, C)
 
-        t = _line_search(f, decrement, value_at, active)
+        t, active = _step_sizes(f, decrement, info, active, tol, value_at)
         theta = theta - t[:, None] * step
-        m, f = value(theta)
-    return theta[:, :d], theta[:, d]
+        m = m - t[:, None] * dm
+        f = 0.5 * (theta[:, :d] ** 2).sum(1) + _loss_sum(m, Y, S, C)
+        if not bool(active.any()):
+            break
+    return theta
+
+
+def _chunks(n_rows: np.ndarray, per_concept: np.ndarray, chunk: int, budget: int) -> list[np.ndarray]:
+    """Concept indices grouped so that concepts of similar row counts are solved
+    together (little padding) and a batch's main tensor stays within `budget`
+    float64 elements (small batches stay in cache; large ones page-fault)."""
+    order = np.argsort(n_rows, kind="stable")
+    out, current = [], []
+    for k in order:
+        # concepts come in increasing size, so the newest one sets the padded size
+        if current and (len(current) >= chunk or (len(current) + 1) * per_concept[k] > budget):
+            out.append(np.array(current))
+            current = []
+        current.append(k)
+    if current:
+        out.append(np.array(current))
+    return out
 
 
 def fit_logistic_batched(
@@ -234,35 +266,64 @@ def fit_logistic_batched(
     tol: float = 1e-10,
     space: Literal["auto", "dual", "primal"] = "auto",
     chunk: int = DEFAULT_CHUNK,
+    budget: int = DEFAULT_BUDGET,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Fit K logistic regressions on the shared X (N x d): returns coef (K x d)
     and intercept (K,), float64.
 
     Y (K x N) holds 0/1 labels, S (K x N) sample weights (0 = row not used by that
     concept).  Each concept needs a positive and a negative row of weight > 0.
-    ``tol`` bounds half the Newton decrement (an estimate of f - f*) relative to
-    max(1, |f|).  ``space="auto"`` solves in the dual when N <= d, else primal.
-    Threads: torch's (set `torch.set_num_threads` in the caller).
+    Rows of weight 0 do not enter the objective, so each concept is solved on its
+    own included rows only; concepts with similar row counts n are batched
+    together (padded with weight-0 rows).  ``space="auto"`` solves a batch in the
+    dual when n <= d, else in the primal.  ``tol`` bounds half the Newton decrement
+    (an estimate of f - f*) relative to max(1, |f|); a converged concept takes one
+    last full Newton step.  `chunk`/`budget` only bound batch sizes.  Threads: torch's (set
+    `torch.set_num_threads` in the caller).
     """
     X, Y, S = _check(X, Y, S)
     if C <= 0:
         raise ValueError(f"C must be > 0, got {C}")
-    N, d = X.shape
-    if space == "auto":
-        space = "dual" if N <= d else "primal"
-    if space not in ("dual", "primal"):
+    if space not in ("auto", "dual", "primal"):
         raise ValueError(f"space must be 'auto', 'dual' or 'primal', got {space!r}")
-    solve = _fit_dual if space == "dual" else _fit_primal
+    N, d = X.shape
+    K = Y.shape[0]
+    coef = np.zeros((K, d))
+    intercept = np.zeros(K)
+    if K == 0:
+        return coef, intercept
+    included = S > 0
+    n_rows = included.sum(axis=1)
+    dual = (n_rows <= d) if space == "auto" else np.full(K, space == "dual")
+    per_concept = np.where(dual, n_rows**2, n_rows * (d + 1) + (d + 1) ** 2)
     Xt = torch.from_numpy(X)
-    coefs, intercepts = [], []
-    for start in range(0, Y.shape[0], chunk):
-        sl = slice(start, start + chunk)
-        w, b = solve(Xt, torch.from_numpy(Y[sl]), torch.from_numpy(S[sl]), float(C), max_iter, tol)
-        coefs.append(w.numpy())
-        intercepts.append(b.numpy())
-    if not coefs:
-        return np.zeros((0, d)), np.zeros(0)
-    return np.concatenate(coefs), np.concatenate(intercepts)
+    G = Xt @ Xt.T if dual.any() else None  # shared by every dual batch
+    for part in (np.flatnonzero(dual), np.flatnonzero(~dual)):
+        for ks in _chunks(n_rows[part], per_concept[part], chunk, budget):
+            ks = part[ks]
+            w, b = _solve_batch(Xt, G if dual[ks[0]] else None, Y[ks], S[ks], float(C), max_iter, tol)
+            coef[ks] = w
+            intercept[ks] = b
+    return coef, intercept
+
+
+def _solve_batch(Xt, G, Y, S, C, max_iter, tol) -> tuple[np.ndarray, np.ndarray]:
+    """One batch on its concepts' included rows; dual when the Gram matrix G is given."""
+    N, d = Xt.shape
+    included = S > 0
+    n = int(included.sum(axis=1).max())
+    # included rows first (in original order), weight-0 rows as padding
+    idx = torch.from_numpy(np.argsort(~included, axis=1, kind="stable")[:, :n])
+    Yk = torch.from_numpy(Y).gather(1, idx)
+    Sk = torch.from_numpy(S).gather(1, idx)
+    if G is not None:
+        alpha, b = _fit_dual(G[idx[:, :, None], idx[:, None, :]], Yk, Sk, C, max_iter, tol)
+        full = torch.zeros((len(Y), N), dtype=Xt.dtype).scatter_(1, idx, alpha)
+        return (full @ Xt).numpy(), b.numpy()
+    Xk = Xt[idx]
+    X1 = torch.cat([Xk, torch.ones((*Xk.shape[:2], 1), dtype=Xt.dtype)], dim=2)
+    theta = _fit_primal(X1, Yk, Sk, C, max_iter, tol)
+    return theta[:, :d].numpy(), theta[:, d].numpy()
 
 
 def fit_logistic_sklearn(

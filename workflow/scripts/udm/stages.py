@@ -212,17 +212,7 @@ def train_classifiers(*, inputs, outputs, params, wildcards, threads=1) -> None:
     )
     log.info("%d predictions; %d (setting, fold, concept) rows", len(predictions), len(summary))
     write_table(predictions, outputs["predictions"], "predictions")
-    _write_summary(summary, outputs["summary"])
-
-
-def _write_summary(summary: pd.DataFrame, path: str) -> None:
-    import pyarrow as pa
-
-    from .artifacts import write_parquet_atomic
-
-    keys = ["language", "features", "negatives", "fraction", "fold", "concept"]
-    out = summary.sort_values(keys, kind="mergesort").reset_index(drop=True)
-    write_parquet_atomic(pa.Table.from_pandas(out, preserve_index=False).replace_schema_metadata({}), path)
+    write_table(summary, outputs["summary"], "classifier_summary")
 
 
 # --- evaluation ----------------------------------------------------------------------------
@@ -231,7 +221,7 @@ def evaluate_predictions(*, inputs, outputs, params, wildcards, threads=1) -> No
     from .evaluation import evaluate
 
     predictions = pd.concat([read_table(p, "predictions") for p in _as_list(inputs["predictions"])], ignore_index=True)
-    summary = pd.concat([pd.read_parquet(p) for p in _as_list(inputs["summaries"])], ignore_index=True)
+    summary = pd.concat([read_table(p, "classifier_summary") for p in _as_list(inputs["summaries"])], ignore_index=True)
     images = read_table(inputs["images"], "images")
     labels = {}
     for path in _as_list(inputs["labels"]):

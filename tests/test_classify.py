@@ -1,0 +1,292 @@
+"""The per-job classifier driver on small hand-built frames."""
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from threadpoolctl import threadpool_limits
+
+from udm.classify import train_and_predict
+from udm.errors import InputError
+
+GROUPS = {"color": 3, "shape": 4, "object": 5}
+CLASSES = ["apple", "banana", "cube", "lime"]
+# concept -> classes whose instances are positive
+CONCEPTS = {"red": ["apple", "cube"], "round": ["apple", "lime"], "banana": ["banana"], "thing": ["cube", "lime"]}
+CATEGORIES = {"red": "colour", "round": "shape", "banana": "object"}  # "thing": none
+LATENT = [2, 3]
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    before = torch.get_num_threads()
+    with threadpool_limits(1):
+        yield
+    torch.set_num_threads(before)
+
+
+def make_inputs(seed=0):
+    g = np.random.default_rng(seed)
+    inst = pd.DataFrame(
+        [(f"{c}_{i}", c) for c in CLASSES for i in range(1, 5)], columns=["instance_id", "class"]
+    )
+    folds = inst.assign(fold=np.tile(np.arange(4), len(CLASSES)).astype("int16"))
+    rows = [(f"{i}_1_{v}", i, v) for i in inst["instance_id"] for v in range(1, 4)]
+    images = pd.DataFrame(rows, columns=["image_id", "instance_id", "view"])
+    images["rgb_path"] = "x.png"
+    images["depth_path"] = None
+    cls_of = dict(zip(inst["instance_id"], inst["class"]))
+    centres = {c: g.normal(size=sum(GROUPS.values())) for c in CLASSES}
+    values = np.stack([centres[cls_of[i]] + 0.7 * g.normal(size=sum(GROUPS.values())) for i in images["instance_id"]])
+    cols = [f"{grp}__{k}" for grp, n in GROUPS.items() for k in range(n)]
+    features = pd.DataFrame(values.astype(np.float32), columns=cols)
+    features.insert(0, "instance_id", images["instance_id"].to_numpy())
+    features.insert(0, "image_id", images["image_id"].to_numpy())
+    fold_of = dict(zip(folds["instance_id"], folds["fold"]))
+
+    embeddings = {}
+    for dim in LATENT:
+        parts = []
+        for f in range(4):
+            P = g.normal(size=(values.shape[1], 2 * dim))
+            Z = values @ P / 4
+            df = pd.DataFrame(Z.astype(np.float32), columns=[f"mu__{k}" for k in range(dim)] + [f"sigma__{k}" for k in range(dim)])
+            df.insert(0, "train", [fold_of[i] != f for i in images["instance_id"]])
+            df.insert(0, "image_id", images["image_id"].to_numpy())
+            df.insert(0, "latent_dim", np.int16(dim))
+            df.insert(0, "fold", np.int16(f))
+            parts.append(df)
+        embeddings[dim] = pd.concat(parts, ignore_index=True)
+
+    lab, neg = [], []
+    for f in range(4):
+        for concept, pos_classes in CONCEPTS.items():
+            for i in inst["instance_id"]:
+                split = "test" if fold_of[i] == f else "train"
+                label = int(cls_of[i] in pos_classes)
+                lab.append((f, concept, i, split, label, int(g.integers(2, 6)) if label else int(g.integers(0, 2))))
+                if split == "train" and not label:
+                    for strategy in ("all", "pvdm"):
+                        sel = strategy == "all" or (g.random() < 0.6)
+                        neg.append((f, strategy, concept, i, float(g.random()), bool(sel)))
+    labels = pd.DataFrame(lab, columns=["fold", "concept", "instance_id", "split", "label", "n_mentions"])
+    negatives = pd.DataFrame(neg, columns=["fold", "strategy", "concept", "instance_id", "similarity", "selected"])
+    # guarantee at least one pvdm negative per (fold, concept)
+    first = negatives[negatives["strategy"] == "pvdm"].groupby(["fold", "concept"]).head(1).index
+    negatives.loc[first, "selected"] = True
+    categories = pd.DataFrame(
+        [("en", t, c) for t, c in CATEGORIES.items()], columns=["language", "token", "category"]
+    )
+    train_image_ids = {
+        f: images.loc[[fold_of[i] != f for i in images["instance_id"]], "image_id"].to_numpy() for f in range(4)
+    }
+    return dict(
+        features=features, groups=dict(GROUPS), embeddings=embeddings, images=images, folds=folds,
+        labels={"en": labels}, negatives={"en": negatives}, categories=categories,
+        train_image_ids=train_image_ids,
+        settings=[
+            {"language": "en", "negatives": "pvdm", "methods": ["predefined", "lr", "udm"], "latent_dims": LATENT},
+            {"language": "en", "negatives": "all", "methods": ["lr", "udm"], "latent_dims": [2]},
+        ],
+        params={"solver": "batched", "C": 1.0, "class_weight": "balanced"},
+        feature_set="classical", fraction=1.0,
+    )
+
+
+def run(**overrides):
+    args = make_inputs()
+    args.update(overrides)
+    return train_and_predict(**args)
+
+
+@pytest.fixture(scope="module")
+def baseline():
+    with threadpool_limits(1):
+        return run()
+
+
+def test_every_test_image_and_only_test_images(baseline):
+    pred, _ = baseline
+    args = make_inputs()
+    fold_of = dict(zip(args["folds"]["instance_id"], args["folds"]["fold"]))
+    inst_of = dict(zip(args["images"]["image_id"], args["images"]["instance_id"]))
+    keys = ["language", "negatives", "fold", "concept", "method", "latent_dim"]
+    for (lang, strategy, fold, concept, method, dim), g in pred.groupby(keys, dropna=False):
+        expected = sorted(i for i, inst in inst_of.items() if fold_of[inst] == fold)
+        assert sorted(g["image_id"]) == expected
+    # every fold x concept x method of the pvdm setting is there
+    pv = pred[pred["negatives"] == "pvdm"]
+    got = set(map(tuple, pv[["fold", "concept", "method", "latent_dim"]].astype(str).drop_duplicates().to_numpy()))
+    assert len(got) == 4 * (3 * 4 + 3)  # 3 categorized concepts x (pre, lr, udm2, udm3), thing x (lr, udm2, udm3)
+    assert len(pred[pred["negatives"] == "all"][["method", "latent_dim"]].drop_duplicates()) == 2
+
+
+def test_types_and_ranges(baseline):
+    pred, summary = baseline
+    assert pred["probability"].dtype == np.float32
+    assert pred["probability"].between(0, 1).all()
+    assert str(pred["latent_dim"].dtype) == "Int16"
+    assert pred.loc[pred["method"] != "udm", "latent_dim"].isna().all()
+    assert set(pred.loc[pred["method"] == "udm", "latent_dim"]) == {2, 3}
+    assert pred["fold"].dtype == np.int16
+    assert (pred["fraction"] == 1.0).all() and (pred["features"] == "classical").all()
+    # spread: the classifiers learned something, not a constant
+    assert pred["probability"].std() > 0.1
+    assert len(summary) == 2 * 4 * len(CONCEPTS)
+    keys = ["language", "negatives", "fold", "concept"]
+    assert summary.equals(summary.sort_values(keys).reset_index(drop=True))
+    assert not summary.duplicated(keys).any()
+
+
+def test_concept_without_category_has_no_predefined(baseline):
+    pred, summary = baseline
+    assert not ((pred["concept"] == "thing") & (pred["method"] == "predefined")).any()
+    row = summary[summary["concept"] == "thing"]
+    assert not row["predefined_available"].any() and row["category"].isna().all()
+    red = summary[summary["concept"] == "red"]
+    assert red["predefined_available"].all() and (red["category"] == "colour").all()
+
+
+def test_missing_group_makes_predefined_unavailable():
+    args = make_inputs()
+    args["features"] = args["features"].drop(columns=[f"shape__{k}" for k in range(4)])
+    args["groups"] = {"color": 3, "object": 5}
+    pred, summary = train_and_predict(**args)
+    assert not ((pred["concept"] == "round") & (pred["method"] == "predefined")).any()
+    assert ((pred["concept"] == "red") & (pred["method"] == "predefined")).any()
+    assert not summary.loc[summary["concept"] == "round", "predefined_available"].any()
+
+
+def test_summary_counts(baseline):
+    _, summary = baseline
+    args = make_inputs()
+    row = summary[(summary["negatives"] == "all") & (summary["fold"] == 0) & (summary["concept"] == "red")].iloc[0]
+    # training folds 1-3: apple and cube have 3 training instances each, 3 images each
+    assert row["n_pos_instances"] == 6 and row["n_train_pos"] == 18
+    assert row["n_train_neg"] == 18  # all 6 training non-positives, 3 images each
+    lab = args["labels"]["en"]
+    expected = lab[(lab["fold"] == 0) & (lab["concept"] == "red") & (lab["split"] == "train")]["n_mentions"].sum()
+    assert row["n_train_mentions"] == expected
+    assert summary["trained"].all()
+
+
+def test_changing_the_test_fold_leaves_training_unchanged(baseline):
+    pred, _ = baseline
+    args = make_inputs()
+    fold_of = dict(zip(args["folds"]["instance_id"], args["folds"]["fold"]))
+    changed = [i for i in args["images"]["image_id"] if i.startswith("apple_1_")]  # apple_1 is in fold 0
+    assert all(fold_of["apple_1"] == 0 for _ in changed)
+    feat = args["features"].copy()
+    cols = [c for c in feat.columns if "__" in c]
+    feat.loc[feat["image_id"].isin(changed), cols] += 50.0
+    emb = {}
+    for dim, e in args["embeddings"].items():
+        e = e.copy()
+        hit = (e["fold"] == 0) & e["image_id"].isin(changed)
+        e.loc[hit, [c for c in e.columns if "__" in c]] *= -3.0
+        emb[dim] = e
+    lab = args["labels"]["en"].copy()  # test-side labels must not matter either
+    test_side = lab["split"] == "test"
+    lab.loc[test_side, "label"] = 1 - lab.loc[test_side, "label"]
+    args.update(features=feat, embeddings=emb, labels={"en": lab})
+    new, _ = train_and_predict(**args)
+    # fold 0's models saw none of it (in folds 1-3 apple_1 is a training image, so those moved)
+    fold0 = pred["fold"] == 0
+    keep = fold0 & ~pred["image_id"].isin(changed)
+    pd.testing.assert_frame_equal(new[keep].reset_index(drop=True), pred[keep].reset_index(drop=True))
+    # the changed images' own predictions did move (so the comparison above can fail)
+    own = fold0 & ~keep
+    assert np.abs(new.loc[own, "probability"].to_numpy() - pred.loc[own, "probability"].to_numpy()).max() > 1e-3
+
+
+def test_changing_training_features_changes_predictions(baseline):
+    pred, _ = baseline
+    args = make_inputs()
+    feat = args["features"].copy()
+    train0 = set(args["train_image_ids"][0])
+    hit = feat["image_id"].isin(train0)
+    feat.loc[hit, "object__0"] = (np.random.default_rng(9).normal(size=hit.sum()) * 5).astype(np.float32)
+    args["features"] = feat
+    new, _ = train_and_predict(**args)
+    sel = (pred["fold"] == 0) & (pred["method"] == "lr")
+    assert np.abs(new.loc[sel, "probability"].to_numpy() - pred.loc[sel, "probability"].to_numpy()).max() > 1e-4
+
+
+def test_predefined_uses_only_its_group(baseline):
+    pred, _ = baseline
+    args = make_inputs()
+    feat = args["features"].copy()
+    other = [c for c in feat.columns if c.startswith(("shape__", "object__"))]
+    feat[other] = np.random.default_rng(7).normal(size=(len(feat), len(other))).astype(np.float32)
+    args["features"] = feat
+    new, _ = train_and_predict(**args)
+    red_pre = (pred["concept"] == "red") & (pred["method"] == "predefined")
+    np.testing.assert_array_equal(new.loc[red_pre, "probability"], pred.loc[red_pre, "probability"])
+    red_lr = (pred["concept"] == "red") & (pred["method"] == "lr")
+    assert np.abs(new.loc[red_lr, "probability"].to_numpy() - pred.loc[red_lr, "probability"].to_numpy()).max() > 1e-3
+
+
+def test_batched_and_sklearn_solvers_agree(baseline):
+    pred, _ = baseline
+    ref, _ = run(params={"solver": "sklearn", "C": 1.0, "class_weight": "balanced"})
+    assert ref[["concept", "method", "image_id"]].equals(pred[["concept", "method", "image_id"]])
+    assert np.abs(ref["probability"].to_numpy(np.float64) - pred["probability"].to_numpy(np.float64)).max() < 1e-4
+
+
+def test_concept_without_negatives_is_skipped():
+    args = make_inputs()
+    neg = args["negatives"]["en"].copy()
+    neg.loc[(neg["concept"] == "banana") & (neg["fold"] == 1), "selected"] = False
+    args["negatives"] = {"en": neg}
+    pred, summary = train_and_predict(**args)
+    assert not ((pred["concept"] == "banana") & (pred["fold"] == 1)).any()
+    assert ((pred["concept"] == "banana") & (pred["fold"] == 2)).any()
+    row = summary[(summary["concept"] == "banana") & (summary["fold"] == 1)]
+    assert (~row["trained"]).sum() == 2 and (row["n_train_neg"] == 0).all()
+
+
+def test_training_fraction_limits_training_images():
+    args = make_inputs()
+    kept = {f: ids[::2] for f, ids in args["train_image_ids"].items()}
+    args["train_image_ids"] = kept
+    args["fraction"] = 0.5
+    pred, summary = train_and_predict(**args)
+    row = summary[(summary["negatives"] == "all") & (summary["fold"] == 0) & (summary["concept"] == "red")].iloc[0]
+    inst_of = dict(zip(args["images"]["image_id"], args["images"]["instance_id"]))
+    assert row["n_train_pos"] == sum(inst_of[i].split("_")[0] in ("apple", "cube") for i in kept[0])
+    assert (pred["fraction"] == 0.5).all()
+    # the test side is untouched by the fraction
+    assert pred.groupby(["fold", "concept", "method", "latent_dim"], dropna=False).size().min() == 12
+
+
+def test_test_image_in_training_set_is_rejected():
+    args = make_inputs()
+    ids = dict(args["train_image_ids"])
+    ids[0] = np.append(ids[0], "apple_1_1_1")  # apple_1 is a fold-0 (test) instance
+    args["train_image_ids"] = ids
+    with pytest.raises(InputError, match="belongs to the test fold"):
+        train_and_predict(**args)
+
+
+def test_bad_params_are_rejected():
+    with pytest.raises(InputError, match="solver"):
+        run(params={"solver": "magic"})
+    with pytest.raises(InputError, match="C must be"):
+        run(params={"C": 0})
+
+
+def test_predictions_round_trip_as_artifact(baseline, tmp_path):
+    from udm.artifacts import read_table, write_table
+
+    pred, _ = baseline
+    path = tmp_path / "predictions.parquet"
+    write_table(pred, path, "predictions")
+    back = read_table(path, "predictions")
+    assert back["probability"].dtype == np.float32
+    # nulls of the baselines' latent_dim survive (the nullable dtype itself is not
+    # stored: write_table drops the pandas metadata, so it reads back as float)
+    np.testing.assert_array_equal(back["latent_dim"].isna(), pred["latent_dim"].isna())
+    udm = pred["latent_dim"].notna().to_numpy()
+    np.testing.assert_array_equal(back["latent_dim"][udm].astype(int), pred["latent_dim"][udm].astype(int))
+    np.testing.assert_array_equal(back["probability"].to_numpy(), pred["probability"].to_numpy())
+    assert back["image_id"].tolist() == pred["image_id"].tolist()

@@ -1,0 +1,127 @@
+"""The batched Newton solver against scikit-learn's LogisticRegression."""
+
+import numpy as np
+import pytest
+import torch
+from sklearn.utils.class_weight import compute_class_weight
+from threadpoolctl import threadpool_limits
+
+from udm.logistic import (
+    class_weights,
+    fit_logistic_batched,
+    fit_logistic_sklearn,
+    objective,
+    predict_proba,
+)
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """Small problems run fastest, and reproducibly, on one thread."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    with threadpool_limits(1):
+        yield
+    torch.set_num_threads(before)
+
+
+def make_problem(N=200, d=700, K=30, n_test=60, seed=0, mode="balanced"):
+    """Shared correlated features, per-concept random included subsets and imbalance."""
+    g = np.random.default_rng(seed)
+    F = g.normal(size=(8, d))
+    X = g.normal(size=(N + n_test, 8)) @ F + 0.8 * g.normal(size=(N + n_test, d))
+    X = (X - X[:N].mean(0)) / X[:N].std(0)
+    Xtr, Xte = X[:N], X[N:]
+    W = g.normal(size=(K, d)) / np.sqrt(d)
+    shift = g.uniform(-2.5, 0.5, size=(K, 1))  # imbalance: mostly rare positives
+    Y = (g.random((K, N)) < 1 / (1 + np.exp(-(W @ Xtr.T * 3 + shift)))).astype(float)
+    Y[:, 0], Y[:, 1] = 1.0, 0.0  # both classes present in every concept
+    inc = g.random((K, N)) < g.uniform(0.3, 1.0, size=(K, 1))
+    inc[:, :2] = True
+    return Xtr, Xte, Y, class_weights(Y, inc, mode)
+
+
+def test_balanced_weights_match_sklearn_compute_class_weight():
+    g = np.random.default_rng(1)
+    Y = (g.random((5, 40)) < 0.2).astype(float)
+    Y[:, 0] = 1
+    inc = g.random((5, 40)) < 0.7
+    inc[:, 0] = True
+    inc[:, 1] = True
+    Y[:, 1] = 0
+    S = class_weights(Y, inc, "balanced")
+    for k in range(5):
+        y = Y[k, inc[k]].astype(int)
+        cw = compute_class_weight("balanced", classes=np.array([0, 1]), y=y)
+        np.testing.assert_allclose(S[k, inc[k]], cw[y])
+        assert (S[k, ~inc[k]] == 0).all()
+    np.testing.assert_array_equal(class_weights(Y, inc, None), inc.astype(float))
+    with pytest.raises(ValueError):
+        class_weights(Y, inc, "weird")
+
+
+@pytest.mark.parametrize("d, mode", [(700, "balanced"), (50, "balanced"), (50, None)])
+def test_batched_agrees_with_sklearn(d, mode):
+    Xtr, Xte, Y, S = make_problem(d=d, K=12, mode=mode, seed=d)
+    C = 1.0
+    cb, bb = fit_logistic_batched(Xtr, Y, S, C=C)
+    cs, bs = fit_logistic_sklearn(Xtr, Y, S, C=C)
+    pb, ps = predict_proba(Xte, cb, bb), predict_proba(Xte, cs, bs)
+    assert np.abs(pb - ps).max() < 1e-4
+    clear = np.abs(ps - 0.5) >= 1e-4
+    np.testing.assert_array_equal((pb > 0.5)[clear], (ps > 0.5)[clear])
+    fb, fs = objective(Xtr, Y, S, cb, bb, C=C), objective(Xtr, Y, S, cs, bs, C=C)
+    scale = 1 + np.abs(fs)
+    assert (fb <= fs + 1e-9 * scale).all()  # at least as good as the reference optimum
+    assert (np.abs(fb - fs) <= 1e-6 * scale).all()
+
+
+@pytest.mark.parametrize("d", [30, 300])
+def test_optimality_conditions_and_both_spaces(d):
+    Xtr, _, Y, S = make_problem(N=120, d=d, K=12, seed=3)
+    C = 0.5
+    results = {space: fit_logistic_batched(Xtr, Y, S, C=C, space=space) for space in ("dual", "primal")}
+    for coef, intercept in results.values():
+        p = predict_proba(Xtr, coef, intercept)
+        r = S * (p - Y)
+        grad_w = coef + C * r @ Xtr
+        grad_b = C * r.sum(1)
+        assert np.abs(grad_w).max() < 1e-6
+        assert np.abs(grad_b).max() < 1e-6
+    np.testing.assert_allclose(results["dual"][0], results["primal"][0], atol=1e-7)
+    np.testing.assert_allclose(results["dual"][1], results["primal"][1], atol=1e-7)
+
+
+def test_excluded_rows_have_no_influence():
+    Xtr, Xte, Y, S = make_problem(N=100, d=200, K=8, seed=4)
+    coef, intercept = fit_logistic_batched(Xtr, Y, S, C=1.0)
+    X2, Y2 = Xtr.copy(), Y.copy()
+    excluded_everywhere = (S == 0).all(axis=0)
+    # make some rows excluded for all concepts, then scramble them
+    S2 = S.copy()
+    S2[:, 50:60] = 0
+    base = fit_logistic_batched(Xtr, Y, S2, C=1.0)
+    X2[50:60] = 1e3 * np.random.default_rng(0).normal(size=(10, Xtr.shape[1]))
+    Y2[:, 50:60] = 1 - Y2[:, 50:60]
+    moved = fit_logistic_batched(X2, Y2, S2, C=1.0)
+    np.testing.assert_allclose(moved[0], base[0], atol=1e-9)
+    np.testing.assert_allclose(moved[1], base[1], atol=1e-9)
+    # and excluding those rows did change the fit (the check above can fail)
+    assert not excluded_everywhere[50:60].all()
+    assert np.abs(base[0] - coef).max() > 1e-3
+
+
+def test_concept_batches_are_independent():
+    Xtr, _, Y, S = make_problem(N=90, d=120, K=10, seed=5)
+    together = fit_logistic_batched(Xtr, Y, S, C=2.0)
+    alone = fit_logistic_batched(Xtr, Y[3:4], S[3:4], C=2.0)
+    np.testing.assert_allclose(together[0][3], alone[0][0], atol=1e-8)
+    np.testing.assert_allclose(together[1][3], alone[1][0], atol=1e-8)
+
+
+def test_concept_without_both_classes_is_rejected():
+    Xtr, _, Y, S = make_problem(N=50, d=20, K=3, seed=6)
+    S = S.copy()
+    S[1, Y[1] == 0] = 0
+    with pytest.raises(ValueError, match="lack a positive or a negative"):
+        fit_logistic_batched(Xtr, Y, S, C=1.0)
