@@ -1,0 +1,259 @@
+"""End-to-end runs of the real Snakemake workflow on tiny configs, in temporary
+directories: the artifacts and tables it produces, selective reruns, a real-data
+layout (GLS descriptions + external feature table) and bad input."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+SNAKEFILE = REPO / "Snakefile"
+
+TINY = {
+    "seed": 3,
+    "datasets": {
+        "tiny": {
+            "source": "synthetic",
+            "languages": ["en"],
+            "synthetic": {
+                "preset": "default",
+                "classes": ["cube", "cylinder", "banana", "lemon", "tomato", "plum"],
+                "n_instances": 24,
+                "views": {"min": 2, "mean": 3, "max": 4},
+                "image_size": 64,
+                "descriptions_per_instance": {"en": [20, 25, 30]},
+            },
+        }
+    },
+    "vae": {"epochs": 20},
+    "negatives": {"pvdm": {"epochs": 10}},
+    "experiments": {
+        "tiny_table": {
+            "dataset": "tiny",
+            "languages": ["en"],
+            "features": ["kernel"],
+            "negatives": ["pvdm"],
+            "fractions": [1.0],
+            "latent_dims": [4, 8],
+            "methods": ["predefined", "lr", "udm"],
+            "figures": ["f1_by_category", "vae_loss", "probability_matrix"],
+        },
+        "tiny_low": {
+            "dataset": "tiny",
+            "languages": ["en"],
+            "features": ["kernel"],
+            "negatives": ["all", "pvdm"],
+            "fractions": [0.5, 1.0],
+            "latent_dims": [8],
+            "methods": ["lr", "udm"],
+            "figures": ["low_resource_curves"],
+        },
+    },
+    "run_experiments": ["tiny_table", "tiny_low"],
+}
+
+
+def snakemake(workdir: Path, *args: str, configfile: Path | None = None, check: bool = True) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "snakemake", *args, "--cores", "2", "--snakefile", str(SNAKEFILE), "--directory", str(workdir)]
+    if configfile is not None:
+        cmd += ["--configfile", str(configfile)]
+    result = subprocess.run(cmd, capture_output=True, text=True, cwd=workdir)
+    if check and result.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{result.stdout[-4000:]}\n{result.stderr[-4000:]}")
+    return result
+
+
+def planned_jobs(result: subprocess.CompletedProcess) -> dict[str, int]:
+    """Job counts per rule from the 'Job stats' table of a dry run."""
+    text = result.stdout + result.stderr
+    if "Nothing to be done" in text:
+        return {}
+    stats = text.split("Job stats:")[1]
+    jobs = {}
+    for line in stats.splitlines()[3:]:
+        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
+        if not m:
+            break
+        if m.group(1) != "total":
+            jobs[m.group(1)] = int(m.group(2))
+    return jobs
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    workdir = tmp_path_factory.mktemp("tiny")
+    config = workdir / "tiny.yaml"
+    config.write_text(yaml.safe_dump(TINY))
+    snakemake(workdir, configfile=config)
+    return workdir, config
+
+
+def test_default_config_dry_run_plans_every_stage():
+    result = snakemake(REPO, "-n", "--forceall")
+    jobs = planned_jobs(result)
+    for rule in ["prepare_dataset", "tokenize_descriptions", "select_negatives", "extract_features", "pretrain_vae",
+                 "train_classifiers", "evaluate_predictions", "make_tables", "plot_figure", "plot_contact_sheet"]:
+        assert jobs.get(rule, 0) >= 1, (rule, jobs)
+    # table1 + low_resource + multilingual + larger share the kernel VAE at full data
+    assert jobs["prepare_dataset"] == 2
+
+
+def test_tiny_run_produces_every_artifact(tiny_run):
+    workdir, _ = tiny_run
+    r = workdir / "results" / "tiny"
+    for rel in ["dataset/instances.parquet", "dataset/images.parquet", "dataset/descriptions.parquet",
+                "dataset/folds.parquet", "dataset/concept_categories.parquet", "dataset/contact_sheet.png",
+                "tokens/en.parquet", "labels/en.parquet", "negatives/en.parquet", "features/kernel.parquet",
+                "embeddings/kernel/p100/latent4.parquet", "predictions/kernel/p50.parquet",
+                "metrics/scores.parquet", "metrics/trials.parquet",
+                "figures/tiny_table_vae_loss.png", "figures/tiny_table_probability_matrix.pdf",
+                "figures/tiny_low_low_resource_curves.png"]:
+        assert (r / rel).exists(), rel
+    scores = pd.read_parquet(r / "metrics" / "scores.parquet")
+    for col in ["language", "features", "negatives", "fraction", "latent_dim", "fold", "concept", "category",
+                "method", "n_trials", "precision", "recall", "f1"]:
+        assert col in scores.columns
+    assert set(scores["method"]) == {"predefined", "lr", "udm"}
+    assert scores["f1"].between(0, 1).all()
+    assert scores.loc[scores["method"] != "udm", "latent_dim"].isna().all()
+    trials = pd.read_parquet(r / "metrics" / "trials.parquet")
+    assert trials["n_pos"].between(1, 4).all() and trials["n_neg"].between(1, 6).all()
+    # no temp files left behind by the atomic writers
+    assert not list(r.rglob("*.tmp"))
+
+
+def test_tiny_table1_rows_columns_and_ranges(tiny_run):
+    workdir, _ = tiny_run
+    table = pd.read_csv(workdir / "results" / "tiny" / "tables" / "tiny_table.csv")
+    assert list(table["method"]) == ["predefined", "lr", "udm-4", "udm-8"]
+    for col in ["min_f1", "mean_f1", "max_f1", "micro_f1"]:
+        assert table[col].between(0, 1).all(), col
+    assert (table["min_f1"] <= table["mean_f1"]).all() and (table["mean_f1"] <= table["max_f1"]).all()
+    everything = pd.read_csv(workdir / "results" / "tiny" / "tables" / "tiny_table_all_concepts.csv")
+    assert (everything.set_index("method").loc["lr", "n_concepts"]
+            >= table.set_index("method").loc["lr", "n_concepts"])
+    low = pd.read_csv(workdir / "results" / "tiny" / "tables" / "tiny_low.csv")
+    assert {"50%", "100%"} <= set(low.columns)
+
+
+def test_noop_rerun_plans_nothing(tiny_run):
+    workdir, config = tiny_run
+    assert planned_jobs(snakemake(workdir, "-n", configfile=config)) == {}
+
+
+def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_path):
+    workdir, _ = tiny_run
+    changed = dict(TINY, vae={"epochs": 21})
+    config = tmp_path / "changed.yaml"
+    config.write_text(yaml.safe_dump(changed))
+    jobs = planned_jobs(snakemake(workdir, "-n", configfile=config))
+    assert set(jobs) == {"pretrain_vae", "train_classifiers", "evaluate_predictions", "make_tables", "plot_figure", "all"}
+    assert jobs["pretrain_vae"] == 3  # kernel p100 latent 4 and 8, kernel p50 latent 8
+
+
+def test_forcerun_a_figure_rule_replots_only_figures(tiny_run):
+    workdir, config = tiny_run
+    jobs = planned_jobs(snakemake(workdir, "-n", "--forcerun", "plot_figure", configfile=config))
+    assert set(jobs) == {"plot_figure", "all"}
+
+
+def test_until_a_stage_stops_there(tiny_run):
+    workdir, config = tiny_run
+    jobs = planned_jobs(snakemake(workdir, "-n", "--forceall", "--until", "select_negatives", configfile=config))
+    assert set(jobs) == {"prepare_dataset", "tokenize_descriptions", "select_negatives"}
+
+
+def test_dataset_is_byte_identical_for_the_same_seed(tiny_run, tmp_path):
+    workdir, config = tiny_run
+    snakemake(tmp_path, "dataset", configfile=config)
+    for name in ["instances", "images", "descriptions", "folds", "concept_categories"]:
+        a = (workdir / "results" / "tiny" / "dataset" / f"{name}.parquet").read_bytes()
+        b = (tmp_path / "results" / "tiny" / "dataset" / f"{name}.parquet").read_bytes()
+        assert a == b, name
+
+
+def write_real_layout(source: Path, target: Path) -> dict:
+    """A GLS description file and an external feature CSV in the layout of the
+    300-object UW subset, made from the tiny synthetic run's own outputs."""
+    target.mkdir(parents=True, exist_ok=True)
+    d = source / "results" / "tiny"
+    instances = pd.read_parquet(d / "dataset" / "instances.parquet")
+    descriptions = pd.read_parquet(d / "dataset" / "descriptions.parquet")
+    cls = dict(zip(instances["instance_id"], instances["class"]))
+    lines = [f"{cls[i]}/{i},{t}" for i, t in zip(descriptions["instance_id"], descriptions["text"])]
+    (target / "descriptions.txt").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    features = pd.read_parquet(d / "features" / "kernel.parquet")
+    values = features.drop(columns=["image_id", "instance_id"]).to_numpy()
+    table = pd.DataFrame(values, columns=[f"feature_{i}" for i in range(values.shape[1])])
+    table.insert(0, "image_name", features["image_id"])
+    table.to_csv(target / "features.csv", index=False)
+    return {
+        "seed": 3,
+        "datasets": {
+            "real": {
+                "source": "files",
+                "languages": ["en"],
+                "descriptions": {"en": {"path": str(target / "descriptions.txt"), "format": "gls"}},
+                "features": {
+                    "path": str(target / "features.csv"),
+                    "id_column": "image_name",
+                    "instance_regex": r"^(?P<instance>.+)_\d+_\d+$",
+                    "groups": {"external": r"^feature_\d+$"},
+                },
+            }
+        },
+        "vae": {"epochs": 10},
+        "negatives": {"pvdm": {"epochs": 5}},
+        "experiments": {
+            "real_table": {
+                "dataset": "real",
+                "languages": ["en"],
+                "features": ["external"],
+                "negatives": ["pvdm"],
+                "fractions": [1.0],
+                "latent_dims": [8],
+                "methods": ["predefined", "lr", "udm"],
+            }
+        },
+        "run_experiments": ["real_table"],
+    }
+
+
+def test_real_layout_runs_to_table1_and_reports_predefined_not_available(tiny_run, tmp_path):
+    workdir, _ = tiny_run
+    config = write_real_layout(workdir, tmp_path / "data")
+    path = tmp_path / "real.yaml"
+    path.write_text(yaml.safe_dump(config))
+    snakemake(tmp_path, configfile=path)
+    table = pd.read_csv(tmp_path / "results" / "real" / "tables" / "real_table_all_concepts.csv")
+    rows = table.set_index("method")
+    assert {"predefined", "lr", "udm-8"} <= set(rows.index)
+    assert np.isnan(rows.loc["predefined", "mean_f1"])  # no categories: not available, not dropped
+    assert "not available" in str(rows.loc["predefined", "notes"])
+    assert 0 <= rows.loc["udm-8", "mean_f1"] <= 1
+
+
+def test_bad_description_line_stops_before_any_other_job(tiny_run, tmp_path):
+    workdir, _ = tiny_run
+    config = write_real_layout(workdir, tmp_path / "data")
+    gls = Path(config["datasets"]["real"]["descriptions"]["en"]["path"])
+    lines = gls.read_text(encoding="utf-8").splitlines()
+    lines[4] = "cube/cube_1 no comma on this line"
+    gls.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    path = tmp_path / "real.yaml"
+    path.write_text(yaml.safe_dump(config))
+    result = snakemake(tmp_path, configfile=path, check=False)
+    assert result.returncode != 0
+    text = result.stdout + result.stderr
+    assert f"{gls}:5" in text, text[-3000:]
+    dataset_dir = tmp_path / "results" / "real" / "dataset"
+    assert not list(dataset_dir.glob("*.parquet")), "nothing half-written may look finished"
