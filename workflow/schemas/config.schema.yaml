@@ -217,9 +217,10 @@ properties:
     default: {}
     properties:
       hidden_units: {type: integer, minimum: 1, maximum: 10000, default: 500}
-      epochs: {type: integer, minimum: 1, maximum: 100000, default: 100}
-      batch_size: {type: integer, minimum: 1, maximum: 100000, default: 32}
+      epochs: {type: integer, minimum: 1, maximum: 100000, default: 50}
+      batch_size: {type: integer, minimum: 1, maximum: 100000, default: 64}
       learning_rate: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.001}
+      weight_decay: {type: number, minimum: 0, default: 0.0}
   classifier:
     type: object
     additionalProperties: false

@@ -22,8 +22,8 @@ from .vae import VAE, check_vae_params, embed, fit_vae
 ID_COLUMNS = ("image_id", "instance_id")
 
 # Defaults from `python benchmarks/vae_stacking.py --convergence` (243 training rows,
-# 703 / 1983 features): held-out loss is within ~5% of its 100-epoch value by epoch
-# 50 and the training loss falls ~4% over the last 10 epochs; ~1-2.5 s per VAE.
+# 703 / 1280 / 1983 features): held-out loss is within ~6% of its 100-epoch value by epoch
+# 50 and the training loss falls 3-6% over the last 10 epochs; ~1.1 / 1.9 / 3 s per VAE.
 DEFAULT_PARAMS: dict[str, object] = {
     "hidden_units": 500,
     "epochs": 50,

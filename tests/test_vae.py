@@ -1,0 +1,232 @@
+"""The Gaussian VAE and the per-job pretraining driver, on small data made here."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from udm.artifacts import read_table, write_table
+from udm.embed import load_fold_vae, pretrain_fold_vaes
+from udm.errors import InputError
+from udm.seeds import derive_seed
+from udm.standardize import Standardizer
+from udm.vae import VAE, embed, fit_vae, init_vae, vae_loss
+
+FAST = dict(hidden_units=32, epochs=8, batch_size=16, learning_rate=3e-3)
+
+
+def clustered(n_rows: int = 60, n_features: int = 40, seed: int = 0) -> np.ndarray:
+    """Rows from a few clusters in a low-rank subspace, plus noise: something to learn."""
+    r = np.random.default_rng(seed)
+    centres = r.normal(size=(4, 5))
+    mixing = r.normal(size=(5, n_features))
+    X = centres[r.integers(0, 4, n_rows)] @ mixing + 0.3 * r.normal(size=(n_rows, n_features))
+    return Standardizer().fit_transform(X)
+
+
+def feature_table(n_instances: int = 8, views: int = 5, n_features: int = 40, seed: int = 0) -> pd.DataFrame:
+    """A feature table like the pipeline's: image_id, instance_id, group-prefixed floats."""
+    X = clustered(n_instances * views, n_features, seed)
+    instances = [f"obj_{i}" for i in range(n_instances) for _ in range(views)]
+    image_ids = [f"obj_{i}_1_{v}" for i in range(n_instances) for v in range(views)]
+    table = pd.DataFrame({"image_id": image_ids, "instance_id": instances})
+    half = n_features // 2
+    for j in range(n_features):
+        name = f"color__{j}" if j < half else f"shape__{j - half}"
+        table[name] = X[:, j].astype(np.float32)
+    return table
+
+
+def two_folds(table: pd.DataFrame) -> dict[int, np.ndarray]:
+    """Fold 0 tests the first half of the instances, fold 1 the second half."""
+    instances = sorted(table["instance_id"].unique())
+    half = set(instances[: len(instances) // 2])
+    first = table["instance_id"].isin(half)
+    return {0: np.sort(table.loc[~first, "image_id"].to_numpy()), 1: np.sort(table.loc[first, "image_id"].to_numpy())}
+
+
+# --- the model and the loss ---------------------------------------------------------------
+
+def test_vae_shapes_and_loss_value():
+    torch.manual_seed(0)
+    model = VAE(7, 3, hidden_units=11)
+    x = torch.randn(5, 7)
+    recon, mu, logvar = model(x)
+    assert recon.shape == (5, 7) and mu.shape == (5, 3) and logvar.shape == (5, 3)
+    # hand-computed: mu = 0, logvar = 0 -> KL 0; recon error 0.5 * sum of squares, batch mean
+    zeros = torch.zeros(2, 3)
+    x2 = torch.tensor([[1.0, 2.0, 0.0], [0.0, 0.0, 2.0]])
+    assert vae_loss(torch.zeros(2, 3), x2, zeros, zeros).item() == pytest.approx((2.5 + 2.0) / 2)
+    # KL of N(1, e^1) against N(0, 1) in one dimension: 0.5 * (e + 1 - 1 - 1)
+    kl = vae_loss(torch.zeros(1, 1), torch.zeros(1, 1), torch.ones(1, 1), torch.ones(1, 1)).item()
+    assert kl == pytest.approx(0.5 * (np.e - 1), rel=1e-6)
+
+
+def test_loss_falls():
+    _, losses = fit_vae(clustered(), latent_dim=4, seed=1, **{**FAST, "epochs": 15})
+    assert len(losses) == 15
+    assert losses[-1] < 0.6 * losses[0]
+
+
+def test_epoch_loss_is_the_mean_loss_of_the_first_step():
+    # one full batch, one epoch: the recorded loss is the loss of the initial model
+    # on the shuffled rows with the generator's noise
+    X = clustered(20, 6)
+    _, losses = fit_vae(X, latent_dim=2, seed=4, **{**FAST, "epochs": 1, "batch_size": 20})
+    model = init_vae(6, 2, FAST["hidden_units"], 4)
+    gen = torch.Generator().manual_seed(4)
+    xb = torch.from_numpy(X)[torch.randperm(20, generator=gen)]
+    with torch.no_grad():
+        recon, mu, logvar = model(xb, gen)
+        expected = vae_loss(recon, xb, mu, logvar).item()
+    assert losses[0] == pytest.approx(expected, rel=1e-6)
+
+
+def test_embedding_is_deterministic_per_seed():
+    X = clustered()
+    m1, l1 = fit_vae(X, latent_dim=4, seed=5, **FAST)
+    m2, l2 = fit_vae(X, latent_dim=4, seed=5, **FAST)
+    m3, _ = fit_vae(X, latent_dim=4, seed=6, **FAST)
+    assert l1 == l2
+    np.testing.assert_array_equal(embed(m1, X), embed(m2, X))
+    assert not np.allclose(embed(m1, X), embed(m3, X))
+    # prediction is deterministic: no sample is drawn
+    np.testing.assert_array_equal(embed(m1, X), embed(m1, X))
+
+
+def test_embed_gives_mu_and_positive_sigma():
+    X = clustered()
+    model, _ = fit_vae(X, latent_dim=3, seed=2, **FAST)
+    Z = embed(model, X)
+    assert Z.shape == (60, 6) and Z.dtype == np.float32
+    assert (Z[:, 3:] > 0).all()
+    with torch.no_grad():
+        mu, _ = model.encode(torch.from_numpy(X))
+    np.testing.assert_allclose(Z[:, :3], mu.numpy(), rtol=0, atol=0)
+
+
+@pytest.mark.parametrize(
+    "bad, name",
+    [
+        ({"latent_dim": 0}, "latent_dim"),
+        ({"latent_dim": -3}, "latent_dim"),
+        ({"learning_rate": -1e-3}, "learning_rate"),
+        ({"learning_rate": 0.0}, "learning_rate"),
+        ({"epochs": 0}, "epochs"),
+        ({"batch_size": 0}, "batch_size"),
+        ({"hidden_units": 0}, "hidden_units"),
+        ({"weight_decay": -1.0}, "weight_decay"),
+    ],
+)
+def test_bad_parameters_raise_naming_them(bad, name):
+    kwargs = {"latent_dim": 2, "seed": 0, **FAST, **bad}
+    with pytest.raises(ValueError, match=name):
+        fit_vae(clustered(20, 6), **kwargs)
+
+
+def test_non_finite_training_rows_are_rejected():
+    X = clustered(20, 6)
+    X[7, 2] = np.nan
+    with pytest.raises(ValueError, match="row 7"):
+        fit_vae(X, latent_dim=2, seed=0, **FAST)
+
+
+# --- the per-job driver -------------------------------------------------------------------
+
+def test_driver_outputs_follow_the_artifact_schemas(tmp_path):
+    table = feature_table()
+    folds = two_folds(table)
+    embeddings, losses, states = pretrain_fold_vaes(
+        table, folds, latent_dims=[2, 3], params=FAST, seed=11, threads=1
+    )
+    assert sorted(embeddings) == [2, 3]
+    Z = embeddings[3]
+    assert list(Z.columns[:4]) == ["fold", "latent_dim", "image_id", "train"]
+    assert [c for c in Z.columns if c.startswith("mu__")] == ["mu__0", "mu__1", "mu__2"]
+    assert [c for c in Z.columns if c.startswith("sigma__")] == ["sigma__0", "sigma__1", "sigma__2"]
+    assert Z["fold"].dtype == np.int16 and Z["latent_dim"].dtype == np.int16 and Z["train"].dtype == bool
+    assert all(Z[c].dtype == np.float32 for c in Z.columns[4:])
+    assert len(Z) == 2 * len(table)  # every image embedded in every fold
+    for fold, ids in folds.items():
+        rows = Z[Z["fold"] == fold]
+        assert set(rows.loc[rows["train"], "image_id"]) == set(ids)
+    assert (Z[[c for c in Z.columns if c.startswith("sigma__")]].to_numpy() > 0).all()
+    assert set(states) == {(0, 2), (0, 3), (1, 2), (1, 3)}
+    assert len(losses) == 4 * FAST["epochs"] and losses["epoch"].min() == 1
+    write_table(Z, tmp_path / "z.parquet", "embeddings")
+    write_table(losses, tmp_path / "loss.parquet", "vae_loss")
+    back = read_table(tmp_path / "z.parquet", "embeddings")
+    pd.testing.assert_frame_equal(back, Z.sort_values(["fold", "latent_dim", "image_id"]).reset_index(drop=True), check_dtype=False)
+
+
+def test_saved_state_rebuilds_the_embedding(tmp_path):
+    table = feature_table()
+    embeddings, _, states = pretrain_fold_vaes(table, two_folds(table), latent_dims=[2], params=FAST, seed=3, threads=1)
+    torch.save(states, tmp_path / "vae.pt")
+    model, scaler = load_fold_vae(torch.load(tmp_path / "vae.pt")[(1, 2)])
+    X = table.sort_values("image_id")[[c for c in table.columns if "__" in c]].to_numpy()
+    Z = embed(model, scaler.transform(X))
+    rows = embeddings[2][embeddings[2]["fold"] == 1]
+    np.testing.assert_array_equal(Z, rows[["mu__0", "mu__1", "sigma__0", "sigma__1"]].to_numpy())
+
+
+def test_driver_uses_the_documented_seed():
+    table = feature_table()
+    folds = two_folds(table)
+    _, _, states = pretrain_fold_vaes(table, folds, latent_dims=[2], params=FAST, seed=9, threads=1)
+    assert states[(1, 2)]["seed"] == derive_seed(9, "vae", 1, 2)
+
+
+def test_no_leakage_from_the_test_fold():
+    table = feature_table()
+    folds = two_folds(table)
+    changed = table.copy()
+    test_rows = ~changed["image_id"].isin(folds[0])
+    feature_columns = [c for c in changed.columns if "__" in c]
+    noise = np.random.default_rng(7).normal(5.0, 3.0, size=(int(test_rows.sum()), len(feature_columns)))
+    changed.loc[test_rows, feature_columns] = noise.astype(np.float32)
+    changed = changed.sample(frac=1.0, random_state=3)  # row order must not matter either
+    emb_a, loss_a, states_a = pretrain_fold_vaes(table, {0: folds[0]}, latent_dims=[2], params=FAST, seed=1, threads=1)
+    emb_b, loss_b, states_b = pretrain_fold_vaes(changed, {0: folds[0]}, latent_dims=[2], params=FAST, seed=1, threads=1)
+    a, b = states_a[(0, 2)], states_b[(0, 2)]
+    assert torch.equal(a["mean"], b["mean"]) and torch.equal(a["scale"], b["scale"])
+    assert a["model"].keys() == b["model"].keys()
+    for key in a["model"]:
+        assert torch.equal(a["model"][key], b["model"][key]), key
+    pd.testing.assert_frame_equal(loss_a, loss_b)
+    za, zb = emb_a[2], emb_b[2]
+    pd.testing.assert_frame_equal(za[za["train"]].reset_index(drop=True), zb[zb["train"]].reset_index(drop=True))
+    # the test rows did change, so the comparison above is not vacuous
+    assert not np.allclose(za.loc[~za["train"], "mu__0"].to_numpy(), zb.loc[~zb["train"], "mu__0"].to_numpy())
+
+
+def test_constant_and_zero_columns_give_no_nan():
+    table = feature_table()
+    table["color__0"] = np.float32(0.0)
+    table["shape__3"] = np.float32(4.2)
+    embeddings, losses, states = pretrain_fold_vaes(table, two_folds(table), latent_dims=[2], params=FAST, seed=0, threads=1)
+    Z = embeddings[2]
+    assert np.isfinite(Z.iloc[:, 4:].to_numpy()).all()
+    assert np.isfinite(losses["loss"]).all()
+    for state in states.values():
+        assert all(torch.isfinite(v).all() for v in state["model"].values())
+        assert torch.isfinite(state["scale"]).all()
+
+
+def test_driver_rejects_bad_input():
+    table = feature_table()
+    folds = two_folds(table)
+    with pytest.raises(ValueError, match="latent_dim"):
+        pretrain_fold_vaes(table, folds, latent_dims=[0], params=FAST, seed=0, threads=1)
+    with pytest.raises(ValueError, match="learning_rate"):
+        pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "learning_rate": -1.0}, seed=0, threads=1)
+    with pytest.raises(InputError, match="unknown parameter"):
+        pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "epoch": 3}, seed=0, threads=1)
+    with pytest.raises(InputError, match="not in the feature table"):
+        pretrain_fold_vaes(table, {0: np.array(["nope_1_1"])}, latent_dims=[2], params=FAST, seed=0, threads=1)
+    broken = table.copy()
+    broken.loc[3, "shape__1"] = np.inf
+    with pytest.raises(InputError, match="obj_0_1_3"):
+        pretrain_fold_vaes(broken, folds, latent_dims=[2], params=FAST, seed=0, threads=1, source="x.parquet")
