@@ -55,3 +55,85 @@ def stage_params(name):
 
 def fraction_of(pct):
     return int(pct[1:]) / 100.0
+
+
+def has_images(dataset):
+    spec = config["datasets"][dataset]
+    return spec["source"] == "synthetic" or bool(spec.get("images"))
+
+
+def feature_inputs(wc):
+    from udm.experiments import base_sets
+
+    return [f"results/{wc.dataset}/features/{b}.parquet" for b in base_sets(wc.fs)]
+
+
+def classifier_inputs(wc):
+    d = wc.dataset
+    settings = PLAN.settings(d, wc.fs, wc.pct)
+    languages = sorted({s["language"] for s in settings})
+    return {
+        "features": feature_inputs(wc),
+        "embeddings": [
+            f"results/{d}/embeddings/{wc.fs}/{wc.pct}/latent{L}.parquet"
+            for L in PLAN.latents(d, wc.fs, wc.pct)
+        ],
+        "labels": [f"results/{d}/labels/{lang}.parquet" for lang in languages],
+        "negatives": [f"results/{d}/negatives/{lang}.parquet" for lang in languages],
+        "images": f"{dataset_dir(d)}/images.parquet",
+        "folds": f"{dataset_dir(d)}/folds.parquet",
+        "categories": f"{dataset_dir(d)}/concept_categories.parquet",
+    }
+
+
+def prediction_files(dataset):
+    return [f"results/{dataset}/predictions/{fs}/{pct}.parquet" for fs, pct in PLAN.classifier_jobs(dataset)]
+
+
+TABLE_KINDS = {
+    "": ("table.rst", "the main table"),
+    "_all_concepts": ("table_all_concepts.rst", "over all concepts"),
+    "_per_category": ("table_per_category.rst", "per category"),
+    "_paired": ("table_paired.rst", "paired comparison"),
+}
+
+
+def table_outputs(dataset, experiment):
+    return [
+        f"results/{dataset}/tables/{experiment}{suffix}.{ext}"
+        for suffix in TABLE_KINDS
+        for ext in ("csv", "md")
+    ]
+
+
+def table_output_patterns():
+    """Named outputs: CSV files go into the HTML report, Markdown beside them."""
+    outputs = {}
+    for suffix, (caption, _) in TABLE_KINDS.items():
+        path = f"results/{{dataset}}/tables/{{experiment}}{suffix}"
+        name = f"table{suffix}"
+        outputs[f"{name}_csv"] = report(
+            f"{path}.csv", caption=f"../report/{caption}", category="Tables", subcategory="{experiment}"
+        )
+        outputs[f"{name}_md"] = f"{path}.md"
+    return outputs
+
+
+def figure_inputs(wc):
+    d = wc.dataset
+    exp = PLAN.experiments[wc.experiment]
+    inputs = {"scores": f"results/{d}/metrics/scores.parquet"}
+    if wc.figure == "vae_loss":
+        inputs["losses"] = [
+            f"results/{d}/embeddings/{fs}/{fraction_label(f)}/latent{L}_loss.parquet"
+            for fs in exp.features
+            for f in exp.fractions
+            for L in exp.udm_latents
+        ]
+    if wc.figure == "probability_matrix":
+        inputs["predictions"] = [
+            f"results/{d}/predictions/{fs}/{fraction_label(f)}.parquet" for fs in exp.features for f in exp.fractions
+        ]
+        inputs["labels"] = [f"results/{d}/labels/{lang}.parquet" for lang in exp.languages]
+        inputs["images"] = f"{dataset_dir(d)}/images.parquet"
+    return inputs

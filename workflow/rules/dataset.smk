@@ -42,11 +42,6 @@ rule plot_contact_sheet:
         "../scripts/plot_contact_sheet.py"
 
 
-def has_images(dataset):
-    spec = config["datasets"][dataset]
-    return spec["source"] == "synthetic" or bool(spec.get("images"))
-
-
 rule dataset:
     input:
         [list(dataset_artifacts(d).values()) for d in DATASETS],

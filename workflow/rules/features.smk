@@ -22,12 +22,6 @@ rule extract_features:
         "../scripts/extract_features.py"
 
 
-def feature_inputs(wc):
-    from udm.experiments import base_sets
-
-    return [f"results/{wc.dataset}/features/{b}.parquet" for b in base_sets(wc.fs)]
-
-
 rule features:
     input:
         [f"results/{d}/features/{b}.parquet" for d in DATASETS for b in PLAN.base_feature_sets(d)],

@@ -2,26 +2,6 @@
 # the VAE loss and predictions for two of them) only.
 
 
-def figure_inputs(wc):
-    d = wc.dataset
-    exp = PLAN.experiments[wc.experiment]
-    inputs = {"scores": f"results/{d}/metrics/scores.parquet"}
-    if wc.figure == "vae_loss":
-        inputs["losses"] = [
-            f"results/{d}/embeddings/{fs}/{fraction_label(f)}/latent{L}_loss.parquet"
-            for fs in exp.features
-            for f in exp.fractions
-            for L in exp.udm_latents
-        ]
-    if wc.figure == "probability_matrix":
-        inputs["predictions"] = [
-            f"results/{d}/predictions/{fs}/{fraction_label(f)}.parquet" for fs in exp.features for f in exp.fractions
-        ]
-        inputs["labels"] = [f"results/{d}/labels/{lang}.parquet" for lang in exp.languages]
-        inputs["images"] = f"{dataset_dir(d)}/images.parquet"
-    return inputs
-
-
 rule plot_figure:
     input:
         unpack(figure_inputs),

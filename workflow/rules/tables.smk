@@ -1,34 +1,6 @@
 # Tables stage: per experiment, the paper's tables as CSV and Markdown, read
 # from the metrics only (a table rebuilds in seconds).
 
-TABLE_KINDS = {
-    "": ("table.rst", "the main table"),
-    "_all_concepts": ("table_all_concepts.rst", "over all concepts"),
-    "_per_category": ("table_per_category.rst", "per category"),
-    "_paired": ("table_paired.rst", "paired comparison"),
-}
-
-
-def table_outputs(dataset, experiment):
-    return [
-        f"results/{dataset}/tables/{experiment}{suffix}.{ext}"
-        for suffix in TABLE_KINDS
-        for ext in ("csv", "md")
-    ]
-
-
-def table_output_patterns():
-    """Named outputs: CSV files go into the HTML report, Markdown beside them."""
-    outputs = {}
-    for suffix, (caption, _) in TABLE_KINDS.items():
-        path = f"results/{{dataset}}/tables/{{experiment}}{suffix}"
-        name = f"table{suffix}"
-        outputs[f"{name}_csv"] = report(
-            f"{path}.csv", caption=f"../report/{caption}", category="Tables", subcategory="{experiment}"
-        )
-        outputs[f"{name}_md"] = f"{path}.md"
-    return outputs
-
 
 rule make_tables:
     input:
