@@ -257,3 +257,12 @@ def test_bad_description_line_stops_before_any_other_job(tiny_run, tmp_path):
     assert f"{gls}:5" in text, text[-3000:]
     dataset_dir = tmp_path / "results" / "real" / "dataset"
     assert not list(dataset_dir.glob("*.parquet")), "nothing half-written may look finished"
+
+
+def test_slurm_profile_dry_run_plans_the_same_jobs():
+    local = planned_jobs(snakemake(REPO, "-n", "--forceall"))
+    cmd = [sys.executable, "-m", "snakemake", "-n", "--forceall", "--executor", "slurm",
+           "--workflow-profile", str(REPO / "profiles" / "slurm"), "--directory", str(REPO)]
+    result = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert planned_jobs(result) == local
