@@ -113,7 +113,8 @@ def test_tiny_run_produces_every_artifact(tiny_run):
     for rel in ["dataset/instances.parquet", "dataset/images.parquet", "dataset/descriptions.parquet",
                 "dataset/folds.parquet", "dataset/concept_categories.parquet", "dataset/contact_sheet.png",
                 "tokens/en.parquet", "labels/en.parquet", "negatives/en.parquet", "features/kernel.parquet",
-                "embeddings/kernel/p100/latent4.parquet", "predictions/kernel/p50.parquet",
+                "embeddings/kernel/p100/latent4.parquet", "embeddings/kernel/p50/latent8_loss.parquet",
+                "predictions/kernel.parquet",
                 "metrics/scores.parquet", "metrics/trials.parquet",
                 "figures/tiny_table_vae_loss.png", "figures/tiny_table_probability_matrix.pdf",
                 "figures/tiny_low_low_resource_curves.png"]:
@@ -157,7 +158,7 @@ def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_pat
     config.write_text(yaml.safe_dump(changed))
     jobs = planned_jobs(snakemake(workdir, "-n", configfile=config))
     assert set(jobs) == {"pretrain_vae", "train_classifiers", "evaluate_predictions", "make_tables", "plot_figure", "all"}
-    assert jobs["pretrain_vae"] == 3  # kernel p100 latent 4 and 8, kernel p50 latent 8
+    assert jobs["pretrain_vae"] == 1  # one job trains every VAE of the kernel feature set
 
 
 def test_forcerun_a_figure_rule_replots_only_figures(tiny_run):

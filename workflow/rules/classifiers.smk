@@ -1,27 +1,28 @@
-# Predictions stage: per feature set and training fraction, every concept of
-# every fold gets its classifiers (udm per latent size, lr, predefined), trained
-# together, and a probability for every test image.
+# Predictions stage: per feature set, one job trains, for every training
+# fraction, language, negative strategy, fold and concept, the classifiers (udm
+# per latent size, lr, predefined) - all concepts of a fold solved together - and
+# scores every test image.
 
 
 rule train_classifiers:
     input:
         unpack(classifier_inputs),
     output:
-        predictions="results/{dataset}/predictions/{fs}/{pct}.parquet",
-        summary="results/{dataset}/predictions/{fs}/{pct}_summary.parquet",
+        predictions="results/{dataset}/predictions/{fs}.parquet",
+        summary="results/{dataset}/predictions/{fs}_summary.parquet",
     params:
-        settings=lambda wc: PLAN.settings(wc.dataset, wc.fs, wc.pct),
+        runs=lambda wc: PLAN.classifier_runs(wc.dataset, wc.fs),
         classifier=stage_params("classifier"),
         tokenize=stage_params("tokenize"),
         seed=config["seed"],
     log:
-        "logs/{dataset}/train_classifiers/{fs}/{pct}.log",
+        "logs/{dataset}/train_classifiers/{fs}.log",
     benchmark:
-        "benchmarks/{dataset}/train_classifiers/{fs}/{pct}.tsv"
+        "benchmarks/{dataset}/train_classifiers/{fs}.tsv"
     threads: 1
     resources:
         mem_mb=4000,
-        runtime=30,
+        runtime=60,
     script:
         "../scripts/train_classifiers.py"
 

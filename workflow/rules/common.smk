@@ -70,24 +70,22 @@ def feature_inputs(wc):
 
 def classifier_inputs(wc):
     d = wc.dataset
-    settings = PLAN.settings(d, wc.fs, wc.pct)
-    languages = sorted({s["language"] for s in settings})
-    return {
+    languages = PLAN.classifier_languages(d, wc.fs)
+    inputs = {
         "features": feature_inputs(wc),
-        "embeddings": [
-            f"results/{d}/embeddings/{wc.fs}/{wc.pct}/latent{L}.parquet"
-            for L in PLAN.latents(d, wc.fs, wc.pct)
-        ],
         "labels": [f"results/{d}/labels/{lang}.parquet" for lang in languages],
         "negatives": [f"results/{d}/negatives/{lang}.parquet" for lang in languages],
         "images": f"{dataset_dir(d)}/images.parquet",
         "folds": f"{dataset_dir(d)}/folds.parquet",
         "categories": f"{dataset_dir(d)}/concept_categories.parquet",
     }
+    if wc.fs in PLAN.vae_feature_sets(d):
+        inputs["embeddings"] = f"results/{d}/embeddings/{wc.fs}"
+    return inputs
 
 
 def prediction_files(dataset):
-    return [f"results/{dataset}/predictions/{fs}/{pct}.parquet" for fs, pct in PLAN.classifier_jobs(dataset)]
+    return [f"results/{dataset}/predictions/{fs}.parquet" for fs in PLAN.feature_sets(dataset)]
 
 
 TABLE_KINDS = {
@@ -124,16 +122,9 @@ def figure_inputs(wc):
     exp = PLAN.experiments[wc.experiment]
     inputs = {"scores": f"results/{d}/metrics/scores.parquet"}
     if wc.figure == "vae_loss":
-        inputs["losses"] = [
-            f"results/{d}/embeddings/{fs}/{fraction_label(f)}/latent{L}_loss.parquet"
-            for fs in exp.features
-            for f in exp.fractions
-            for L in exp.udm_latents
-        ]
+        inputs["losses"] = [f"results/{d}/embeddings/{fs}" for fs in exp.features if exp.udm_latents]
     if wc.figure == "probability_matrix":
-        inputs["predictions"] = [
-            f"results/{d}/predictions/{fs}/{fraction_label(f)}.parquet" for fs in exp.features for f in exp.fractions
-        ]
+        inputs["predictions"] = [f"results/{d}/predictions/{fs}.parquet" for fs in exp.features]
         inputs["labels"] = [f"results/{d}/labels/{lang}.parquet" for lang in exp.languages]
         inputs["images"] = f"{dataset_dir(d)}/images.parquet"
     return inputs

@@ -34,6 +34,8 @@ rule plot_contact_sheet:
         ),
     log:
         "logs/{dataset}/plot_contact_sheet.log",
+    benchmark:
+        "benchmarks/{dataset}/plot_contact_sheet.tsv"
     threads: 1
     resources:
         mem_mb=1000,

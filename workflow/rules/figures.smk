@@ -17,6 +17,8 @@ rule plot_figure:
         experiment=lambda wc: PLAN.experiments[wc.experiment].__dict__,
     log:
         "logs/{dataset}/plot_figure/{experiment}_{figure}.log",
+    benchmark:
+        "benchmarks/{dataset}/plot_figure/{experiment}_{figure}.tsv"
     threads: 1
     resources:
         mem_mb=2000,

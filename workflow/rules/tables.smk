@@ -13,6 +13,8 @@ rule make_tables:
         seed=config["seed"],
     log:
         "logs/{dataset}/make_tables/{experiment}.log",
+    benchmark:
+        "benchmarks/{dataset}/make_tables/{experiment}.tsv"
     threads: 1
     resources:
         mem_mb=2000,

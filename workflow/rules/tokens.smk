@@ -12,6 +12,8 @@ rule tokenize_descriptions:
         tokenize=stage_params("tokenize"),
     log:
         "logs/{dataset}/tokenize_descriptions/{lang}.log",
+    benchmark:
+        "benchmarks/{dataset}/tokenize_descriptions/{lang}.tsv"
     threads: 1
     resources:
         mem_mb=1000,

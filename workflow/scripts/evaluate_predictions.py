@@ -1,14 +1,6 @@
-"""Rule evaluate_predictions: a thin wrapper around udm.stages.evaluate_predictions."""
+"""Rule evaluate_predictions: see udm.stages.evaluate_predictions."""
 
 from udm import stages
-from udm.rulelog import run
+from udm.rulelog import run_stage
 
-run(
-    snakemake,
-    stages.evaluate_predictions,
-    inputs=dict(snakemake.input.items()),
-    outputs=dict(snakemake.output.items()),
-    params=dict(snakemake.params.items()),
-    wildcards=dict(snakemake.wildcards.items()),
-    threads=snakemake.threads,
-)
+run_stage(snakemake, stages.evaluate_predictions)

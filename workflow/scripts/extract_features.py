@@ -1,14 +1,6 @@
-"""Rule extract_features: a thin wrapper around udm.stages.extract_features."""
+"""Rule extract_features: see udm.stages.extract_features."""
 
 from udm import stages
-from udm.rulelog import run
+from udm.rulelog import run_stage
 
-run(
-    snakemake,
-    stages.extract_features,
-    inputs=dict(snakemake.input.items()),
-    outputs=dict(snakemake.output.items()),
-    params=dict(snakemake.params.items()),
-    wildcards=dict(snakemake.wildcards.items()),
-    threads=snakemake.threads,
-)
+run_stage(snakemake, stages.extract_features)

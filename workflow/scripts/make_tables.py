@@ -1,14 +1,6 @@
-"""Rule make_tables: a thin wrapper around udm.stages.make_tables."""
+"""Rule make_tables: see udm.stages.make_tables."""
 
 from udm import stages
-from udm.rulelog import run
+from udm.rulelog import run_stage
 
-run(
-    snakemake,
-    stages.make_tables,
-    inputs=dict(snakemake.input.items()),
-    outputs=dict(snakemake.output.items()),
-    params=dict(snakemake.params.items()),
-    wildcards=dict(snakemake.wildcards.items()),
-    threads=snakemake.threads,
-)
+run_stage(snakemake, stages.make_tables)

@@ -1,14 +1,6 @@
-"""Rule plot_figure: a thin wrapper around udm.stages.plot_figure."""
+"""Rule plot_figure: see udm.stages.plot_figure."""
 
 from udm import stages
-from udm.rulelog import run
+from udm.rulelog import run_stage
 
-run(
-    snakemake,
-    stages.plot_figure,
-    inputs=dict(snakemake.input.items()),
-    outputs=dict(snakemake.output.items()),
-    params=dict(snakemake.params.items()),
-    wildcards=dict(snakemake.wildcards.items()),
-    threads=snakemake.threads,
-)
+run_stage(snakemake, stages.plot_figure)

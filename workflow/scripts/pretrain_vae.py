@@ -1,14 +1,6 @@
-"""Rule pretrain_vae: a thin wrapper around udm.stages.pretrain_vae."""
+"""Rule pretrain_vae: see udm.stages.pretrain_vae."""
 
 from udm import stages
-from udm.rulelog import run
+from udm.rulelog import run_stage
 
-run(
-    snakemake,
-    stages.pretrain_vae,
-    inputs=dict(snakemake.input.items()),
-    outputs=dict(snakemake.output.items()),
-    params=dict(snakemake.params.items()),
-    wildcards=dict(snakemake.wildcards.items()),
-    threads=snakemake.threads,
-)
+run_stage(snakemake, stages.pretrain_vae)

@@ -1,14 +1,6 @@
-"""Rule select_negatives: a thin wrapper around udm.stages.select_negatives."""
+"""Rule select_negatives: see udm.stages.select_negatives."""
 
 from udm import stages
-from udm.rulelog import run
+from udm.rulelog import run_stage
 
-run(
-    snakemake,
-    stages.select_negatives,
-    inputs=dict(snakemake.input.items()),
-    outputs=dict(snakemake.output.items()),
-    params=dict(snakemake.params.items()),
-    wildcards=dict(snakemake.wildcards.items()),
-    threads=snakemake.threads,
-)
+run_stage(snakemake, stages.select_negatives)

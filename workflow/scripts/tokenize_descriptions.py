@@ -1,14 +1,6 @@
-"""Rule tokenize_descriptions: a thin wrapper around udm.stages.tokenize_descriptions."""
+"""Rule tokenize_descriptions: see udm.stages.tokenize_descriptions."""
 
 from udm import stages
-from udm.rulelog import run
+from udm.rulelog import run_stage
 
-run(
-    snakemake,
-    stages.tokenize_descriptions,
-    inputs=dict(snakemake.input.items()),
-    outputs=dict(snakemake.output.items()),
-    params=dict(snakemake.params.items()),
-    wildcards=dict(snakemake.wildcards.items()),
-    threads=snakemake.threads,
-)
+run_stage(snakemake, stages.tokenize_descriptions)

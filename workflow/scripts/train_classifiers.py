@@ -1,14 +1,6 @@
-"""Rule train_classifiers: a thin wrapper around udm.stages.train_classifiers."""
+"""Rule train_classifiers: see udm.stages.train_classifiers."""
 
 from udm import stages
-from udm.rulelog import run
+from udm.rulelog import run_stage
 
-run(
-    snakemake,
-    stages.train_classifiers,
-    inputs=dict(snakemake.input.items()),
-    outputs=dict(snakemake.output.items()),
-    params=dict(snakemake.params.items()),
-    wildcards=dict(snakemake.wildcards.items()),
-    threads=snakemake.threads,
-)
+run_stage(snakemake, stages.train_classifiers)

@@ -148,6 +148,23 @@ class Plan:
             {(fs, fraction_label(f), L) for e in self._of(dataset) for fs in e.features for f in e.fractions for L in e.udm_latents}
         )
 
+    def vae_feature_sets(self, dataset: str) -> list[str]:
+        """Feature sets with at least one VAE: one pretraining job each."""
+        return sorted({fs for (fs, _, _) in self.vae_jobs(dataset)})
+
+    def vae_runs(self, dataset: str, feature_set: str) -> list[dict]:
+        """What one pretraining job trains: per training fraction, the latent sizes."""
+        pcts = sorted({p for (fs, p, _) in self.vae_jobs(dataset) if fs == feature_set})
+        return [{"pct": p, "latent_dims": self.latents(dataset, feature_set, p)} for p in pcts]
+
+    def classifier_runs(self, dataset: str, feature_set: str) -> list[dict]:
+        """What one classifier job trains: per training fraction, its settings."""
+        pcts = sorted({p for (fs, p) in self.classifier_jobs(dataset) if fs == feature_set})
+        return [{"pct": p, "settings": self.settings(dataset, feature_set, p)} for p in pcts]
+
+    def classifier_languages(self, dataset: str, feature_set: str) -> list[str]:
+        return sorted({s["language"] for run in self.classifier_runs(dataset, feature_set) for s in run["settings"]})
+
     def latents(self, dataset: str, feature_set: str, pct: str) -> list[int]:
         return sorted({L for (fs, p, L) in self.vae_jobs(dataset) if fs == feature_set and p == pct})
 

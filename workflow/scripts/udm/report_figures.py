@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pandas as pd
 
 from . import figures
 from .artifacts import read_table
+from .subsets import fraction_label
 
 
 def _reference_latent(experiment: dict) -> int | None:
@@ -56,7 +59,13 @@ def experiment_figure(figure: str, inputs: dict, experiment: dict, png: str, pdf
             method="udm", latent_dim=latent, categories=categories,
         )
     elif figure == "vae_loss":
-        losses = pd.concat([read_table(p, "vae_loss") for p in _paths(inputs["losses"])], ignore_index=True)
+        files = [
+            Path(directory) / fraction_label(f) / f"latent{L}_loss.parquet"
+            for directory in _paths(inputs["losses"])
+            for f in experiment["fractions"]
+            for L in experiment["latent_dims"]
+        ]
+        losses = pd.concat([read_table(p, "vae_loss") for p in files], ignore_index=True)
         figures.plot_vae_loss(losses, png, pdf)
     else:
         raise ValueError(f"unknown figure {figure!r}")

@@ -46,3 +46,17 @@ def run(smk: Any, main: Callable[..., Any], **kwargs: Any) -> Any:
         raise
     logger.info("done in %.2f s", time.perf_counter() - start)
     return result
+
+
+def run_stage(smk: Any, stage: Callable[..., Any]) -> Any:
+    """Run a `udm.stages` entry point with the rule's inputs, outputs, params,
+    wildcards and threads (only named inputs/outputs are passed)."""
+    return run(
+        smk,
+        stage,
+        inputs=dict(smk.input.items()),
+        outputs=dict(smk.output.items()),
+        params=dict(smk.params.items()),
+        wildcards=dict(smk.wildcards.items()),
+        threads=smk.threads,
+    )

@@ -98,11 +98,6 @@ def _sorted_by_fraction(frames: list[pd.DataFrame]) -> pd.DataFrame:
     return out.sort_values("fraction", kind="mergesort").reset_index(drop=True)
 
 
-def read_fraction(path: str, artifact: str, fraction: float) -> pd.DataFrame:
-    df = read_table(path, artifact)
-    return df[np.isclose(df["fraction"].astype(float), fraction)].drop(columns="fraction").reset_index(drop=True)
-
-
 # --- features ----------------------------------------------------------------------------
 
 def extract_features(*, inputs, outputs, params, wildcards, threads=1) -> None:
@@ -142,77 +137,107 @@ def fold_training_images(images: pd.DataFrame, folds: pd.DataFrame, fraction: fl
 # --- VAE -----------------------------------------------------------------------------------
 
 def pretrain_vae(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    """Every VAE of one feature set: per training fraction, fold and latent size."""
+    import os
+
     import torch
 
+    from .artifacts import atomic_path
     from .embed import pretrain_fold_vaes
 
     features, _ = load_features(_as_list(inputs["features"]))
     images = read_table(inputs["images"], "images")
+    images = images[images["image_id"].isin(features["image_id"])]
     folds = read_table(inputs["folds"], "folds")
-    fraction = _fraction(wildcards["pct"])
-    latent = int(wildcards["latent"])
-    train_ids = fold_training_images(images[images["image_id"].isin(features["image_id"])], folds, fraction, params["seed"])
-    embeddings, losses, states = pretrain_fold_vaes(
-        features, train_ids, latent_dims=[latent], params=params["vae"], seed=params["seed"], threads=threads
-    )
-    write_table(embeddings[latent], outputs["embeddings"], "embeddings", metadata={"latent_dim": latent})
-    write_table(losses, outputs["loss"], "vae_loss")
-    from .artifacts import atomic_path
-    import os
+    for run in params["runs"]:
+        pct, latents = run["pct"], run["latent_dims"]
+        train_ids = fold_training_images(images, folds, _fraction(pct), params["seed"])
+        embeddings, losses, states = pretrain_fold_vaes(
+            features, train_ids, latent_dims=latents, params=params["vae"], seed=params["seed"], threads=threads
+        )
+        for latent in latents:
+            base = Path(outputs["embeddings"]) / pct / f"latent{latent}"
+            write_table(embeddings[latent], f"{base}.parquet", "embeddings", metadata={"latent_dim": latent})
+            write_table(losses[losses["latent_dim"] == latent], f"{base}_loss.parquet", "vae_loss")
+            model = Path(outputs["models"]) / pct / f"latent{latent}.pt"
+            tmp = atomic_path(model)
+            torch.save({k: v for k, v in states.items() if k[1] == latent}, tmp)
+            os.replace(tmp, model)
+        log.info("%s: %d VAEs (%d folds x latent %s)", pct, len(states), len(train_ids), latents)
 
-    tmp = atomic_path(outputs["model"])
-    torch.save(states, tmp)
-    os.replace(tmp, outputs["model"])
+
+def embedding_path(directory: str, pct: str, latent: int) -> Path:
+    return Path(directory) / pct / f"latent{latent}.parquet"
 
 
 # --- classifiers ---------------------------------------------------------------------------
 
 def train_classifiers(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    """Every classifier of one feature set: per training fraction, setting, fold, concept."""
     from .classify import train_and_predict
-    from .text.tokenize import normalize_token
 
-    fraction = _fraction(wildcards["pct"])
-    settings = params["settings"]
     features, groups = load_features(_as_list(inputs["features"]))
     images = read_table(inputs["images"], "images")
     folds = read_table(inputs["folds"], "folds")
-    embeddings = {}
-    for path in _as_list(inputs.get("embeddings")):
-        latent = int(read_metadata(path)["latent_dim"])
-        embeddings[latent] = read_table(path, "embeddings")
-    languages = sorted({s["language"] for s in settings})
-    labels = {lang: read_fraction(p, "labels", fraction) for lang, p in zip(languages, _as_list(inputs["labels"]))}
-    negatives = {lang: read_fraction(p, "negatives", fraction) for lang, p in zip(languages, _as_list(inputs["negatives"]))}
-    categories = read_table(inputs["categories"], "concept_categories")
-    stem = params["tokenize"].get("stem", False)
-    if len(categories):
-        normalized = [normalize_token(t, lang, stem) for t, lang in zip(categories["token"], categories["language"])]
-        unusable = categories[[t is None for t in normalized]]
-        if len(unusable):
-            log.warning("%d category words are not one token and are left out: %s",
-                        len(unusable), ", ".join(unusable["token"].head(5)))
-        categories = categories.assign(token=normalized).dropna(subset=["token"])
-        categories = categories.drop_duplicates(["language", "token"])
-    train_ids = fold_training_images(images[images["image_id"].isin(features["image_id"])], folds, fraction, params["seed"])
-    predictions, summary = train_and_predict(
-        features=features,
-        groups=groups,
-        embeddings=embeddings,
-        images=images,
-        folds=folds,
-        labels=labels,
-        negatives=negatives,
-        categories=categories,
-        train_image_ids=train_ids,
-        settings=settings,
-        params=params["classifier"],
-        feature_set=wildcards["fs"],
-        fraction=fraction,
-        threads=threads,
-    )
-    log.info("%d predictions; %d (setting, fold, concept) rows", len(predictions), len(summary))
-    write_table(predictions, outputs["predictions"], "predictions")
-    write_table(summary, outputs["summary"], "classifier_summary")
+    categories = normalized_categories(inputs["categories"], params["tokenize"].get("stem", False))
+    label_paths = {Path(p).stem: p for p in _as_list(inputs["labels"])}
+    negative_paths = {Path(p).stem: p for p in _as_list(inputs["negatives"])}
+    all_labels = {lang: read_table(p, "labels") for lang, p in label_paths.items()}
+    all_negatives = {lang: read_table(p, "negatives") for lang, p in negative_paths.items()}
+    predictions, summaries = [], []
+    for run in params["runs"]:
+        pct, settings = run["pct"], run["settings"]
+        fraction = _fraction(pct)
+        languages = sorted({s["language"] for s in settings})
+        latents = sorted({L for s in settings for L in s["latent_dims"]})
+        embeddings = {L: read_table(embedding_path(inputs["embeddings"], pct, L), "embeddings") for L in latents}
+        train_ids = fold_training_images(images[images["image_id"].isin(features["image_id"])], folds, fraction, params["seed"])
+        pred, summary = train_and_predict(
+            features=features,
+            groups=groups,
+            embeddings=embeddings,
+            images=images,
+            folds=folds,
+            labels={lang: _at_fraction(all_labels[lang], fraction) for lang in languages},
+            negatives={lang: _at_fraction(all_negatives[lang], fraction) for lang in languages},
+            categories=categories,
+            train_image_ids=train_ids,
+            settings=settings,
+            params=params["classifier"],
+            feature_set=wildcards["fs"],
+            fraction=fraction,
+            threads=threads,
+        )
+        log.info("%s: %d predictions, %d (setting, fold, concept) rows", pct, len(pred), len(summary))
+        predictions.append(pred)
+        summaries.append(summary)
+    write_table(pd.concat(predictions, ignore_index=True), outputs["predictions"], "predictions")
+    write_table(pd.concat(summaries, ignore_index=True), outputs["summary"], "classifier_summary")
+
+
+def normalized_categories(path: str, stem: bool) -> pd.DataFrame:
+    """Concept categories with their words tokenized like the descriptions, so
+    they match the concept tokens (e.g. when stemming is on)."""
+    from .text.tokenize import normalize_token
+
+    categories = read_table(path, "concept_categories")
+    if categories.empty:
+        return categories
+    normalized = [normalize_token(t, lang, stem) for t, lang in zip(categories["token"], categories["language"])]
+    unusable = categories[[t is None for t in normalized]]
+    if len(unusable):
+        log.warning("%d category words are not one token and are left out: %s",
+                    len(unusable), ", ".join(unusable["token"].head(5)))
+    categories = categories.assign(token=normalized).dropna(subset=["token"])
+    return categories.drop_duplicates(["language", "token"]).reset_index(drop=True)
+
+
+def _at_fraction(df: pd.DataFrame, fraction: float) -> pd.DataFrame:
+    return df[np.isclose(df["fraction"].astype(float), fraction)].drop(columns="fraction").reset_index(drop=True)
+
+
+def read_fraction(path: str, artifact: str, fraction: float) -> pd.DataFrame:
+    return _at_fraction(read_table(path, artifact), fraction)
 
 
 # --- evaluation ----------------------------------------------------------------------------

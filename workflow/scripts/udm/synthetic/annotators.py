@@ -6,6 +6,14 @@ their favourite frames; how often they misspell (some often, and they repeat
 their own misspellings).  Habit probabilities are Beta-distributed around the
 configured population shares, so the shares over all descriptions match the
 configuration while individual workers differ.
+
+Instances differ too (`InstanceProfile`): wrong colours are perceptual
+confusions, so each instance has its own small set of confusable neighbour
+colours (closest to its rendered albedo first) and its own Beta-distributed
+propensity to be given one (most instances rarely, a few often); class-name
+confusions, generic nouns and filler words (size, lighting, "table") get
+instance-specific Gamma weights, and filler words annotator-specific ones, so
+no such word reaches every instance.
 """
 
 from __future__ import annotations
@@ -16,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from ..seeds import rng
-from .classes import NEIGHBOURS, ClassSpec
+from .classes import NEIGHBOURS, PALETTE, ClassSpec
 from .language import Plan, misspell, realize
 from .lexicon import COLOURS, EXTRAS_POST, EXTRAS_PRE, FRAMES, GENERIC, NOUNS, PREDICATIVE, RARE
 
@@ -33,6 +41,20 @@ class Annotator:
     verbosity: float
     typo_rate: float
     frame_weights: np.ndarray
+    filler_habits: dict  # pool name -> Gamma weights over that pool's entries
+
+
+@dataclass(frozen=True)
+class InstanceProfile:
+    """What one instance invites people to say, beyond its class and colour."""
+
+    wrong_rate: float  # P(a wrong colour) for an annotator of average habit
+    confusable: tuple[str, ...]  # the neighbour colours this instance is mistaken for
+    confusable_weights: np.ndarray
+    confusion_weights: np.ndarray  # multipliers of spec.confusions
+    generic_weights: np.ndarray  # multipliers of spec.generic
+    pre_weights: np.ndarray  # multipliers of the pre-modifier pool (common + kind)
+    post_weights: np.ndarray  # multipliers of EXTRAS_POST
 
 
 def _beta(g: np.random.Generator, mean: float, concentration: float) -> float:
@@ -48,6 +70,7 @@ def make_annotators(n: int, lang: str, p: dict, seed: int) -> list[Annotator]:
         g = rng(seed, "annotator", lang, i)
         silent = g.random() < no_colour
         frames = np.array([w for _, w in FRAMES[lang]], float)
+        pools = {**EXTRAS_PRE[lang], "post": EXTRAS_POST[lang]}
         out.append(Annotator(
             annotator_id=f"{lang}-a{i:03d}",
             activity=float(g.lognormal(0, 0.8)),
@@ -59,7 +82,55 @@ def make_annotators(n: int, lang: str, p: dict, seed: int) -> list[Annotator]:
             verbosity=float(g.lognormal(0, 0.2)),
             typo_rate=float(min(0.5, g.gamma(0.6, p["typo_rate"] / 0.6))),
             frame_weights=g.dirichlet(frames / frames.sum() * p["frame_habit_concentration"]),
+            filler_habits={name: _gamma(g, p["filler_habit_shape"], len(pool)) for name, pool in pools.items()},
         ))
+    return out
+
+
+def _gamma(g: np.random.Generator, shape: float, n: int) -> np.ndarray:
+    """n positive weights of mean 1; a small shape makes a few of them dominate."""
+    return g.gamma(shape, 1 / shape, size=n) + 1e-9
+
+
+def _confusable(g: np.random.Generator, colour: str, albedo, p: dict) -> tuple[tuple[str, ...], np.ndarray]:
+    """1..k neighbours of the true colour, closer ones (to the rendered albedo) likelier."""
+    options = NEIGHBOURS[colour]
+    base = np.asarray(PALETTE[colour] if albedo is None else albedo, float)
+    dist = np.array([np.linalg.norm(base - np.asarray(PALETTE[c])) for c in options])
+    w = np.exp(-dist / 0.25)
+    k = int(g.integers(1, min(p["confusable_colours_max"], len(options)) + 1))
+    idx = g.choice(len(options), size=k, replace=False, p=w / w.sum())
+    chosen = tuple(options[int(i)] for i in idx)
+    return chosen, _gamma(g, 1.0, k) * w[idx]
+
+
+def instance_profiles(instances: pd.DataFrame, colours: dict[str, str], specs: dict[str, ClassSpec],
+                      lang: str, p: dict, seed: int, albedos: dict | None = None) -> dict[str, InstanceProfile]:
+    """Per-instance propensities.  Colour confusions are perceptual, so they are
+    seeded without the language (the same tomato looks orange-ish to everyone);
+    word weights are per language.  Wrong-colour propensities are rescaled to
+    average ``p_wrong_colour`` over the instances, which keeps the overall share."""
+    k = p["wrong_colour_instance_concentration"]
+    raw = {}
+    for iid in instances.instance_id:
+        g = rng(seed, "wrong_colour", iid)
+        raw[iid] = (_beta(g, p["p_wrong_colour"], k),
+                    _confusable(g, colours[iid], None if albedos is None else albedos[iid], p))
+    mean = float(np.mean([r for r, _ in raw.values()])) if raw else 1.0
+    scale = p["p_wrong_colour"] / mean if mean > 0 else 0.0
+    shape = p["word_salience_shape"]
+    out = {}
+    for iid, cls in zip(instances.instance_id, instances["class"]):
+        spec = specs[cls]
+        g = rng(seed, "salience", lang, iid)
+        rate, (confusable, cw) = raw[iid]
+        out[iid] = InstanceProfile(
+            wrong_rate=min(1.0, rate * scale), confusable=confusable, confusable_weights=cw,
+            confusion_weights=_gamma(g, shape, len(spec.confusions)),
+            generic_weights=_gamma(g, shape, len(spec.generic)),
+            pre_weights=_gamma(g, shape, len(EXTRAS_PRE[lang]["common"]) + len(EXTRAS_PRE[lang][spec.kind])),
+            post_weights=_gamma(g, shape, len(EXTRAS_POST[lang])),
+        )
     return out
 
 
@@ -75,36 +146,38 @@ def _colour_word(g, lang: str, colour: str) -> str:
     return variants[1 + int(g.integers(len(variants) - 1))]
 
 
-def _wrong_colour(g, colour: str, palette: tuple[str, ...]) -> str:
-    if g.random() < 0.6:
-        return NEIGHBOURS[colour][int(g.integers(len(NEIGHBOURS[colour])))]
+def _wrong_colour(g, colour: str, profile: InstanceProfile, palette: tuple[str, ...], p_random: float) -> str:
+    """Mostly one of the instance's confusable neighbours; rarely any colour (slips)."""
     others = [c for c in palette if c != colour]
-    return others[int(g.integers(len(others)))]
+    if others and g.random() < p_random:
+        return others[int(g.integers(len(others)))]
+    return _pick(g, profile.confusable, profile.confusable_weights)
 
 
 def plan_description(g, a: Annotator, spec: ClassSpec, colour: str, lang: str, p: dict,
-                     palette: tuple[str, ...]) -> Plan:
+                     palette: tuple[str, ...], profile: InstanceProfile) -> Plan:
     """Decide what this annotator says about this instance (language-neutral
     choices; words picked from the language's lexicon)."""
     u = g.random()
     noun = None
-    confusions = [c for c in spec.confusions if c[2] is None or c[2] == colour]
+    confusions = [(c, w * m) for c, m in zip(spec.confusions, profile.confusion_weights)
+                  if c[2] is None or c[2] == colour for w in (c[1],)]
     if u < a.p_name:
         names = NOUNS[lang][spec.name]
         text, gender, _ = _pick(g, names, [w for *_, w in names])
         noun = (text, gender)
     elif confusions and u < a.p_name + p["p_confusion"]:
-        key = _pick(g, [c[0] for c in confusions], [c[1] for c in confusions])
+        key = _pick(g, [c[0] for c, _ in confusions], [w for _, w in confusions])
         text, gender, _ = NOUNS[lang][key][0]
         noun = (text, gender)
     elif g.random() < p["p_generic_noun"]:
-        text, gender, _ = GENERIC[lang][spec.generic[int(g.integers(len(spec.generic)))]]
+        text, gender, _ = GENERIC[lang][_pick(g, spec.generic, profile.generic_weights)]
         noun = (text, gender)
     colours = []
     if g.random() < a.p_colour:
         colours.append(_colour_word(g, lang, colour))
-    if g.random() < a.p_wrong:
-        wrong = _colour_word(g, lang, _wrong_colour(g, colour, palette))
+    if g.random() < min(1.0, profile.wrong_rate * a.p_wrong / max(p["p_wrong_colour"], 1e-9)):
+        wrong = _colour_word(g, lang, _wrong_colour(g, colour, profile, palette, p["p_wrong_colour_random"]))
         colours.insert(int(g.integers(len(colours) + 1)), wrong)
     p_shape = a.p_shape_block if spec.kind == "block" else a.p_shape_other
     shape = None
@@ -125,10 +198,15 @@ def _zipf_pick(g, items: tuple[str, ...], exponent: float) -> str:
 
 
 def write_description(g, a: Annotator, plan: Plan, spec: ClassSpec, lang: str, p: dict,
-                      target_words: float, habitual: dict) -> str:
-    """Realize the plan, pad it with modifiers to the annotator's length, add typos."""
+                      target_words: float, habitual: dict, profile: InstanceProfile) -> str:
+    """Realize the plan, pad it with modifiers to the annotator's length, add typos.
+    Filler weights = lexicon weight x annotator habit x instance salience."""
     length = max(1, int(round(g.normal(target_words * a.verbosity, p["words_sd"]))))
     pool = EXTRAS_PRE[lang]["common"] + EXTRAS_PRE[lang][spec.kind]
+    habit = np.concatenate([a.filler_habits["common"], a.filler_habits[spec.kind]])
+    pre_w = np.array([w for _, w in pool], float) * habit * profile.pre_weights
+    post_w = (np.array([w + 0.01 for _, w in EXTRAS_POST[lang]], float)
+              * a.filler_habits["post"] * profile.post_weights)
     text = realize(plan, lang)
     for _ in range(6):
         if len(text.split()) >= length:
@@ -137,9 +215,9 @@ def write_description(g, a: Annotator, plan: Plan, spec: ClassSpec, lang: str, p
         if r < p["p_rare_word"]:
             extra, where = _zipf_pick(g, RARE[lang], p["rare_word_zipf"]), plan.pre
         elif r < 0.75 or not EXTRAS_POST[lang] or plan.noun is None:
-            extra, where = _pick(g, [t for t, _ in pool], [w for _, w in pool]), plan.pre
+            extra, where = _pick(g, [t for t, _ in pool], pre_w), plan.pre
         else:
-            extra, where = _pick(g, [t for t, _ in EXTRAS_POST[lang]], [w + 0.01 for _, w in EXTRAS_POST[lang]]), plan.post
+            extra, where = _pick(g, [t for t, _ in EXTRAS_POST[lang]], post_w), plan.post
         if extra in plan.pre or extra in plan.post:
             continue  # nobody writes "big big"
         if where is plan.pre:
@@ -173,8 +251,12 @@ def _count(g, lo: int, mean: float, hi: int) -> int:
 
 
 def describe_instances(instances: pd.DataFrame, colours: dict[str, str], specs: dict[str, ClassSpec],
-                       lang: str, p: dict, seed: int, palette: tuple[str, ...]) -> pd.DataFrame:
-    """All descriptions of all instances in one language."""
+                       lang: str, p: dict, seed: int, palette: tuple[str, ...],
+                       albedos: dict | None = None) -> pd.DataFrame:
+    """All descriptions of all instances in one language; ``albedos`` (instance
+    -> rendered RGB) steer which neighbour colours an instance is mistaken for
+    (None: the palette colour)."""
+    profiles = instance_profiles(instances, colours, specs, lang, p, seed, albedos)
     lo, mean, hi = p["descriptions_per_instance"][lang]
     counts = {iid: _count(rng(seed, "n_descriptions", lang, iid), lo, mean, hi) for iid in instances.instance_id}
     total = sum(counts.values())
@@ -187,7 +269,8 @@ def describe_instances(instances: pd.DataFrame, colours: dict[str, str], specs: 
     # description meets the configured one (cores can already be longer)
     pad_to, previous = target, None
     for _ in range(3):
-        rows = _describe(instances, counts, annotators, activity, specs, colours, lang, p, seed, palette, pad_to)
+        rows = _describe(instances, counts, annotators, activity, specs, colours, lang, p, seed, palette, pad_to,
+                         profiles)
         realized = float(np.mean([len(r[4].split()) for r in rows]))
         if abs(realized - target) < 0.05:
             break
@@ -199,7 +282,7 @@ def describe_instances(instances: pd.DataFrame, colours: dict[str, str], specs: 
     return pd.DataFrame(rows, columns=["description_id", "instance_id", "language", "annotator", "text"])
 
 
-def _describe(instances, counts, annotators, activity, specs, colours, lang, p, seed, palette, pad_to):
+def _describe(instances, counts, annotators, activity, specs, colours, lang, p, seed, palette, pad_to, profiles):
     habitual: dict = {}
     rows = []
     for iid, cls in zip(instances.instance_id, instances["class"]):
@@ -207,7 +290,7 @@ def _describe(instances, counts, annotators, activity, specs, colours, lang, p, 
         who = g.choice(len(annotators), size=counts[iid], replace=False, p=activity)
         for k, ai in enumerate(who):
             a = annotators[int(ai)]
-            plan = plan_description(g, a, specs[cls], colours[iid], lang, p, palette)
-            text = write_description(g, a, plan, specs[cls], lang, p, pad_to, habitual)
+            plan = plan_description(g, a, specs[cls], colours[iid], lang, p, palette, profiles[iid])
+            text = write_description(g, a, plan, specs[cls], lang, p, pad_to, habitual, profiles[iid])
             rows.append((f"{lang}-{iid}-{k + 1:03d}", iid, lang, a.annotator_id, text))
     return rows

@@ -57,6 +57,11 @@ _DEFAULTS: dict = {
     "p_habitual_typo": 0.5,
     "p_rare_word": 0.15,
     "rare_word_zipf": 0.6,
+    "wrong_colour_instance_concentration": 1.0,
+    "confusable_colours_max": 2,
+    "p_wrong_colour_random": 0.05,
+    "word_salience_shape": 0.3,
+    "filler_habit_shape": 0.5,
     "p_capitalized": 0.3,
     "p_full_stop": 0.15,
 }
@@ -74,6 +79,8 @@ _RANGES = {  # key -> (low, high) for numbers
     "rgb_noise": (0, 50), "depth_edge_holes": (0, 1), "depth_dropout": (0, 1), "words_sd": (0, 20),
     "descriptions_per_annotator": (1, 100000), "annotator_concentration": (0.1, 1e6),
     "frame_habit_concentration": (0.01, 1e6), "typo_rate": (0, 0.5), "rare_word_zipf": (0, 5),
+    "wrong_colour_instance_concentration": (0.05, 1e6), "confusable_colours_max": (1, 10),
+    "word_salience_shape": (0.01, 1e6), "filler_habit_shape": (0.01, 1e6),
 }
 
 
@@ -211,6 +218,21 @@ def _write_png(path: Path, image: np.ndarray) -> None:
     os.replace(tmp, path)
 
 
+def _instance_model(cls: str, colour: str, seed: int, iid: str):
+    """Geometry, texture noise and albedo of one instance (one seeded stream,
+    so the description stage can see the same albedo the renderer uses)."""
+    g = rng(seed, "instance", iid)
+    solids, radius = MODELS[cls](g)
+    noise = Noise(g, radius)
+    return solids, radius, noise, _albedo(ALL_CLASSES[cls], colour, g)
+
+
+def instance_albedos(instances: pd.DataFrame, colours: dict[str, str], seed: int) -> dict[str, np.ndarray]:
+    """The rendered base albedo (RGB 0..1) of every instance."""
+    return {iid: _instance_model(cls, colours[iid], seed, iid)[3]
+            for iid, cls in zip(instances.instance_id, instances["class"])}
+
+
 def render_instances(instances: pd.DataFrame, colours: dict[str, str], p: dict, seed: int,
                      image_dir: str | Path) -> pd.DataFrame:
     """Render and write every view; returns the images table."""
@@ -218,11 +240,7 @@ def render_instances(instances: pd.DataFrame, colours: dict[str, str], p: dict, 
     counts = view_counts(instances, p["views"], seed)
     rows = []
     for iid, cls in zip(instances.instance_id, instances["class"]):
-        spec = ALL_CLASSES[cls]
-        g = rng(seed, "instance", iid)
-        solids, radius = MODELS[cls](g)
-        noise = Noise(g, radius)
-        albedo = _albedo(spec, colours[iid], g)
+        solids, radius, noise, albedo = _instance_model(cls, colours[iid], seed, iid)
         folder = image_dir / cls / iid
         folder.mkdir(parents=True, exist_ok=True)
         for view in range(1, counts[iid] + 1):
@@ -300,10 +318,11 @@ def generate_synthetic(params: dict, languages: list[str], seed: int,
     instances = make_instances(p, seed)
     colours = instance_colours(instances, seed)
     images = render_instances(instances, colours, p, seed, image_dir)
+    albedos = instance_albedos(instances, colours, seed)
     palette = tuple(sorted({c for cls in instances["class"].unique() for c, _, _ in ALL_CLASSES[cls].colours}))
     specs = {c: ALL_CLASSES[c] for c in instances["class"].unique()}
     descriptions = pd.concat(
-        [describe_instances(instances, colours, specs, lang, p, seed, palette) for lang in languages],
+        [describe_instances(instances, colours, specs, lang, p, seed, palette, albedos) for lang in languages],
         ignore_index=True)
     return {
         "instances": instances,

@@ -1,0 +1,185 @@
+"""Measure the pipeline on this machine and print the figures (asserts nothing).
+
+    python benchmarks/run.py                  # everything below
+    python benchmarks/run.py --skip-scaling   # only the default run and the solvers
+
+1. The cold default run (every experiment of config/config.yaml) in a fresh
+   working directory: wall time, the time of each stage summed over its jobs
+   (Snakemake `benchmark:` records), and how much of it is orchestration (job
+   start-up and imports, DAG building) rather than the library's work (the
+   "done in" line every job logs).
+2. The no-op rerun's wall time.
+3. Classifiers on one fold's real workload (from the cold run's artifacts): the
+   batched Newton solver against scikit-learn, in the same process.
+4. VAE: seconds per model from the cold run's jobs.
+5. Scaling: the synthetic dataset at 1x, 4x and 16x the default number of
+   instances (English, kernel features, full training data, lr and UDM-50):
+   time per stage and peak memory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "workflow" / "scripts"))
+
+
+def run_snakemake(workdir: Path, *args: str) -> float:
+    cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--snakefile", str(REPO / "Snakefile"),
+           "--directory", str(workdir), *args]
+    start = time.perf_counter()
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if result.returncode != 0:
+        sys.exit(f"snakemake failed in {workdir}:\n{result.stderr[-3000:]}")
+    return wall
+
+
+def job_records(workdir: Path) -> pd.DataFrame:
+    """One row per job: rule, wall seconds and peak RSS (benchmark file), and the
+    seconds the library worked (its log's 'done in' line)."""
+    rows = []
+    for tsv in sorted((workdir / "benchmarks").rglob("*.tsv")):
+        rel = tsv.relative_to(workdir / "benchmarks")
+        rule = rel.parts[1].removesuffix(".tsv")
+        bench = pd.read_csv(tsv, sep="\t")
+        log = workdir / "logs" / rel.with_suffix(".log")
+        work = None
+        if log.exists():
+            m = re.search(r"done in ([0-9.]+) s", log.read_text())
+            work = float(m.group(1)) if m else None
+        rows.append({"rule": rule, "job": str(rel), "seconds": float(bench["s"].iloc[-1]),
+                     "max_rss_mb": float(bench["max_rss"].iloc[-1]), "work_seconds": work})
+    return pd.DataFrame(rows)
+
+
+def print_stages(jobs: pd.DataFrame, wall: float) -> None:
+    stages = jobs.groupby("rule").agg(jobs=("job", "count"), seconds=("seconds", "sum"),
+                                      work=("work_seconds", "sum"), peak_rss_mb=("max_rss_mb", "max"))
+    stages = stages.sort_values("seconds", ascending=False)
+    print(stages.round(1).to_string())
+    job_s, work_s = jobs["seconds"].sum(), jobs["work_seconds"].fillna(0).sum()
+    startup = job_s - work_s
+    print(f"\njobs: {len(jobs)}; summed job time {job_s:.1f} s, library work {work_s:.1f} s, "
+          f"job start-up and imports {startup:.1f} s ({startup / job_s:.0%} of job time)")
+    # on 2 cores the wall time holds at least half the summed job time; the rest is
+    # Snakemake itself (DAG, scheduling) and idle cores
+    print(f"wall {wall:.1f} s on 2 cores: orchestration share of wall time "
+          f"(start-up / 2 cores + Snakemake's own time) ~ "
+          f"{(startup / 2 + max(0.0, wall - job_s / 2)) / wall:.0%}")
+
+
+def classifier_figures(workdir: Path) -> None:
+    from udm import stages
+    from udm.artifacts import read_table
+    from udm.classify import train_and_predict
+    from udm.subsets import training_images
+
+    d = workdir / "results" / "synthetic"
+    features, groups = stages.load_features([str(d / "features" / "kernel.parquet")])
+    images = read_table(d / "dataset" / "images.parquet", "images")
+    folds = read_table(d / "dataset" / "folds.parquet", "folds")
+    emb = {L: read_table(stages.embedding_path(str(d / "embeddings" / "kernel"), "p100", L), "embeddings") for L in (12, 50, 100)}
+    labels = {"en": stages.read_fraction(str(d / "labels" / "en.parquet"), "labels", 1.0)}
+    negatives = {"en": stages.read_fraction(str(d / "negatives" / "en.parquet"), "negatives", 1.0)}
+    categories = read_table(d / "dataset" / "concept_categories.parquet", "concept_categories")
+    train_ids = {0: training_images(images, folds, 0, 1.0, 20240521)}
+    settings = [{"language": "en", "negatives": "pvdm", "methods": ["lr", "predefined", "udm"], "latent_dims": [12, 50, 100]}]
+    timings, outputs = {}, {}
+    for solver in ("batched", "sklearn"):
+        params = {"solver": solver, "C": 1.0, "class_weight": "balanced",
+                  "category_groups": {"colour": "color", "shape": "shape", "object": "object"}}
+        start = time.perf_counter()
+        outputs[solver], summary = train_and_predict(
+            features=features, groups=groups, embeddings=emb, images=images, folds=folds, labels=labels,
+            negatives=negatives, categories=categories, train_image_ids=train_ids, settings=settings,
+            params=params, feature_set="kernel", fraction=1.0, threads=1)
+        timings[solver] = time.perf_counter() - start
+    n_models = outputs["batched"][["concept", "method", "latent_dim"]].drop_duplicates().shape[0]
+    keys = ["concept", "method", "latent_dim", "image_id"]
+    a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
+    b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
+    print(f"fold 0 of table1 (kernel, full data, en, pvdm): {n_models} classifiers, {len(a)} test probabilities")
+    print(f"  batched Newton {timings['batched']:.2f} s, scikit-learn {timings['sklearn']:.2f} s: "
+          f"{timings['sklearn'] / timings['batched']:.1f}x; max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
+
+
+def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:
+    vae = jobs[jobs["rule"] == "pretrain_vae"]
+    n_models = 0
+    for loss in (workdir / "results").glob("*/embeddings/*/*/latent*_loss.parquet"):
+        n_models += pd.read_parquet(loss, columns=["fold"])["fold"].nunique()
+    print(f"{n_models} VAEs in {len(vae)} jobs: {vae['work_seconds'].sum() / max(n_models, 1):.2f} s of training per VAE "
+          f"(job wall incl. start-up {vae['seconds'].sum() / max(n_models, 1):.2f} s per VAE)")
+
+
+def scaling_config(scale: int) -> dict:
+    name = f"scale{scale}"
+    return {
+        "datasets": {name: {"source": "synthetic", "languages": ["en"],
+                            "synthetic": {"preset": "default", "n_instances": 72 * scale}}},
+        "experiments": {f"{name}_run": {"dataset": name, "languages": ["en"], "features": ["kernel"],
+                                        "negatives": ["pvdm"], "fractions": [1.0], "latent_dims": [50],
+                                        "methods": ["lr", "udm"]}},
+        "run_experiments": [f"{name}_run"],
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--skip-scaling", action="store_true")
+    ap.add_argument("--scales", type=int, nargs="+", default=[1, 4, 16])
+    ap.add_argument("--keep", action="store_true", help="keep the working directories")
+    args = ap.parse_args()
+    base = Path(tempfile.mkdtemp(prefix="udm-bench-"))
+
+    cold = base / "cold"
+    cold.mkdir()
+    print("== cold default run (every experiment) ==")
+    wall = run_snakemake(cold)
+    print(f"cold run wall time: {wall:.1f} s")
+    jobs = job_records(cold)
+    print_stages(jobs, wall)
+    print(f"\n== no-op rerun ==\nwall time: {run_snakemake(cold):.1f} s")
+    print("\n== classifiers: batched solver vs scikit-learn, same process ==")
+    classifier_figures(cold)
+    print("\n== VAE ==")
+    vae_figures(jobs, cold)
+
+    if not args.skip_scaling:
+        print("\n== scaling (English, kernel, full data, lr + UDM-50) ==")
+        rows = []
+        for scale in args.scales:
+            work = base / f"scale{scale}"
+            work.mkdir()
+            cfg = work / "config.yaml"
+            cfg.write_text(yaml.safe_dump(scaling_config(scale)))
+            wall = run_snakemake(work, "--configfile", str(cfg))
+            per = job_records(work).groupby("rule").agg(seconds=("seconds", "sum"), rss=("max_rss_mb", "max"))
+            for rule, r in per.iterrows():
+                rows.append({"scale": f"{scale}x", "instances": 72 * scale, "stage": rule,
+                             "seconds": round(r["seconds"], 1), "peak_rss_mb": round(r["rss"])})
+            rows.append({"scale": f"{scale}x", "instances": 72 * scale, "stage": "WALL", "seconds": round(wall, 1),
+                         "peak_rss_mb": None})
+        table = pd.DataFrame(rows).pivot_table(index="stage", columns="scale", values=["seconds", "peak_rss_mb"])
+        print(table.to_string())
+    if not args.keep:
+        import shutil
+
+        shutil.rmtree(base, ignore_errors=True)
+    else:
+        print(f"\nworking directories kept under {base}")
+
+
+if __name__ == "__main__":
+    main()
