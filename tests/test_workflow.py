@@ -267,3 +267,41 @@ def test_slurm_profile_dry_run_plans_the_same_jobs():
     result = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
     assert result.returncode == 0, result.stderr[-3000:]
     assert planned_jobs(result) == local
+
+
+def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
+    """The batched Newton solver and scikit-learn, on the tiny run's real
+    artifacts (features, embeddings, labels, negatives) for every method."""
+    from udm import stages
+    from udm.artifacts import read_table
+    from udm.classify import train_and_predict
+    from udm.subsets import training_images
+
+    workdir, _ = tiny_run
+    d = workdir / "results" / "tiny"
+    features, groups = stages.load_features([str(d / "features" / "kernel.parquet")])
+    images = read_table(d / "dataset" / "images.parquet", "images")
+    folds = read_table(d / "dataset" / "folds.parquet", "folds")
+    embeddings = {L: read_table(stages.embedding_path(str(d / "embeddings" / "kernel"), "p100", L), "embeddings")
+                  for L in (4, 8)}
+    categories = stages.normalized_categories(str(d / "dataset" / "concept_categories.parquet"), stem=False)
+    out = {}
+    for solver in ("batched", "sklearn"):
+        out[solver], _ = train_and_predict(
+            features=features, groups=groups, embeddings=embeddings, images=images, folds=folds,
+            labels={"en": stages.read_fraction(str(d / "labels" / "en.parquet"), "labels", 1.0)},
+            negatives={"en": stages.read_fraction(str(d / "negatives" / "en.parquet"), "negatives", 1.0)},
+            categories=categories, train_image_ids={k: training_images(images, folds, k, 1.0, 3) for k in range(4)},
+            settings=[{"language": "en", "negatives": "pvdm", "methods": ["lr", "predefined", "udm"], "latent_dims": [4, 8]}],
+            params={"solver": solver, "C": 1.0, "class_weight": "balanced",
+                    "category_groups": {"colour": "color", "shape": "shape", "object": "object"}},
+            feature_set="kernel", fraction=1.0)
+    keys = ["fold", "concept", "method", "latent_dim", "image_id"]
+    a = out["batched"].sort_values(keys).reset_index(drop=True)
+    b = out["sklearn"].sort_values(keys).reset_index(drop=True)
+    assert a[keys].astype(str).equals(b[keys].astype(str))
+    assert set(a["method"]) == {"lr", "predefined", "udm"}
+    pa, pb = a["probability"].to_numpy(float), b["probability"].to_numpy(float)
+    assert np.abs(pa - pb).max() < 1e-4
+    differ = (pa > 0.5) != (pb > 0.5)
+    assert (np.abs(pa[differ] - 0.5) < 1e-4).all()
