@@ -305,3 +305,12 @@ def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
     assert np.abs(pa - pb).max() < 1e-4
     differ = (pa > 0.5) != (pb > 0.5)
     assert (np.abs(pa[differ] - 0.5) < 1e-4).all()
+
+
+def test_report_target_writes_html_with_every_table_and_figure(tiny_run):
+    workdir, config = tiny_run
+    snakemake(workdir, "report", configfile=config)
+    html = (workdir / "results" / "report.html").read_text(errors="ignore")
+    for name in ["tiny_table.csv", "tiny_table_paired.csv", "tiny_table_vae_loss.png", "tiny_low_low_resource_curves.png",
+                 "contact_sheet.png"]:
+        assert name in html, name

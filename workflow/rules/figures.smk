@@ -8,7 +8,7 @@ rule plot_figure:
     output:
         png=report(
             "results/{dataset}/figures/{experiment}_{figure}.png",
-            caption="../report/{figure}.rst",
+            caption="../report/figure.rst",
             category="Figures",
             subcategory="{experiment}",
         ),
