@@ -44,15 +44,31 @@ datasets:
     #   path: data/trilingual72/features.csv
     #   id_column: image_id
     #   instance_regex: '^(?P<instance>.+)_\d+_\d+$'
-    #   groups: {colour: '^rgb_', shape: '^depth_kd_', object: '^rgb_kd_'}
+    #   groups: {color: '^rgb_', shape: '^depth_kd_', object: '^rgb_kd_'}   # names used by classifier.category_groups
     categories:
       en: {path: data/trilingual72/annotation.txt, format: annotation}
       # es: {path: data/trilingual72/annotation_es.txt, format: annotation}
       # hi: {path: data/trilingual72/categories_hi.csv, format: table}   # token,category
 
-# Suggested experiments (the lead's config schema is authoritative):
-# dataset: trilingual72
-# experiments:
-#   table1:       {dataset: trilingual72, languages: [en], features: [classical], latent_dims: [12, 50, 100]}
-#   multilingual: {dataset: trilingual72, languages: [en, es, hi], features: [classical],
-#                  fractions: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]}
+# The experiments (merged over config/config.yaml; only these run).
+experiments:
+  tri_table1:
+    dataset: trilingual72
+    languages: [en]
+    features: [kernel]
+    negatives: [pvdm]
+    fractions: [1.0]
+    latent_dims: [12, 50, 100]
+    methods: [predefined, lr, udm]
+    figures: [f1_vs_labelled_examples, f1_by_category, probability_matrix, vae_loss]
+  tri_multilingual:
+    dataset: trilingual72
+    languages: [es, hi]
+    features: [kernel]
+    negatives: [pvdm]
+    fractions: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]
+    latent_dims: [50]
+    methods: [lr, udm]
+    figures: [low_resource_curves]
+
+run_experiments: [tri_table1, tri_multilingual]

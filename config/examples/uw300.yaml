@@ -40,13 +40,26 @@ datasets:
     #   depth_pattern: "{class}/{instance}/{image}_depthcrop.png"
     #   verify: decode        # decode every PNG (about 0.25 ms per crop) | exists
 
-# Suggested experiment (the lead's config schema is authoritative):
-# dataset: uw300
-# experiments:
-#   uw300_low_resource:
-#     dataset: uw300
-#     languages: [en]
-#     features: [external]
-#     negatives: [all]
-#     fractions: [0.1]
-#     latent_dims: [50]
+# The experiments (merged over config/config.yaml; only these run). Without a
+# category table, the predefined-category baseline is reported as not available.
+experiments:
+  uw300_table1:
+    dataset: uw300
+    languages: [en]
+    features: [external]
+    negatives: [pvdm]
+    fractions: [1.0]
+    latent_dims: [12, 50, 100]
+    methods: [predefined, lr, udm]
+    figures: [f1_vs_labelled_examples, probability_matrix, vae_loss]
+  uw300_low_resource:
+    dataset: uw300
+    languages: [en]
+    features: [external]
+    negatives: [all, pvdm]
+    fractions: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]
+    latent_dims: [50]
+    methods: [lr, udm]
+    figures: [low_resource_curves]
+
+run_experiments: [uw300_table1, uw300_low_resource]
