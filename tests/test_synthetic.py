@@ -16,7 +16,8 @@ from udm.errors import InputError
 from udm.synthetic import default_params, generate_synthetic, resolve_params
 from udm.synthetic.generate import instance_colours
 from udm.synthetic.lexicon import inflect
-from udm.synthetic.stats import description_stats
+from udm.synthetic.stats import description_stats, filler_words, instance_reach, instances_using, spread_stats
+from udm.text.tokenize import tokenize_descriptions
 
 LANGS = ["en", "es", "hi"]
 SMALL = {
@@ -156,6 +157,42 @@ def test_description_statistics_match_config(default_run):
     assert d.text.str.contains(r"\bapple\b").any()  # class confusions happen
 
 
+def test_per_instance_spread_resembles_real_data(default_run):
+    """DATA-FACTS: "red" reaches 25 of 72 instances, "yellow" 28, "cube" 23;
+    filler words do not reach every instance; wrong colours concentrate."""
+    _, out = default_run
+    d = out["descriptions"]
+    tokens = tokenize_descriptions(d[d.language == "en"], "en")
+    s = spread_stats(tokens, ("red", "yellow", "cube"), filler_words("en"))
+    assert 18 <= s["instances_using_red"] <= 32, s
+    assert 20 <= s["instances_using_yellow"] <= 36, s
+    assert 15 <= s["instances_using_cube"] <= 30, s
+    assert s["max_filler_instances"] <= 55, s
+    assert 300 <= s["types_on_3_or_more_instances"] <= 550, s
+    assert s["instances_using_red"] == instances_using(tokens, "red")
+    # wrong colours are concentrated: the quarter of instances given a wrong
+    # colour most often carries most of the wrong-colour descriptions
+    colours = instance_colours(out["instances"], 11)
+    palette = {"yellow", "blue", "green", "red", "orange", "purple", "white", "brown", "black", "grey", "pink"}
+    wrong = tokens.apply(lambda r: bool(set(r.tokens) & (palette - {colours[r.instance_id]})), axis=1)
+    per_instance = wrong.groupby(tokens.instance_id).sum().sort_values(ascending=False)
+    assert per_instance.iloc[:18].sum() > 0.5 * per_instance.sum()
+    assert (per_instance <= 2).sum() >= 15  # many instances are (almost) never given a wrong colour
+
+
+def test_instances_using_counts_instances_not_descriptions():
+    tokens = pd.DataFrame({"description_id": ["d1", "d2", "d3", "d4"],
+                           "instance_id": ["a_1", "a_1", "b_1", "c_1"],
+                           "tokens": [["red", "cube"], ["red"], ["blue"], []]})
+    assert instances_using(tokens, "red") == 1
+    assert instances_using(tokens, "green") == 0
+    reach = instance_reach(tokens)
+    assert reach.to_dict() == {"blue": 1, "cube": 1, "red": 1}
+    s = spread_stats(tokens, ("red",), fillers=("cube", "blue"))
+    assert s["instances_using_red"] == 1 and s["max_filler_instances"] == 1
+    assert s["types_on_3_or_more_instances"] == 0
+
+
 def test_same_seed_identical_other_seed_differs(tmp_path):
     a, b, c = _small(tmp_path, "a"), _small(tmp_path, "b"), _small(tmp_path, "c", seed=4)
     for name in a:
@@ -201,6 +238,12 @@ def test_unknown_or_bad_params_raise_input_error():
         resolve_params({"p_wrong_colour": 1.5})
     with pytest.raises(InputError, match="classes"):
         resolve_params({"classes": ["unicorn"]})
+    with pytest.raises(InputError, match="confusable_colours_max"):
+        resolve_params({"confusable_colours_max": 2.5})
+    with pytest.raises(InputError, match="wrong_colour_instance_concentration"):
+        resolve_params({"wrong_colour_instance_concentration": 0})
+    with pytest.raises(InputError, match="p_wrong_colour_random"):
+        resolve_params({"p_wrong_colour_random": -0.1})
     with pytest.raises(InputError, match="languages"):
         generate_synthetic({}, ["fr"], 1, "unused")
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 import pandas as pd
 
@@ -42,13 +43,14 @@ class Annotator:
     typo_rate: float
     frame_weights: np.ndarray
     filler_habits: dict  # pool name -> Gamma weights over that pool's entries
+    rare_vocabulary: tuple[str, ...]  # the unusual words this worker uses
 
 
 @dataclass(frozen=True)
 class InstanceProfile:
     """What one instance invites people to say, beyond its class and colour."""
 
-    wrong_rate: float  # P(a wrong colour) for an annotator of average habit
+    wrong_rate: float  # P(a wrong colour) for an annotator of average habit (before clipping at 1)
     confusable: tuple[str, ...]  # the neighbour colours this instance is mistaken for
     confusable_weights: np.ndarray
     confusion_weights: np.ndarray  # multipliers of spec.confusions
@@ -83,8 +85,16 @@ def make_annotators(n: int, lang: str, p: dict, seed: int) -> list[Annotator]:
             typo_rate=float(min(0.5, g.gamma(0.6, p["typo_rate"] / 0.6))),
             frame_weights=g.dirichlet(frames / frames.sum() * p["frame_habit_concentration"]),
             filler_habits={name: _gamma(g, p["filler_habit_shape"], len(pool)) for name, pool in pools.items()},
+            rare_vocabulary=_rare_vocabulary(g, RARE[lang], p["rare_vocabulary_size"], p["rare_word_zipf"]),
         ))
     return out
+
+
+def _rare_vocabulary(g: np.random.Generator, words: tuple[str, ...], size: int, exponent: float) -> tuple[str, ...]:
+    """A worker's own unusual words, drawn Zipf-like (a few words are common to many workers)."""
+    w = np.arange(1, len(words) + 1, dtype=float) ** -exponent
+    idx = g.choice(len(words), size=min(size, len(words)), replace=False, p=w / w.sum())
+    return tuple(words[int(i)] for i in idx)
 
 
 def _gamma(g: np.random.Generator, shape: float, n: int) -> np.ndarray:
@@ -92,32 +102,83 @@ def _gamma(g: np.random.Generator, shape: float, n: int) -> np.ndarray:
     return g.gamma(shape, 1 / shape, size=n) + 1e-9
 
 
-def _confusable(g: np.random.Generator, colour: str, albedo, p: dict) -> tuple[tuple[str, ...], np.ndarray]:
-    """1..k neighbours of the true colour, closer ones (to the rendered albedo) likelier."""
+# words of filler phrases that are not what the phrase is about
+_FUNCTION_WORDS = frozenset("""a an the on in at of with from against very muy de del la el en sobre con
+    desde una un बहुत पर रख{aa} हु{AA} के की का""".split())
+
+
+def _salience(g: np.random.Generator, shape: float, pool: list[tuple[str, float]]) -> np.ndarray:
+    """Instance weights of filler entries, shared by entries with the same content
+    word ("on a table" / "on the table", "small" / "very small"), so that the
+    word itself, not just one phrasing, is salient for some instances only."""
+    keys = [next((w for w in text.split() if w not in _FUNCTION_WORDS), text) for text, _ in pool]
+    unique = sorted(set(keys))
+    w = dict(zip(unique, _gamma(g, shape, len(unique))))
+    return np.array([w[k] for k in keys])
+
+
+# CIELAB distances (Delta E 76): ~25 is a clearly different hue step
+_CLOSENESS_LAB = 40.0  # how fast a farther neighbour becomes a less likely confusion
+_AMBIGUITY_LAB = 20.0  # how fast a wider margin to the nearest neighbour lowers the wrong-colour rate
+_GENERIC_SALIENCE_SHAPE = 1.0  # Gamma shape of instance weights on generic nouns
+
+
+def _lab(rgb) -> np.ndarray:
+    return cv2.cvtColor(np.asarray(rgb, np.float32).reshape(1, 1, 3), cv2.COLOR_RGB2Lab)[0, 0].astype(float)
+
+
+def _confusable(g: np.random.Generator, colour: str, albedo, p: dict) -> tuple[tuple[str, ...], np.ndarray, float]:
+    """1..k neighbours of the true colour, perceptually closer ones (CIELAB
+    distance to the rendered albedo) likelier: a yellowish lime is called yellow,
+    not blue.  Also returns the instance's ambiguity in (0, 1]: near 1 when the
+    albedo is about as close to a neighbour as to its own colour (an orange-ish
+    carrot), small for a pure toy-block colour."""
     options = NEIGHBOURS[colour]
-    base = np.asarray(PALETTE[colour] if albedo is None else albedo, float)
-    dist = np.array([np.linalg.norm(base - np.asarray(PALETTE[c])) for c in options])
-    w = np.exp(-dist / 0.25)
+    base = _lab(PALETTE[colour] if albedo is None else albedo)
+    dist = np.array([np.linalg.norm(base - _lab(PALETTE[c])) for c in options])
+    own = float(np.linalg.norm(base - _lab(PALETTE[colour])))
+    ambiguity = float(np.exp(-max(dist.min() - own, 0.0) / _AMBIGUITY_LAB))
+    # NEIGHBOURS lists the usual confusion first (purple things are called
+    # "red" more often than "black": red cabbage, red plums)
+    w = np.exp(-(dist - dist.min()) / _CLOSENESS_LAB) / np.arange(1, len(options) + 1) ** 2
     k = int(g.integers(1, min(p["confusable_colours_max"], len(options)) + 1))
     idx = g.choice(len(options), size=k, replace=False, p=w / w.sum())
     chosen = tuple(options[int(i)] for i in idx)
-    return chosen, _gamma(g, 1.0, k) * w[idx]
+    return chosen, _gamma(g, 1.0, k) * w[idx], ambiguity
+
+
+def _wrong_scale(rates: np.ndarray, factors: np.ndarray, weights: np.ndarray, target: float) -> float:
+    """s with mean_i sum_a w_a min(1, s r_i f_a) = target (bisection), so that
+    clipping at 1 does not lower the overall wrong-colour share."""
+    def share(s: float) -> float:
+        return float(np.mean(np.minimum(1.0, s * rates[:, None] * factors[None, :]) @ weights))
+    if target <= 0 or not rates.any():
+        return 0.0
+    lo, hi = 0.0, 1.0
+    while share(hi) < target and hi < 1e6:
+        hi *= 2
+    for _ in range(50):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if share(mid) < target else (lo, mid)
+    return hi
 
 
 def instance_profiles(instances: pd.DataFrame, colours: dict[str, str], specs: dict[str, ClassSpec],
-                      lang: str, p: dict, seed: int, albedos: dict | None = None) -> dict[str, InstanceProfile]:
+                      lang: str, p: dict, seed: int, annotators: list[Annotator], activity: np.ndarray,
+                      albedos: dict | None = None) -> dict[str, InstanceProfile]:
     """Per-instance propensities.  Colour confusions are perceptual, so they are
     seeded without the language (the same tomato looks orange-ish to everyone);
-    word weights are per language.  Wrong-colour propensities are rescaled to
-    average ``p_wrong_colour`` over the instances, which keeps the overall share."""
+    word weights are per language.  Wrong-colour propensities are Beta draws
+    rescaled so that the expected share over these annotators is ``p_wrong_colour``."""
     k = p["wrong_colour_instance_concentration"]
     raw = {}
     for iid in instances.instance_id:
         g = rng(seed, "wrong_colour", iid)
-        raw[iid] = (_beta(g, p["p_wrong_colour"], k),
-                    _confusable(g, colours[iid], None if albedos is None else albedos[iid], p))
-    mean = float(np.mean([r for r, _ in raw.values()])) if raw else 1.0
-    scale = p["p_wrong_colour"] / mean if mean > 0 else 0.0
+        rate = _beta(g, p["p_wrong_colour"], k)
+        confusable, cw, ambiguity = _confusable(g, colours[iid], None if albedos is None else albedos[iid], p)
+        raw[iid] = (rate * ambiguity, (confusable, cw))
+    factors = np.array([a.p_wrong for a in annotators]) / max(p["p_wrong_colour"], 1e-9)
+    scale = _wrong_scale(np.array([r for r, _ in raw.values()]), factors, activity, p["p_wrong_colour"])
     shape = p["word_salience_shape"]
     out = {}
     for iid, cls in zip(instances.instance_id, instances["class"]):
@@ -125,11 +186,12 @@ def instance_profiles(instances: pd.DataFrame, colours: dict[str, str], specs: d
         g = rng(seed, "salience", lang, iid)
         rate, (confusable, cw) = raw[iid]
         out[iid] = InstanceProfile(
-            wrong_rate=min(1.0, rate * scale), confusable=confusable, confusable_weights=cw,
+            wrong_rate=rate * scale, confusable=confusable, confusable_weights=cw,
             confusion_weights=_gamma(g, shape, len(spec.confusions)),
-            generic_weights=_gamma(g, shape, len(spec.generic)),
-            pre_weights=_gamma(g, shape, len(EXTRAS_PRE[lang]["common"]) + len(EXTRAS_PRE[lang][spec.kind])),
-            post_weights=_gamma(g, shape, len(EXTRAS_POST[lang])),
+            # generic nouns ("block", "cube", "toy") vary less by instance than fillers
+            generic_weights=_gamma(g, _GENERIC_SALIENCE_SHAPE, len(spec.generic)),
+            pre_weights=_salience(g, shape, EXTRAS_PRE[lang]["common"] + EXTRAS_PRE[lang][spec.kind]),
+            post_weights=_salience(g, shape, EXTRAS_POST[lang]),
         )
     return out
 
@@ -171,7 +233,8 @@ def plan_description(g, a: Annotator, spec: ClassSpec, colour: str, lang: str, p
         text, gender, _ = NOUNS[lang][key][0]
         noun = (text, gender)
     elif g.random() < p["p_generic_noun"]:
-        text, gender, _ = GENERIC[lang][_pick(g, spec.generic, profile.generic_weights)]
+        weights = [GENERIC[lang][k][2] * m for k, m in zip(spec.generic, profile.generic_weights)]
+        text, gender, _ = GENERIC[lang][_pick(g, spec.generic, weights)]
         noun = (text, gender)
     colours = []
     if g.random() < a.p_colour:
@@ -191,12 +254,6 @@ def plan_description(g, a: Annotator, spec: ClassSpec, colour: str, lang: str, p
                 colour_phrase=g.random() < (0.4 if lang == "hi" else 0.1 if lang == "es" else 0.0))
 
 
-def _zipf_pick(g, items: tuple[str, ...], exponent: float) -> str:
-    ranks = np.arange(1, len(items) + 1, dtype=float)
-    w = ranks**-exponent
-    return items[int(g.choice(len(items), p=w / w.sum()))]
-
-
 def write_description(g, a: Annotator, plan: Plan, spec: ClassSpec, lang: str, p: dict,
                       target_words: float, habitual: dict, profile: InstanceProfile) -> str:
     """Realize the plan, pad it with modifiers to the annotator's length, add typos.
@@ -213,7 +270,8 @@ def write_description(g, a: Annotator, plan: Plan, spec: ClassSpec, lang: str, p
             break
         r = g.random()
         if r < p["p_rare_word"]:
-            extra, where = _zipf_pick(g, RARE[lang], p["rare_word_zipf"]), plan.pre
+            vocabulary = a.rare_vocabulary
+            extra, where = vocabulary[int(g.integers(len(vocabulary)))], plan.pre
         elif r < 0.75 or not EXTRAS_POST[lang] or plan.noun is None:
             extra, where = _pick(g, [t for t, _ in pool], pre_w), plan.pre
         else:
@@ -256,7 +314,6 @@ def describe_instances(instances: pd.DataFrame, colours: dict[str, str], specs: 
     """All descriptions of all instances in one language; ``albedos`` (instance
     -> rendered RGB) steer which neighbour colours an instance is mistaken for
     (None: the palette colour)."""
-    profiles = instance_profiles(instances, colours, specs, lang, p, seed, albedos)
     lo, mean, hi = p["descriptions_per_instance"][lang]
     counts = {iid: _count(rng(seed, "n_descriptions", lang, iid), lo, mean, hi) for iid in instances.instance_id}
     total = sum(counts.values())
@@ -264,6 +321,7 @@ def describe_instances(instances: pd.DataFrame, colours: dict[str, str], specs: 
     annotators = make_annotators(n_annot, lang, p, seed)
     activity = np.array([a.activity for a in annotators])
     activity /= activity.sum()
+    profiles = instance_profiles(instances, colours, specs, lang, p, seed, annotators, activity, albedos)
     target = p["words_per_description"][lang]
     # the padding length is calibrated so that the realized mean words per
     # description meets the configured one (cores can already be longer)

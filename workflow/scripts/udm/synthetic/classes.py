@@ -34,7 +34,7 @@ NEIGHBOURS: dict[str, tuple[str, ...]] = {
     "orange": ("red", "yellow", "brown"),
     "purple": ("red", "blue", "black"),
     "white": ("yellow", "grey"),
-    "brown": ("orange", "yellow", "red"),
+    "brown": ("red", "orange", "yellow"),  # "red potatoes"
     "black": ("purple", "grey", "blue"),
     "grey": ("white", "black"),
     "pink": ("red", "purple"),
@@ -62,7 +62,8 @@ class ClassSpec:
 
 
 _BLOCK_COLOURS = (("yellow", 1, None), ("blue", 1, None), ("green", 1, None), ("red", 1, None))
-_BLOCK_GENERIC = ("block", "toy", "object", "shape", "piece")
+# "cube" / "box" are what many people call any toy block
+_BLOCK_GENERIC = ("block", "toy", "object", "shape", "piece", "cube", "box")
 _FRUIT = ("fruit", "food", "object")
 _VEG = ("vegetable", "food", "object")
 _THING = ("object", "thing", "item")

@@ -53,15 +53,17 @@ _DEFAULTS: dict = {
     "p_annotator_no_colour": 0.05,
     "annotator_concentration": 8.0,
     "frame_habit_concentration": 3.0,
-    "typo_rate": 0.02,
+    "typo_rate": 0.03,
     "p_habitual_typo": 0.5,
-    "p_rare_word": 0.15,
-    "rare_word_zipf": 0.6,
-    "wrong_colour_instance_concentration": 1.0,
-    "confusable_colours_max": 2,
-    "p_wrong_colour_random": 0.05,
-    "word_salience_shape": 0.3,
-    "filler_habit_shape": 0.5,
+    "p_rare_word": 0.3,
+    "rare_word_zipf": 0.3,
+    "rare_vocabulary_size": 10,  # unusual words per annotator, drawn Zipf(rare_word_zipf) from the list
+    # per-instance spread (DATA-FACTS: "red" in >= 1 description of 25 of 72 instances)
+    "wrong_colour_instance_concentration": 2.0,  # Beta concentration of instance wrong-colour propensity
+    "confusable_colours_max": 3,  # an instance is mistaken for 1..this many neighbour colours
+    "p_wrong_colour_random": 0.01,  # share of wrong colours that are slips to any palette colour
+    "word_salience_shape": 0.25,  # Gamma shape of instance weights on fillers / confusion names
+    "filler_habit_shape": 0.5,  # Gamma shape of annotator weights on filler words
     "p_capitalized": 0.3,
     "p_full_stop": 0.15,
 }
@@ -79,7 +81,7 @@ _RANGES = {  # key -> (low, high) for numbers
     "rgb_noise": (0, 50), "depth_edge_holes": (0, 1), "depth_dropout": (0, 1), "words_sd": (0, 20),
     "descriptions_per_annotator": (1, 100000), "annotator_concentration": (0.1, 1e6),
     "frame_habit_concentration": (0.01, 1e6), "typo_rate": (0, 0.5), "rare_word_zipf": (0, 5),
-    "wrong_colour_instance_concentration": (0.05, 1e6), "confusable_colours_max": (1, 10),
+    "wrong_colour_instance_concentration": (0.05, 1e6), "confusable_colours_max": (1, 10), "rare_vocabulary_size": (1, 10000),
     "word_salience_shape": (0.01, 1e6), "filler_habit_shape": (0.01, 1e6),
 }
 
@@ -125,6 +127,9 @@ def _validate(p: dict) -> None:
             lo, hi = _RANGES[key]
             if not (isinstance(value, (int, float)) and lo <= value <= hi):
                 raise InputError(None, f"synthetic.{key} must be a number in [{lo}, {hi}], got {value!r}")
+    for key in ("confusable_colours_max", "rare_vocabulary_size"):
+        if isinstance(p[key], bool) or not isinstance(p[key], int):
+            raise InputError(None, f"synthetic.{key} must be an integer, got {p[key]!r}")
     if p["p_annotator_no_colour"] >= 1:
         raise InputError(None, "synthetic.p_annotator_no_colour must be below 1 (someone has to name colours)")
     for lang, words in p["words_per_description"].items():

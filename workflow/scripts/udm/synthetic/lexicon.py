@@ -177,15 +177,16 @@ NOUNS: dict[str, dict[str, list[Noun]]] = {"en": _EN_NOUNS, "es": _ES_NOUNS, "hi
 
 GENERIC: dict[str, dict[str, Noun]] = {
     "en": {k: (k, "n", 1) for k in
-           ("object", "thing", "item", "block", "toy", "shape", "piece", "fruit", "vegetable", "food")},
+           ("object", "thing", "item", "block", "toy", "shape", "piece", "fruit", "vegetable", "food",
+            "cube", "box")} | {"cube": ("cube", "n", 3)},
     "es": {"object": ("objeto", "m", 1), "thing": ("cosa", "f", 1), "item": ("artículo", "m", 1),
            "block": ("bloque", "m", 1), "toy": ("juguete", "m", 1), "shape": ("figura", "f", 1),
            "piece": ("pieza", "f", 1), "fruit": ("fruta", "f", 1), "vegetable": ("verdura", "f", 1),
-           "food": ("comida", "f", 1)},
+           "food": ("comida", "f", 1), "cube": ("cubo", "m", 3), "box": ("caja", "f", 1)},
     "hi": {"object": ("वस्तु", "f", 1), "thing": ("चीज़", "f", 1), "item": ("सामान", "m", 1),
            "block": ("ब्लॉक", "m", 1), "toy": ("खिलौन{aa}", "m", 1), "shape": ("आकार", "m", 1),
            "piece": ("टुकड़{aa}", "m", 1), "fruit": ("फल", "m", 1), "vegetable": ("सब्ज़ी", "f", 1),
-           "food": ("खान{aa}", "m", 1)},
+           "food": ("खान{aa}", "m", 1), "cube": ("घन", "m", 3), "box": ("डिब्ब{aa}", "m", 1)},
 }
 
 # frames: {N} bare noun phrase, {A} with indefinite article (en/es); Hindi {N}
@@ -253,27 +254,49 @@ EXTRAS_POST: dict[str, list[tuple[str, float]]] = {
     "hi": [],
 }
 
-# rare words: an annotator's unusual vocabulary, drawn Zipf-like (most appear once or twice)
+# rare words: each annotator's own unusual vocabulary is drawn from these, Zipf-like
+# (kept apart from the filler and shape words above)
 RARE: dict[str, tuple[str, ...]] = {
     "en": tuple("""vibrant glossy matte delicious healthy tasty crunchy unpeeled speckled textured
         bumpy wrinkled dented tilted angled rotated geometric symmetrical isolated photographed closeup
         sitting resting placed kitchen counter desk floor grocery market garden farm child toddler
-        educational building construction set lego wood rubber colored coloured painted pale deep dull
+        educational building construction set lego wood rubber colored coloured pale deep dull
         faded vivid neon pastel cute ordinary typical regular normal perfect odd strange weird interesting
-        blurry clear sharp focused lighting corner edge side top bottom chunk slice entire cooked rotten
+        blurry clear sharp focused lighting corner edge top bottom chunk slice entire cooked rotten
         clean dirty dusty wet dry cold warm heavy hollowed polished scratched chipped rounded squarish
         elongated stubby chunky slender curvy knobby waxy fuzzy velvety firm soft hard bruised blemished
-        mottled streaked striped dotted ribbed grooved seamless oblong tapered bulbous plump skinny""".split()),
+        mottled streaked striped dotted ribbed grooved seamless oblong tapered bulbous plump skinny
+        gleaming glistening shimmering translucent opaque transparent reflective metallic pearly satin
+        powdery grainy gritty porous spongy rubbery leathery papery flaky crinkled creased folded bent
+        warped twisted lopsided crooked uneven irregular asymmetrical misshapen flattened squashed
+        squished swollen puffy inflated hefty bulky compact miniature petite massive enormous huge giant
+        medium sized average modest standard generic simple basic fancy elegant decorative classic modern
+        vintage antique homemade handmade manufactured molded carved sanded varnished glazed lacquered
+        enameled coated wrapped packaged labeled stamped printed marked scuffed worn weathered aged
+        overripe underripe blotchy freckled veined spotted marbled swirled flecked tinted shaded
+        highlighted shadowed backlit sunlit dim gloomy murky hazy pixelated cropped zoomed framed
+        centered positioned arranged displayed presented shown captured pictured depicted viewed seen
+        visible noticeable prominent distinct obvious recognizable familiar common everyday household
+        supermarket store bought farmed harvested picked peeled sliced chopped diced halved
+        intact unbroken complete partial broken cracked split empty filled stuffed loaded
+        sturdy flimsy fragile delicate durable rigid flexible bendy stiff springy squishy squeezable
+        edible inedible nutritious sweet sour bitter tangy succulent starchy fibrous seedy pulpy
+        ridged nubby pitted dimpled knobbly gnarled wrinkly shriveled dried withered wilted crisp
+        toyish childlike playful colorful multicolored monochrome uniform consistent even saturated
+        rich cool muted earthy natural artificial synthetic fake realistic lifelike model
+        replica sample specimen example prop accessory ornament decoration figure figurine
+        maple pine oak bamboo ceramic porcelain clay stone marble glass acrylic vinyl nylon
+        styrofoam cardboard paper fabric cloth felt wool cotton silk velvet suede""".split()),
     "es": tuple("""vibrante brillosa mate deliciosa sana sabrosa crujiente manchada texturizada arrugada
         inclinada girada geométrica simétrica aislada fotografiada cocina mostrador escritorio suelo mercado
-        jardín granja niño educativo construcción juego madera goma pintada pálida intensa opaca desteñida
-        viva pastel bonita normal típica perfecta rara extraña interesante borrosa nítida iluminación
-        esquina borde lado arriba abajo trozo rebanada entera cocida podrida limpia sucia mojada seca fría
+        jardín granja niño educativo construcción juego goma pintada pálida intensa opaca desteñida
+        viva pastel normal típica perfecta rara extraña interesante borrosa nítida iluminación
+        esquina borde abajo trozo rebanada cocida podrida limpia sucia mojada seca fría
         pesada pulida rayada alargada delgadita gordita blanda dura firme rugosa estriada punteada""".split()),
-    "hi": tuple("""चमकीला चिकना स्वादिष्ट सेहतमंद कुरकुरा धब्बेदार झुर्रीदार टेढ़ा तिरछा घुमाया ज्यामितीय
-        सममित अकेला रसोई मेज़ फ़र्श बाज़ार बगीचा खेत बच्चा शैक्षिक निर्माण लकड़ी रबर रंगीन फीका गहरा
-        सुंदर सामान्य अजीब दिलचस्प धुंधला साफ़ रोशनी कोना किनारा ऊपर नीचे टुकड़ा पूरा पका सड़ा गंदा
-        गीला सूखा ठंडा भारी मुलायम सख़्त धारीदार बिंदीदार पतला मोटा""".split()),
+    "hi": tuple("""चमकीला स्वादिष्ट सेहतमंद कुरकुरा धब्बेदार झुर्रीदार टेढ़ा तिरछा घुमाया ज्यामितीय
+        सममित अकेला रसोई फ़र्श बाज़ार बगीचा खेत बच्चा शैक्षिक निर्माण रबर रंगीन फीका
+        सामान्य अजीब दिलचस्प धुंधला साफ़ रोशनी कोना किनारा ऊपर नीचे टुकड़ा पूरा सड़ा गंदा
+        गीला सूखा ठंडा भारी मुलायम सख़्त धारीदार बिंदीदार मोटा""".split()),
 }
 
 

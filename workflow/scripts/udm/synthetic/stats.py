@@ -1,6 +1,7 @@
 """Measured statistics of a (synthetic or real) description table, to compare
-the generator's output with DATA-FACTS: counts, lengths, hapax share, and the
-shares of descriptions that name the class / the true colour / another colour."""
+the generator's output with DATA-FACTS: counts, lengths, hapax share, the
+shares of descriptions that name the class / the true colour / another colour,
+and per-instance spread (how many instances a word like "red" reaches)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from collections import Counter
 import pandas as pd
 
 from .classes import PALETTE
-from .lexicon import COLOURS, NOUNS, inflect, lexeme_forms, nfc
+from .lexicon import COLOURS, EXTRAS_POST, EXTRAS_PRE, FRAMES, NOUNS, PREDICATIVE, RARE, inflect, lexeme_forms, nfc
 
 # \w misses Devanagari vowel signs (category M); the danda । ends a sentence
 _WORD = re.compile(r"[\w\u0900-\u0963\u0966-\u097F]+")
@@ -48,3 +49,44 @@ def description_stats(descriptions: pd.DataFrame, instances: pd.DataFrame, colou
         "hapax_share": sum(1 for c in counts.values() if c == 1) / max(len(counts), 1),
         "share_name_class": named / n, "share_true_colour": true / n, "share_wrong_colour": wrong / n,
     }
+
+
+# ---- per-instance spread (how many instances a word reaches) -------------------
+
+def instances_using(tokens: pd.DataFrame, word: str) -> int:
+    """Number of instances with ``word`` among the tokens of at least one of
+    their descriptions (``tokens``: the "tokens" artifact, a list per row)."""
+    hits = tokens["tokens"].map(lambda toks: word in toks)
+    return int(tokens.loc[hits, "instance_id"].nunique())
+
+
+def instance_reach(tokens: pd.DataFrame) -> pd.Series:
+    """Per token, the number of instances it reaches (descending, ties by token)."""
+    pairs = tokens[["instance_id", "tokens"]].explode("tokens").dropna(subset=["tokens"])
+    reach = pairs.groupby("tokens")["instance_id"].nunique().rename("instances")
+    reach.index.name = "token"
+    return reach.sort_index().sort_values(ascending=False, kind="mergesort")
+
+
+def spread_stats(tokens: pd.DataFrame, words_of_interest=("red", "yellow", "cube"),
+                 fillers=()) -> dict[str, int]:
+    """DATA-FACTS per-instance figures: instances reached by each word of
+    interest, word types reaching >= 3 instances, and the widest reach of any
+    filler word (``fillers``: words that say nothing about class or colour)."""
+    reach = instance_reach(tokens)
+    out = {f"instances_using_{w}": int(reach.get(w, 0)) for w in words_of_interest}
+    out["types_on_3_or_more_instances"] = int((reach >= 3).sum())
+    filler_reach = reach[reach.index.isin(list(fillers))]
+    out["max_filler_instances"] = int(filler_reach.max()) if len(filler_reach) else 0
+    return out
+
+
+def filler_words(lang: str) -> frozenset[str]:
+    """Words of the padding vocabulary (size, lighting, "table", rare words),
+    without the words of description frames ("picture", "image", "object")."""
+    pools = list(EXTRAS_PRE[lang].values()) + [EXTRAS_POST[lang]]
+    words_ = {nfc(inflect(w, lang, g, o)).lower() for pool in pools for text, _ in pool for w in text.split()
+              for g in ("m", "f") for o in (False, True)}
+    words_ |= {nfc(w).lower() for w in RARE[lang]}
+    frames = {nfc(w).lower() for f, _ in FRAMES[lang] + PREDICATIVE[lang] for w in inflect(f, lang, "m").split()}
+    return frozenset(words_ - frames)
