@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from udm.stats import paired_comparison
-from udm.tables import fraction_table, larger_table, per_category_table, table1, write_csv_md
+from udm.tables import fraction_table, per_category_table, table1, write_csv_md
 
 CATEGORY = {"red": "colour", "cube": "shape", "banana": "object", "the": None}
 # (method, latent_dim) -> concept -> [(f1, tp, fp, fn) per fold]
@@ -105,14 +105,6 @@ def test_fraction_table_rows_and_percent_columns():
     assert en_lr["10%"] == pytest.approx((0.7 + 0.3 + 0.95 + 0.1) / 4) and en_lr["100%"] == en_lr["10%"]
     assert np.isnan(t.iloc[2]["100%"])  # Spanish was only run at 10%
     assert en_lr["n_concepts_max"] == 4
-
-
-def test_larger_table():
-    t = larger_table(all_scores(), language="en", features=["classical"], negatives="all",
-                     fractions=[1.0, 0.5], latent_dims=[50])
-    assert list(zip(t["fraction"], t["method"])) == [(1.0, "lr"), (1.0, "udm-50"), (0.5, "lr"), (0.5, "udm-50")]
-    assert t.iloc[1]["mean_f1"] == pytest.approx((0.9 + 0.4 + 1.0 + 0.35) / 4)
-    assert t.iloc[2]["mean_f1"] == 0.0
 
 
 def test_paired_comparison_hand_example():

@@ -134,33 +134,6 @@ def table1(
     return out
 
 
-def larger_table(
-    scores: pd.DataFrame,
-    *,
-    language: str,
-    features: Sequence[str] | str,
-    negatives: str,
-    fractions: Sequence[float],
-    latent_dims: Sequence[int],
-    baselines: Sequence[str] = ("lr",),
-) -> pd.DataFrame:
-    """Table 1's summary for the larger dataset: one row per (features, fraction,
-    method) - by default category-free LR against UDM - over all concepts."""
-    feature_sets = [features] if isinstance(features, str) else list(features)
-    rows = []
-    for feats in feature_sets:
-        for fraction in fractions:
-            sub = select(scores, language=language, features=feats, negatives=negatives, fraction=fraction)
-            for method, dim in _methods(latent_dims, baselines):
-                part = select(sub, method=method, latent_dim=None if pd.isna(dim) else dim)
-                rows.append({"features": feats, "fraction": float(fraction), "method": method_label(method, dim),
-                             "latent_dim": dim, **_summary_row(part),
-                             "notes": "" if len(part) else "not run for this slice"})
-    out = pd.DataFrame(rows)
-    out["latent_dim"] = out["latent_dim"].astype("Int16")
-    return out
-
-
 def per_category_table(
     scores: pd.DataFrame,
     *,
