@@ -135,50 +135,55 @@ def scaling_config(scale: int) -> dict:
     }
 
 
+def scaling(scales: list[int], base: Path) -> None:
+    print("\n== scaling (English, kernel, full data, lr + UDM-50) ==", flush=True)
+    rows = []
+    for scale in scales:
+        work = base / f"scale{scale}"
+        work.mkdir()
+        cfg = work / "config.yaml"
+        cfg.write_text(yaml.safe_dump(scaling_config(scale)))
+        wall = run_snakemake(work, "--configfile", str(cfg))
+        per = job_records(work).groupby("rule").agg(seconds=("seconds", "sum"), rss=("max_rss_mb", "max"))
+        for rule, r in per.iterrows():
+            rows.append({"scale": f"{scale}x", "stage": rule, "seconds": round(r["seconds"], 1),
+                         "peak_rss_mb": round(r["rss"])})
+        rows.append({"scale": f"{scale}x", "stage": "WALL", "seconds": round(wall, 1), "peak_rss_mb": None})
+        print(f"-- {scale}x ({72 * scale} instances): wall {wall:.1f} s", flush=True)
+    table = pd.DataFrame(rows).pivot_table(index="stage", columns="scale", values=["seconds", "peak_rss_mb"])
+    print(table.to_string())
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skip-scaling", action="store_true")
+    ap.add_argument("--scaling-only", action="store_true", help="only the scaling rows")
     ap.add_argument("--scales", type=int, nargs="+", default=[1, 4, 16])
     ap.add_argument("--keep", action="store_true", help="keep the working directories")
     args = ap.parse_args()
     base = Path(tempfile.mkdtemp(prefix="udm-bench-"))
 
-    cold = base / "cold"
-    cold.mkdir()
-    print("== cold default run (every experiment) ==")
-    wall = run_snakemake(cold)
-    print(f"cold run wall time: {wall:.1f} s")
-    jobs = job_records(cold)
-    print_stages(jobs, wall)
-    print(f"\n== no-op rerun ==\nwall time: {run_snakemake(cold):.1f} s")
-    print("\n== classifiers: batched solver vs scikit-learn, same process ==")
-    classifier_figures(cold)
-    print("\n== VAE ==")
-    vae_figures(jobs, cold)
-
+    if not args.scaling_only:
+        cold = base / "cold"
+        cold.mkdir()
+        print("== cold default run (every experiment) ==", flush=True)
+        wall = run_snakemake(cold)
+        print(f"cold run wall time: {wall:.1f} s")
+        jobs = job_records(cold)
+        print_stages(jobs, wall)
+        print(f"\n== no-op rerun ==\nwall time: {run_snakemake(cold):.1f} s")
+        print("\n== classifiers: batched solver vs scikit-learn, same process ==")
+        classifier_figures(cold)
+        print("\n== VAE ==")
+        vae_figures(jobs, cold)
     if not args.skip_scaling:
-        print("\n== scaling (English, kernel, full data, lr + UDM-50) ==")
-        rows = []
-        for scale in args.scales:
-            work = base / f"scale{scale}"
-            work.mkdir()
-            cfg = work / "config.yaml"
-            cfg.write_text(yaml.safe_dump(scaling_config(scale)))
-            wall = run_snakemake(work, "--configfile", str(cfg))
-            per = job_records(work).groupby("rule").agg(seconds=("seconds", "sum"), rss=("max_rss_mb", "max"))
-            for rule, r in per.iterrows():
-                rows.append({"scale": f"{scale}x", "instances": 72 * scale, "stage": rule,
-                             "seconds": round(r["seconds"], 1), "peak_rss_mb": round(r["rss"])})
-            rows.append({"scale": f"{scale}x", "instances": 72 * scale, "stage": "WALL", "seconds": round(wall, 1),
-                         "peak_rss_mb": None})
-        table = pd.DataFrame(rows).pivot_table(index="stage", columns="scale", values=["seconds", "peak_rss_mb"])
-        print(table.to_string())
-    if not args.keep:
+        scaling(args.scales, base)
+    if args.keep:
+        print(f"\nworking directories kept under {base}")
+    else:
         import shutil
 
         shutil.rmtree(base, ignore_errors=True)
-    else:
-        print(f"\nworking directories kept under {base}")
 
 
 if __name__ == "__main__":
