@@ -72,11 +72,13 @@ def print_stages(jobs: pd.DataFrame, wall: float) -> None:
     startup = job_s - work_s
     print(f"\njobs: {len(jobs)}; summed job time {job_s:.1f} s, library work {work_s:.1f} s, "
           f"job start-up and imports {startup:.1f} s ({startup / job_s:.0%} of job time)")
-    # on 2 cores the wall time holds at least half the summed job time; the rest is
-    # Snakemake itself (DAG, scheduling) and idle cores
-    print(f"wall {wall:.1f} s on 2 cores: orchestration share of wall time "
-          f"(start-up / 2 cores + Snakemake's own time) ~ "
-          f"{(startup / 2 + max(0.0, wall - job_s / 2)) / wall:.0%}")
+    # Two cores: a perfectly packed run would take job_s / 2. What is left of the
+    # wall time is Snakemake's own work (DAG, scheduling) and cores idling while
+    # the DAG's dependencies leave only one job runnable.
+    idle_or_snakemake = max(0.0, wall - job_s / 2)
+    print(f"wall {wall:.1f} s on 2 cores; packed job time {job_s / 2:.1f} s")
+    print(f"orchestration (job start-up and imports, over 2 cores) {startup / 2:.1f} s = {startup / 2 / wall:.0%} of wall; "
+          f"Snakemake's own time and idle cores {idle_or_snakemake:.1f} s = {idle_or_snakemake / wall:.0%} of wall")
 
 
 def classifier_figures(workdir: Path) -> None:
