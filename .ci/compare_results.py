@@ -33,7 +33,7 @@ def compare(committed: Path, regenerated: Path) -> list[str]:
             if pd.api.types.is_numeric_dtype(a) and pd.api.types.is_numeric_dtype(b):
                 same = np.isclose(a.to_numpy(float), b.to_numpy(float), atol=TOLERANCE, rtol=0, equal_nan=True)
             else:
-                same = (a.astype(str) == b.astype(str)).to_numpy()
+                same = (a.astype(object).fillna("").astype(str) == b.astype(object).fillna("").astype(str)).to_numpy()
             if not same.all():
                 row = int(np.flatnonzero(~same)[0])
                 problems.append(f"{rel}: column {col!r} row {row}: {a.iloc[row]!r} -> {b.iloc[row]!r}")
