@@ -314,3 +314,19 @@ def test_report_target_writes_html_with_every_table_and_figure(tiny_run):
     for name in ["tiny_table.csv", "tiny_table_paired.csv", "tiny_table_vae_loss.png", "tiny_low_low_resource_curves.png",
                  "contact_sheet.png"]:
         assert name in html, name
+
+
+def test_negatives_target_alone_on_a_tiny_config(tmp_path):
+    config = tmp_path / "tiny.yaml"
+    config.write_text(yaml.safe_dump(TINY))
+    snakemake(tmp_path, "negatives", configfile=config)
+    r = tmp_path / "results" / "tiny"
+    labels = pd.read_parquet(r / "labels" / "en.parquet")
+    negatives = pd.read_parquet(r / "negatives" / "en.parquet")
+    assert set(negatives["strategy"]) == {"all", "pvdm"}
+    assert sorted(labels["fraction"].round(2).unique()) == [0.5, 1.0]
+    # a selected negative is never a positive of the same fold, fraction and concept
+    pos = labels[(labels["split"] == "train") & (labels["label"] == 1)]
+    clash = negatives[negatives["selected"]].merge(pos, on=["fraction", "fold", "concept", "instance_id"])
+    assert clash.empty
+    assert not (r / "embeddings").exists()  # nothing beyond the requested stage ran
