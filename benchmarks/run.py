@@ -128,6 +128,7 @@ def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:
 def scaling_config(scale: int) -> dict:
     name = f"scale{scale}"
     return {
+        "seed": 20240521,
         "datasets": {name: {"source": "synthetic", "languages": ["en"],
                             "synthetic": {"preset": "default", "n_instances": 72 * scale}}},
         "experiments": {f"{name}_run": {"dataset": name, "languages": ["en"], "features": ["kernel"],
