@@ -98,7 +98,9 @@ def predict_proba(X: np.ndarray, coef: np.ndarray, intercept: np.ndarray) -> np.
     """P(y = 1) for every concept and row: K x N."""
     m = np.asarray(coef, dtype=np.float64) @ np.asarray(X, dtype=np.float64).T
     m += np.asarray(intercept, dtype=np.float64)[:, None]
-    return 1.0 / (1.0 + np.exp(-m))
+    # exp overflows to inf for very negative margins, which correctly gives 0
+    with np.errstate(over="ignore"):
+        return 1.0 / (1.0 + np.exp(-m))
 
 
 def _loss_sum(m: torch.Tensor, Y: torch.Tensor, S: torch.Tensor, C: float) -> torch.Tensor:
