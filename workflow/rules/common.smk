@@ -53,10 +53,6 @@ def stage_params(name):
     return config.get(name, {})
 
 
-def fraction_of(pct):
-    return int(pct[1:]) / 100.0
-
-
 def has_images(dataset):
     spec = config["datasets"][dataset]
     return spec["source"] == "synthetic" or bool(spec.get("images"))

@@ -80,6 +80,7 @@ SCHEMAS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
             "fold", "concept", "trial",
         ),
     ),
+    "skipped": (("language", "fold", "concept", "reason"), ("language", "fold", "concept")),
     "scores": (
         (
             "language", "features", "negatives", "fraction", "latent_dim", "fold",

@@ -21,14 +21,13 @@ def load_source(spec: dict, seed: int, image_dir: str, base_dir: str = ".") -> d
         from .synthetic import generate_synthetic
 
         tables = generate_synthetic(spec.get("synthetic", {}), languages, seed, image_dir)
-        tables.setdefault("feature_table", pd.DataFrame({"image_id": pd.Series([], dtype="str"), "instance_id": pd.Series([], dtype="str")}))
-        tables.setdefault("feature_groups", {})
-        return tables
-    from .ingest import ingest_dataset
+    else:
+        from .ingest import ingest_dataset
 
-    tables = ingest_dataset(spec, languages, base_dir=base_dir)
-    if "feature_table" not in tables:
-        tables["feature_table"] = pd.DataFrame({"image_id": pd.Series([], dtype="str"), "instance_id": pd.Series([], dtype="str")})
+        tables = ingest_dataset(spec, languages, base_dir=base_dir)
+    if "feature_table" not in tables:  # no external feature table: an empty one
+        empty = pd.Series([], dtype="str")
+        tables["feature_table"] = pd.DataFrame({"image_id": empty, "instance_id": empty})
         tables["feature_groups"] = {}
     return tables
 
@@ -38,7 +37,6 @@ def prepare_dataset(*, spec: dict, n_folds: int, seed: int, image_dir: str, outp
     folds = assign_folds(tables["instances"], n_folds, seed)
     counts = {name: len(tables[name]) for name in DATASET_ARTIFACTS}
     log.info("dataset tables: %s; %d folds", counts, n_folds)
-    # folds first is not needed: every artifact is written atomically
     for name in DATASET_ARTIFACTS:
         write_table(tables[name], outputs[name], name)
     write_table(folds, outputs["folds"], "folds", metadata={"n_folds": n_folds})

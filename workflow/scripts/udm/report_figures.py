@@ -8,16 +8,13 @@ import pandas as pd
 
 from . import figures
 from .artifacts import read_table
+from .stages import as_paths, test_labels
 from .subsets import fraction_label
 
 
 def _reference_latent(experiment: dict) -> int | None:
     latents = list(experiment["latent_dims"])
     return 50 if 50 in latents else (latents[0] if latents else None)
-
-
-def _paths(value) -> list[str]:
-    return [value] if isinstance(value, str) else list(value)
 
 
 def experiment_figure(figure: str, inputs: dict, experiment: dict, png: str, pdf: str) -> None:
@@ -49,9 +46,8 @@ def experiment_figure(figure: str, inputs: dict, experiment: dict, png: str, pdf
             fractions=fractions or experiment["fractions"][:2], features=features, latent_dim=latent,
         )
     elif figure == "probability_matrix":
-        predictions = pd.concat([read_table(p, "predictions") for p in _paths(inputs["predictions"])], ignore_index=True)
-        labels = read_table(_paths(inputs["labels"])[0], "labels")
-        labels = labels[labels["split"] == "test"].drop(columns="fraction").drop_duplicates(["fold", "concept", "instance_id"])
+        predictions = pd.concat([read_table(p, "predictions") for p in as_paths(inputs["predictions"])], ignore_index=True)
+        labels = test_labels(read_table(as_paths(inputs["labels"])[0], "labels"))
         images = read_table(inputs["images"], "images")
         categories = scores.dropna(subset=["category"]).drop_duplicates("concept").set_index("concept")["category"].to_dict()
         figures.plot_probability_matrix(
@@ -61,7 +57,7 @@ def experiment_figure(figure: str, inputs: dict, experiment: dict, png: str, pdf
     elif figure == "vae_loss":
         files = [
             Path(directory) / fraction_label(f) / f"latent{L}_loss.parquet"
-            for directory in _paths(inputs["losses"])
+            for directory in as_paths(inputs["losses"])
             for f in experiment["fractions"]
             for L in experiment["latent_dims"]
         ]

@@ -14,21 +14,17 @@ import numpy as np
 import pandas as pd
 
 from .artifacts import read_metadata, read_table, write_table
-from .subsets import training_images
+from .subsets import label_fraction, training_images
 
 log = logging.getLogger(__name__)
 
 
-def _as_list(value) -> list[str]:
+def as_paths(value) -> list[str]:
     if value is None:
         return []
     if isinstance(value, (str, Path)):
         return [str(value)]
     return [str(v) for v in value]
-
-
-def _fraction(pct: str) -> float:
-    return int(pct[1:]) / 100.0
 
 
 # --- tokens ---------------------------------------------------------------------------
@@ -87,15 +83,11 @@ def select_negatives(*, inputs, outputs, params, wildcards, threads=1) -> None:
         all_labels.append(labels)
         all_negatives.append(negatives)
         all_vectors.append(vectors)
-    write_table(_sorted_by_fraction(all_labels), outputs["labels"], "labels")
-    write_table(_sorted_by_fraction(all_negatives), outputs["negatives"], "negatives")
-    write_table(_sorted_by_fraction(all_vectors), outputs["vectors"], "paragraph_vectors")
-
-
-def _sorted_by_fraction(frames: list[pd.DataFrame]) -> pd.DataFrame:
-    # write_table sorts by the schema keys; fraction leads so keep it stable first
-    out = pd.concat(frames, ignore_index=True)
-    return out.sort_values("fraction", kind="mergesort").reset_index(drop=True)
+    # fractions come in increasing order and write_table's sort is stable, so
+    # rows of equal keys stay ordered by fraction
+    write_table(pd.concat(all_labels, ignore_index=True), outputs["labels"], "labels")
+    write_table(pd.concat(all_negatives, ignore_index=True), outputs["negatives"], "negatives")
+    write_table(pd.concat(all_vectors, ignore_index=True), outputs["vectors"], "paragraph_vectors")
 
 
 # --- features ----------------------------------------------------------------------------
@@ -145,13 +137,13 @@ def pretrain_vae(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from .artifacts import atomic_path
     from .embed import pretrain_fold_vaes
 
-    features, _ = load_features(_as_list(inputs["features"]))
+    features, _ = load_features(as_paths(inputs["features"]))
     images = read_table(inputs["images"], "images")
     images = images[images["image_id"].isin(features["image_id"])]
     folds = read_table(inputs["folds"], "folds")
     for run in params["runs"]:
         pct, latents = run["pct"], run["latent_dims"]
-        train_ids = fold_training_images(images, folds, _fraction(pct), params["seed"])
+        train_ids = fold_training_images(images, folds, label_fraction(pct), params["seed"])
         embeddings, losses, states = pretrain_fold_vaes(
             features, train_ids, latent_dims=latents, params=params["vae"], seed=params["seed"], threads=threads
         )
@@ -176,22 +168,23 @@ def train_classifiers(*, inputs, outputs, params, wildcards, threads=1) -> None:
     """Every classifier of one feature set: per training fraction, setting, fold, concept."""
     from .classify import train_and_predict
 
-    features, groups = load_features(_as_list(inputs["features"]))
+    features, groups = load_features(as_paths(inputs["features"]))
     images = read_table(inputs["images"], "images")
     folds = read_table(inputs["folds"], "folds")
     categories = normalized_categories(inputs["categories"], params["tokenize"].get("stem", False))
-    label_paths = {Path(p).stem: p for p in _as_list(inputs["labels"])}
-    negative_paths = {Path(p).stem: p for p in _as_list(inputs["negatives"])}
+    label_paths = {Path(p).stem: p for p in as_paths(inputs["labels"])}
+    negative_paths = {Path(p).stem: p for p in as_paths(inputs["negatives"])}
     all_labels = {lang: read_table(p, "labels") for lang, p in label_paths.items()}
     all_negatives = {lang: read_table(p, "negatives") for lang, p in negative_paths.items()}
+    with_features = images[images["image_id"].isin(features["image_id"])]
     predictions, summaries = [], []
     for run in params["runs"]:
         pct, settings = run["pct"], run["settings"]
-        fraction = _fraction(pct)
+        fraction = label_fraction(pct)
         languages = sorted({s["language"] for s in settings})
         latents = sorted({L for s in settings for L in s["latent_dims"]})
         embeddings = {L: read_table(embedding_path(inputs["embeddings"], pct, L), "embeddings") for L in latents}
-        train_ids = fold_training_images(images[images["image_id"].isin(features["image_id"])], folds, fraction, params["seed"])
+        train_ids = fold_training_images(with_features, folds, fraction, params["seed"])
         pred, summary = train_and_predict(
             features=features,
             groups=groups,
@@ -236,6 +229,13 @@ def _at_fraction(df: pd.DataFrame, fraction: float) -> pd.DataFrame:
     return df[np.isclose(df["fraction"].astype(float), fraction)].drop(columns="fraction").reset_index(drop=True)
 
 
+def test_labels(labels: pd.DataFrame) -> pd.DataFrame:
+    """The test side of a labels artifact, once: test labels come from the test
+    instances' own descriptions, so they are the same at every training fraction."""
+    test = labels[labels["split"] == "test"].drop(columns="fraction")
+    return test.drop_duplicates(["fold", "concept", "instance_id"]).reset_index(drop=True)
+
+
 def read_fraction(path: str, artifact: str, fraction: float) -> pd.DataFrame:
     return _at_fraction(read_table(path, artifact), fraction)
 
@@ -245,16 +245,12 @@ def read_fraction(path: str, artifact: str, fraction: float) -> pd.DataFrame:
 def evaluate_predictions(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from .evaluation import evaluate
 
-    predictions = pd.concat([read_table(p, "predictions") for p in _as_list(inputs["predictions"])], ignore_index=True)
-    summary = pd.concat([read_table(p, "classifier_summary") for p in _as_list(inputs["summaries"])], ignore_index=True)
+    predictions = pd.concat([read_table(p, "predictions") for p in as_paths(inputs["predictions"])], ignore_index=True)
+    summary = pd.concat([read_table(p, "classifier_summary") for p in as_paths(inputs["summaries"])], ignore_index=True)
     images = read_table(inputs["images"], "images")
     labels = {}
-    for path in _as_list(inputs["labels"]):
-        df = read_table(path, "labels")
-        # test labels come from the test instances' own descriptions: the same at every fraction
-        test = df[df["split"] == "test"].drop(columns="fraction").drop_duplicates(["fold", "concept", "instance_id"])
-        language = Path(path).stem
-        labels[language] = test.reset_index(drop=True)
+    for path in as_paths(inputs["labels"]):
+        labels[Path(path).stem] = test_labels(read_table(path, "labels"))
     ev = params["evaluation"]
     trials, scores, skipped = evaluate(
         predictions,
@@ -271,10 +267,7 @@ def evaluate_predictions(*, inputs, outputs, params, wildcards, threads=1) -> No
     log.info("%d trial rows, %d score rows, %d (concept, fold) skipped", len(trials), len(scores), len(skipped))
     write_table(trials, outputs["trials"], "trials")
     write_table(scores, outputs["scores"], "scores")
-    from .artifacts import write_parquet_atomic
-    import pyarrow as pa
-
-    write_parquet_atomic(pa.Table.from_pandas(skipped.reset_index(drop=True), preserve_index=False).replace_schema_metadata({}), outputs["skipped"])
+    write_table(skipped, outputs["skipped"], "skipped")
 
 
 # --- tables and figures ---------------------------------------------------------------------

@@ -20,6 +20,11 @@ def fraction_label(fraction: float) -> str:
     return f"p{int(round(fraction * 100))}"
 
 
+def label_fraction(label: str) -> float:
+    """Inverse of `fraction_label`: 'p10' -> 0.1."""
+    return int(label[1:]) / 100.0
+
+
 def _stratified_keep(items: pd.DataFrame, id_column: str, fraction: float, *seed_parts: object) -> np.ndarray:
     if fraction >= 1.0:
         return np.sort(items[id_column].to_numpy())
