@@ -15,13 +15,18 @@ works in whichever space is smaller:
   eigenvalues >= 1; the unpenalized intercept is handled by a Schur complement.
 * primal (N > d): the exact (d+1) x (d+1) Hessian, batched Cholesky.
 
-A backtracking (Armijo) line search makes every step decrease f, so the solver
-converges from any start.  `fit_logistic_sklearn` is the reference (one
+Newton systems are factored in float32 (falling back to float64 where that is
+not accurate enough) while gradients, objectives and the line search stay in
+float64.  The step size along each Newton direction comes from a few 1-D Newton
+steps on f (far from the optimum the best step is 2-3 times Newton's), guarded
+by Armijo backtracking, so every step decreases f and the solver converges
+from any start.  `fit_logistic_sklearn` is the reference (one
 scikit-learn lbfgs fit per concept) used by the tests and selectable in config.
 """
 
 from __future__ import annotations
 
+import warnings
 from typing import Literal
 
 import numpy as np
@@ -107,48 +112,100 @@ def _loss_sum(m: torch.Tensor, Y: torch.Tensor, S: torch.Tensor, C: float) -> to
     return C * (S * (torch.nn.functional.softplus(m) - Y * m)).sum(dim=1)
 
 
-def _line_search(
-    f0: torch.Tensor,
-    decrement: torch.Tensor,
-    value_at: "callable",
-    active: torch.Tensor,
-    max_halvings: int = 50,
-) -> torch.Tensor:
-    """Per-concept Armijo backtracking: the largest t in 1, 1/2, ... with
-    f(t) <= f0 - 1e-4 * t * decrement.  Inactive concepts, and those that find
+class _Ray:
+    """The objective of every concept along its step: f(t) at (w, b) - t * step.
+
+    The penalty is a quadratic in t, 0.5 * (q0 - 2 t q1 + t^2 q2), and the margins
+    move linearly, m - t dm, so f, f' and f'' along the ray cost O(K n) each."""
+
+    def __init__(self, q0, q1, q2, m, dm, Y, S, C):
+        self.q0, self.q1, self.q2, self.m, self.dm, self.Y, self.S, self.C = q0, q1, q2, m, dm, Y, S, C
+
+    def value(self, t: torch.Tensor) -> torch.Tensor:
+        penalty = 0.5 * (self.q0 - 2 * t * self.q1 + t * t * self.q2)
+        return penalty + _loss_sum(self.m - t[:, None] * self.dm, self.Y, self.S, self.C)
+
+    def minimizer(self, t: torch.Tensor, steps: int) -> torch.Tensor:
+        """A few 1-D Newton steps on the convex f(t), from t, kept within [0, 16]."""
+        w = self.C * self.S * self.dm
+        w2 = w * self.dm
+        offset = self.q1 - (w * self.Y).sum(1)
+        for _ in range(steps):
+            p = torch.sigmoid(self.m - t[:, None] * self.dm)
+            slope = t * self.q2 - offset - (w * p).sum(1)
+            curvature = self.q2 + (w2 * (p - p * p)).sum(1)
+            t = torch.clamp(t - slope / torch.clamp(curvature, min=1e-300), 0.0, 16.0)
+        return t
+
+
+def _line_search(f0: torch.Tensor, decrement: torch.Tensor, ray: _Ray, active: torch.Tensor, max_halvings: int = 50) -> torch.Tensor:
+    """Per-concept step size along the Newton direction.
+
+    Far from the optimum the best step is often 2-3 times the Newton step, so
+    a few 1-D Newton steps on f(t) from t = 1 come first; near the optimum they
+    return t ~ 1, which keeps Newton's quadratic convergence.  That t is kept if
+    it is no worse than t = 1 and satisfies Armijo; otherwise Armijo
+    backtracking from 1 (the largest t in 1, 1/2, ... with
+    f(t) <= f0 - 1e-4 * t * decrement).  Inactive concepts, and those that find
     no such t (only at round-off level, i.e. converged), get t = 0."""
+    one = torch.ones_like(f0)
+    t_best = ray.minimizer(one, steps=2)
+    f_best, f_one = ray.value(t_best), ray.value(one)
+    good = (f_best <= f_one) & (f_best <= f0 - 1e-4 * t_best * decrement)
     t = active.to(f0.dtype)
-    done = ~active
+    done = ~active | good
     for _ in range(max_halvings):
-        ok = value_at(t) <= f0 - 1e-4 * t * decrement
-        done = done | ok
         if bool(done.all()):
             break
+        ok = ray.value(t) <= f0 - 1e-4 * t * decrement
+        done = done | ok
         t = torch.where(done, t, 0.5 * t)
+    t = torch.where(good, t_best, t)
     return torch.where(done & active, t, torch.zeros_like(t))
 
 
-def _step_sizes(f, decrement, info, active, tol, value_at):
+def _step_sizes(f, decrement, active, tol, ray):
     """Newton step sizes and the concepts still active after this step.
 
     A concept whose half decrement (~ f - f*) is below tol * max(1, |f|) takes
-    the full Newton step once more (quadratic convergence: the error is squared)
-    and stops; the others take a line-searched step."""
-    ok = info == 0
+    the full Newton step once more (the error is squared, or multiplied by about
+    cond * 6e-8 with a float32 factor) and stops; the others take a
+    line-searched step."""
     small = 0.5 * decrement <= tol * torch.clamp(f.abs(), min=1.0)
-    finishing = active & small & ok
-    active = active & ~small & ok
-    t = _line_search(f, decrement, value_at, active) if bool(active.any()) else torch.zeros_like(f)
+    finishing = active & small
+    active = active & ~small
+    t = _line_search(f, decrement, ray, active) if bool(active.any()) else torch.zeros_like(f)
     t = torch.where(finishing, torch.ones_like(t), t)
     return t, active
+
+
+def _newton_direction(direction: "callable", active: torch.Tensor) -> tuple:
+    """``direction(dtype)`` with its Newton system factored in float32, or in
+    float64 where float32 is not accurate enough.
+
+    The factor only shapes the step: gradients, objective values and the line
+    search stay in float64, so a float32 factor gives an inexact Newton step
+    that converges to the same float64 optimum (each step's error is multiplied
+    by about cond * 6e-8 on top of Newton's squaring), at half the cost.  If a
+    float32 factorization fails or a step is not a descent direction, the
+    whole batch is redone in float64.  ``direction`` returns (info, decrement,
+    ...), info being the Cholesky status per concept."""
+    out = direction(torch.float32)
+    info, decrement = out[0], out[1]
+    if bool((active & ((info != 0) | ~(decrement > 0))).any()):
+        out = direction(torch.float64)
+        if bool((active & (out[0] != 0)).any()):
+            raise FloatingPointError("a Newton system is not positive definite (NaN or inf in the data?)")
+    return out
 
 
 def _fit_dual(G, Y, S, C, max_iter, tol):
     """Newton in alpha (w = X^T alpha) with Woodbury + Schur solves; see module doc.
 
     G is the batch of per-concept Gram matrices (K x n x n) of the rows kept for
-    each concept; returns alpha (K x n) and b (K)."""
+    each concept; returns alpha (K x n), b (K) and the still-unconverged mask."""
     K, n = Y.shape
+    G_in = {torch.float64: G, torch.float32: G.to(torch.float32)}
     pos = (S * Y).sum(1)
     neg = (S * (1 - Y)).sum(1)
     alpha = torch.zeros((K, n), dtype=G.dtype)
@@ -162,32 +219,33 @@ def _fit_dual(G, Y, S, C, max_iter, tol):
         e = C * S * (p - Y)  # gradient of the loss part w.r.t. the margins
         dvec = S * p * (1 - p)
         r = torch.sqrt(C * dvec)
-        # M = I + R G R with R = diag(sqrt(C d)): SPD, eigenvalues >= 1
-        M = torch.bmm(r[:, :, None], r[:, None, :]).mul_(G)
-        M.diagonal(dim1=1, dim2=2).add_(1.0)
-        L, info = torch.linalg.cholesky_ex(M)
-        # A^{-1} X^T v = X^T (v - R M^{-1} R G v) for the two right-hand sides
-        # v = alpha + e (the gradient) and v = C d (the Hessian's column for b)
-        V = torch.stack([alpha + e, C * dvec], dim=2)  # K x n x 2
-        GV = torch.bmm(G, V)
-        Z = V - r[:, :, None] * torch.cholesky_solve(r[:, :, None] * GV, L)
-        GZ = torch.bmm(G, Z)
-        z1, z2, Gz1, Gz2 = Z[..., 0], Z[..., 1], GZ[..., 0], GZ[..., 1]
-        # Schur complement for the unpenalized intercept
-        gb = e.sum(1)
-        schur = torch.clamp(C * (dvec.sum(1) - (dvec * Gz2).sum(1)), min=1e-300)
-        db = (gb - C * (dvec * Gz1).sum(1)) / schur
-        dalpha = z1 - z2 * db[:, None]
-        Gda = Gz1 - Gz2 * db[:, None]
-        decrement = ((alpha + e) * Gda).sum(1) + gb * db  # g^T H^{-1} g
+
+        def direction(dtype):
+            # M = I + R G R with R = diag(sqrt(C d)): SPD, eigenvalues >= 1
+            rr = r.to(dtype)
+            M = torch.bmm(rr[:, :, None], rr[:, None, :]).mul_(G_in[dtype])
+            M.diagonal(dim1=1, dim2=2).add_(1.0)
+            L, info = torch.linalg.cholesky_ex(M)
+            # A^{-1} X^T v = X^T (v - R M^{-1} R G v) for the two right-hand sides
+            # v = alpha + e (the gradient) and v = C d (the Hessian's column for b)
+            V = torch.stack([alpha + e, C * dvec], dim=2)  # K x n x 2
+            RGV = (r[:, :, None] * torch.bmm(G, V)).to(dtype)
+            Z = V - r[:, :, None] * torch.cholesky_solve(RGV, L).to(G.dtype)
+            GZ = torch.bmm(G, Z)
+            z1, z2, Gz1, Gz2 = Z[..., 0], Z[..., 1], GZ[..., 0], GZ[..., 1]
+            # Schur complement for the unpenalized intercept
+            gb = e.sum(1)
+            schur = torch.clamp(C * (dvec.sum(1) - (dvec * Gz2).sum(1)), min=1e-300)
+            db = (gb - C * (dvec * Gz1).sum(1)) / schur
+            dalpha = z1 - z2 * db[:, None]
+            Gda = Gz1 - Gz2 * db[:, None]
+            decrement = ((alpha + e) * Gda).sum(1) + gb * db  # g^T H^{-1} g
+            return info, decrement, dalpha, Gda, db
+
+        _, decrement, dalpha, Gda, db = _newton_direction(direction, active)
         dm = Gda + db[:, None]
-        aGa, aGd, dGd = (alpha * Ga).sum(1), (alpha * Gda).sum(1), (dalpha * Gda).sum(1)
-
-        def value_at(t):
-            quad = 0.5 * (aGa - 2 * t * aGd + t * t * dGd)
-            return quad + _loss_sum(m - t[:, None] * dm, Y, S, C)
-
-        t, active = _step_sizes(f, decrement, info, active, tol, value_at)
+        ray = _Ray((alpha * Ga).sum(1), (alpha * Gda).sum(1), (dalpha * Gda).sum(1), m, dm, Y, S, C)
+        t, active = _step_sizes(f, decrement, active, tol, ray)
         alpha = alpha - t[:, None] * dalpha
         Ga = Ga - t[:, None] * Gda
         b = b - t * db
@@ -195,16 +253,17 @@ def _fit_dual(G, Y, S, C, max_iter, tol):
         f = 0.5 * (alpha * Ga).sum(1) + _loss_sum(m, Y, S, C)
         if not bool(active.any()):
             break
-    return alpha, b
+    return alpha, b, active
 
 
 def _fit_primal(X1, Y, S, C, max_iter, tol):
     """Newton with the exact (d+1) x (d+1) Hessian, intercept last and unpenalized.
 
     X1 is the batch of per-concept rows with a trailing column of ones (K x n x d+1);
-    returns theta = [w, b] (K x d+1)."""
+    returns theta = [w, b] (K x d+1) and the still-unconverged mask."""
     K, n, d1 = X1.shape
     d = d1 - 1
+    X1_in = {torch.float64: X1, torch.float32: X1.to(torch.float32)}
     pos = (S * Y).sum(1)
     neg = (S * (1 - Y)).sum(1)
     theta = torch.zeros((K, d1), dtype=X1.dtype)
@@ -221,24 +280,27 @@ def _fit_primal(X1, Y, S, C, max_iter, tol):
         p = torch.sigmoid(m)
         g = torch.bmm(X1T, (C * S * (p - Y)).unsqueeze(2)).squeeze(2)
         g[:, :d] += theta[:, :d]
-        H = torch.bmm(X1T, (C * S * p * (1 - p)).unsqueeze(2) * X1)
-        H.diagonal(dim1=1, dim2=2)[:, :d].add_(1.0)
-        L, info = torch.linalg.cholesky_ex(H)
-        step = torch.cholesky_solve(g.unsqueeze(2), L).squeeze(2)
-        decrement = (g * step).sum(1)
+        weight = C * S * p * (1 - p)
+
+        def direction(dtype):
+            Xd = X1_in[dtype]
+            H = torch.bmm(Xd.transpose(1, 2), weight.to(dtype).unsqueeze(2) * Xd)
+            H.diagonal(dim1=1, dim2=2)[:, :d].add_(1.0)
+            L, info = torch.linalg.cholesky_ex(H)
+            step = torch.cholesky_solve(g.to(dtype).unsqueeze(2), L).squeeze(2).to(g.dtype)
+            return info, (g * step).sum(1), step
+
+        _, decrement, step = _newton_direction(direction, active)
         dm = margins(step)
-
-        def value_at(t):
-            w = theta[:, :d] - t[:, None] * step[:, :d]
-            return 0.5 * (w * w).sum(1) + _loss_sum(m - t[:, None] * dm, Y, S, C)
-
-        t, active = _step_sizes(f, decrement, info, active, tol, value_at)
+        w, sw = theta[:, :d], step[:, :d]
+        ray = _Ray((w * w).sum(1), (w * sw).sum(1), (sw * sw).sum(1), m, dm, Y, S, C)
+        t, active = _step_sizes(f, decrement, active, tol, ray)
         theta = theta - t[:, None] * step
         m = m - t[:, None] * dm
         f = 0.5 * (theta[:, :d] ** 2).sum(1) + _loss_sum(m, Y, S, C)
         if not bool(active.any()):
             break
-    return theta
+    return theta, active
 
 
 def _chunks(n_rows: np.ndarray, per_concept: np.ndarray, chunk: int, budget: int) -> list[np.ndarray]:
@@ -265,7 +327,7 @@ def fit_logistic_batched(
     *,
     C: float,
     max_iter: int = 100,
-    tol: float = 1e-10,
+    tol: float = 1e-8,
     space: Literal["auto", "dual", "primal"] = "auto",
     chunk: int = DEFAULT_CHUNK,
     budget: int = DEFAULT_BUDGET,
@@ -300,17 +362,26 @@ def fit_logistic_batched(
     per_concept = np.where(dual, n_rows**2, n_rows * (d + 1) + (d + 1) ** 2)
     Xt = torch.from_numpy(X)
     G = Xt @ Xt.T if dual.any() else None  # shared by every dual batch
+    unconverged = np.zeros(K, dtype=bool)
     for part in (np.flatnonzero(dual), np.flatnonzero(~dual)):
         for ks in _chunks(n_rows[part], per_concept[part], chunk, budget):
             ks = part[ks]
-            w, b = _solve_batch(Xt, G if dual[ks[0]] else None, Y[ks], S[ks], float(C), max_iter, tol)
-            coef[ks] = w
-            intercept[ks] = b
+            coef[ks], intercept[ks], unconverged[ks] = _solve_batch(
+                Xt, G if dual[ks[0]] else None, Y[ks], S[ks], float(C), max_iter, tol
+            )
+    if unconverged.any():
+        warnings.warn(
+            f"{int(unconverged.sum())} of {K} logistic regressions did not converge in {max_iter} Newton steps "
+            f"(concepts {np.flatnonzero(unconverged)[:10].tolist()})",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     return coef, intercept
 
 
-def _solve_batch(Xt, G, Y, S, C, max_iter, tol) -> tuple[np.ndarray, np.ndarray]:
-    """One batch on its concepts' included rows; dual when the Gram matrix G is given."""
+def _solve_batch(Xt, G, Y, S, C, max_iter, tol) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One batch on its concepts' included rows; dual when the Gram matrix G is given.
+    Returns coef, intercept and which concepts did not converge within max_iter."""
     N, d = Xt.shape
     included = S > 0
     n = int(included.sum(axis=1).max())
@@ -319,13 +390,13 @@ def _solve_batch(Xt, G, Y, S, C, max_iter, tol) -> tuple[np.ndarray, np.ndarray]
     Yk = torch.from_numpy(Y).gather(1, idx)
     Sk = torch.from_numpy(S).gather(1, idx)
     if G is not None:
-        alpha, b = _fit_dual(G[idx[:, :, None], idx[:, None, :]], Yk, Sk, C, max_iter, tol)
+        alpha, b, unconverged = _fit_dual(G[idx[:, :, None], idx[:, None, :]], Yk, Sk, C, max_iter, tol)
         full = torch.zeros((len(Y), N), dtype=Xt.dtype).scatter_(1, idx, alpha)
-        return (full @ Xt).numpy(), b.numpy()
+        return (full @ Xt).numpy(), b.numpy(), unconverged.numpy()
     Xk = Xt[idx]
     X1 = torch.cat([Xk, torch.ones((*Xk.shape[:2], 1), dtype=Xt.dtype)], dim=2)
-    theta = _fit_primal(X1, Yk, Sk, C, max_iter, tol)
-    return theta[:, :d].numpy(), theta[:, d].numpy()
+    theta, unconverged = _fit_primal(X1, Yk, Sk, C, max_iter, tol)
+    return theta[:, :d].numpy(), theta[:, d].numpy(), unconverged.numpy()
 
 
 def fit_logistic_sklearn(
