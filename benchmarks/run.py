@@ -2,6 +2,7 @@
 
     python benchmarks/run.py                  # everything below
     python benchmarks/run.py --skip-scaling   # only the default run and the solvers
+    python benchmarks/run.py --solvers-only . # only the solvers, on this checkout's results
 
 1. The cold default run (every experiment of config/config.yaml) in a fresh
    working directory: wall time, the time of each stage summed over its jobs
@@ -81,10 +82,16 @@ def print_stages(jobs: pd.DataFrame, wall: float) -> None:
           f"Snakemake's own time and idle cores {idle_or_snakemake:.1f} s = {idle_or_snakemake / wall:.0%} of wall")
 
 
-def classifier_figures(workdir: Path) -> None:
+def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> None:
+    """Both solvers on fold 0 of table1, in this process, with the same threads.
+
+    The machine's timing noise is +-15 %, so each solver runs `repeats` times
+    (alternating) and the fastest run counts.  "fits" is the time inside the
+    solver calls alone (same inputs for both); "stage" adds the data
+    preparation and prediction that train_and_predict does around them."""
+    import udm.classify as classify
     from udm import stages
     from udm.artifacts import read_table
-    from udm.classify import train_and_predict
     from udm.subsets import training_images
 
     d = workdir / "results" / "synthetic"
@@ -97,23 +104,46 @@ def classifier_figures(workdir: Path) -> None:
     categories = read_table(d / "dataset" / "concept_categories.parquet", "concept_categories")
     train_ids = {0: training_images(images, folds, 0, 1.0, 20240521)}
     settings = [{"language": "en", "negatives": "pvdm", "methods": ["lr", "predefined", "udm"], "latent_dims": [12, 50, 100]}]
-    timings, outputs = {}, {}
-    for solver in ("batched", "sklearn"):
-        params = {"solver": solver, "C": 1.0, "class_weight": "balanced",
-                  "category_groups": {"colour": "color", "shape": "shape", "object": "object"}}
-        start = time.perf_counter()
-        outputs[solver], summary = train_and_predict(
-            features=features, groups=groups, embeddings=emb, images=images, folds=folds, labels=labels,
-            negatives=negatives, categories=categories, train_image_ids=train_ids, settings=settings,
-            params=params, feature_set="kernel", fraction=1.0, threads=1)
-        timings[solver] = time.perf_counter() - start
+
+    fit_seconds = 0.0
+
+    def timed(fit):
+        def run(*args, **kwargs):
+            nonlocal fit_seconds
+            start = time.perf_counter()
+            try:
+                return fit(*args, **kwargs)
+            finally:
+                fit_seconds += time.perf_counter() - start
+        return run
+
+    # instrument the two solver entry points train_and_predict calls (timing only)
+    classify.fit_logistic_batched = timed(classify.fit_logistic_batched)
+    classify.fit_logistic_sklearn = timed(classify.fit_logistic_sklearn)
+    best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
+    outputs = {}
+    for _ in range(repeats):
+        for solver in ("batched", "sklearn"):
+            params = {"solver": solver, "C": 1.0, "class_weight": "balanced",
+                      "category_groups": {"colour": "color", "shape": "shape", "object": "object"}}
+            fit_seconds = 0.0
+            start = time.perf_counter()
+            outputs[solver], _summary = classify.train_and_predict(
+                features=features, groups=groups, embeddings=emb, images=images, folds=folds, labels=labels,
+                negatives=negatives, categories=categories, train_image_ids=train_ids, settings=settings,
+                params=params, feature_set="kernel", fraction=1.0, threads=threads)
+            best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
+            best[solver]["fits"] = min(best[solver]["fits"], fit_seconds)
     n_models = outputs["batched"][["concept", "method", "latent_dim"]].drop_duplicates().shape[0]
     keys = ["concept", "method", "latent_dim", "image_id"]
     a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
     b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
-    print(f"fold 0 of table1 (kernel, full data, en, pvdm): {n_models} classifiers, {len(a)} test probabilities")
-    print(f"  batched Newton {timings['batched']:.2f} s, scikit-learn {timings['sklearn']:.2f} s: "
-          f"{timings['sklearn'] / timings['batched']:.1f}x; max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
+    print(f"fold 0 of table1 (kernel, full data, en, pvdm): {n_models} classifiers, {len(a)} test probabilities; "
+          f"fastest of {repeats} runs, {threads} thread(s)")
+    for part in ("fits", "stage"):
+        bt, st = best["batched"][part], best["sklearn"][part]
+        print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
+    print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
 
 
 def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:
@@ -163,7 +193,13 @@ def main() -> None:
     ap.add_argument("--scaling-only", action="store_true", help="only the scaling rows")
     ap.add_argument("--scales", type=int, nargs="+", default=[1, 4, 16])
     ap.add_argument("--keep", action="store_true", help="keep the working directories")
+    ap.add_argument("--solvers-only", metavar="WORKDIR", type=Path,
+                    help="only the solver comparison, on the artifacts of a finished default run in WORKDIR")
     args = ap.parse_args()
+    if args.solvers_only:
+        for threads in (1, 2):
+            classifier_figures(args.solvers_only, threads)
+        return
     base = Path(tempfile.mkdtemp(prefix="udm-bench-"))
 
     if not args.scaling_only:
@@ -178,7 +214,8 @@ def main() -> None:
         noop = run_snakemake(cold, "--configfile", default)
         print(f"\n== no-op rerun ==\nwall time: {noop:.1f} s")
         print("\n== classifiers: batched solver vs scikit-learn, same process ==")
-        classifier_figures(cold)
+        for threads in (1, 2):
+            classifier_figures(cold, threads)
         print("\n== VAE ==")
         vae_figures(jobs, cold)
     if not args.skip_scaling:
