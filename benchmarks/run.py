@@ -83,7 +83,10 @@ def print_stages(jobs: pd.DataFrame, wall: float) -> None:
 
 
 def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> None:
-    """Both solvers on fold 0 of table1, in this process, with the same threads.
+    """Both solvers on fold 0 of the default run, in this process, with the same
+    threads, on two workloads: table1 alone (full data, pvdm negatives, lr,
+    predefined, UDM-12/50/100), and everything the kernel classifier job trains
+    for that fold (every training fraction and negative strategy as well).
 
     The machine's timing noise is +-15 %, so each solver runs `repeats` times
     (alternating) and the fastest run counts.  "fits" is the time inside the
@@ -92,18 +95,22 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     import udm.classify as classify
     from udm import stages
     from udm.artifacts import read_table
-    from udm.subsets import training_images
+    from udm.experiments import Plan
+    from udm.subsets import label_fraction, training_images
 
     d = workdir / "results" / "synthetic"
     features, groups = stages.load_features([str(d / "features" / "kernel.parquet")])
     images = read_table(d / "dataset" / "images.parquet", "images")
     folds = read_table(d / "dataset" / "folds.parquet", "folds")
-    emb = {L: read_table(stages.embedding_path(str(d / "embeddings" / "kernel"), "p100", L), "embeddings") for L in (12, 50, 100)}
-    labels = {"en": stages.read_fraction(str(d / "labels" / "en.parquet"), "labels", 1.0)}
-    negatives = {"en": stages.read_fraction(str(d / "negatives" / "en.parquet"), "negatives", 1.0)}
     categories = read_table(d / "dataset" / "concept_categories.parquet", "concept_categories")
-    train_ids = {0: training_images(images, folds, 0, 1.0, 20240521)}
-    settings = [{"language": "en", "negatives": "pvdm", "methods": ["lr", "predefined", "udm"], "latent_dims": [12, 50, 100]}]
+    all_labels = read_table(d / "labels" / "en.parquet", "labels")
+    all_negatives = read_table(d / "negatives" / "en.parquet", "negatives")
+    config = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    table1 = [{"pct": "p100", "settings": [{"language": "en", "negatives": "pvdm", "methods": ["lr", "predefined", "udm"],
+                                            "latent_dims": [12, 50, 100]}]}]
+    job = [{"pct": r["pct"], "settings": [s for s in r["settings"] if s["language"] == "en"]}
+           for r in Plan(config).classifier_runs("synthetic", "kernel")]
+    params = {"C": 1.0, "class_weight": "balanced", "category_groups": config["classifier"]["category_groups"]}
 
     fit_seconds = 0.0
 
@@ -117,33 +124,46 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
                 fit_seconds += time.perf_counter() - start
         return run
 
+    def train(runs, solver):
+        outputs = []
+        for run in runs:
+            fraction = label_fraction(run["pct"])
+            latents = sorted({L for s in run["settings"] for L in s["latent_dims"]})
+            out, _summary = classify.train_and_predict(
+                features=features, groups=groups, images=images, folds=folds, categories=categories,
+                embeddings={L: read_table(stages.embedding_path(str(d / "embeddings" / "kernel"), run["pct"], L), "embeddings")
+                            for L in latents},
+                labels={"en": stages._at_fraction(all_labels, fraction)},
+                negatives={"en": stages._at_fraction(all_negatives, fraction)},
+                train_image_ids={0: training_images(images, folds, 0, fraction, config["seed"])},
+                settings=run["settings"], params={**params, "solver": solver},
+                feature_set="kernel", fraction=fraction, threads=threads)
+            outputs.append(out)
+        return pd.concat(outputs, ignore_index=True)
+
     # instrument the two solver entry points train_and_predict calls (timing only)
     classify.fit_logistic_batched = timed(classify.fit_logistic_batched)
     classify.fit_logistic_sklearn = timed(classify.fit_logistic_sklearn)
-    best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
-    outputs = {}
-    for _ in range(repeats):
-        for solver in ("batched", "sklearn"):
-            params = {"solver": solver, "C": 1.0, "class_weight": "balanced",
-                      "category_groups": {"colour": "color", "shape": "shape", "object": "object"}}
-            fit_seconds = 0.0
-            start = time.perf_counter()
-            outputs[solver], _summary = classify.train_and_predict(
-                features=features, groups=groups, embeddings=emb, images=images, folds=folds, labels=labels,
-                negatives=negatives, categories=categories, train_image_ids=train_ids, settings=settings,
-                params=params, feature_set="kernel", fraction=1.0, threads=threads)
-            best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
-            best[solver]["fits"] = min(best[solver]["fits"], fit_seconds)
-    n_models = outputs["batched"][["concept", "method", "latent_dim"]].drop_duplicates().shape[0]
-    keys = ["concept", "method", "latent_dim", "image_id"]
-    a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
-    b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
-    print(f"fold 0 of table1 (kernel, full data, en, pvdm): {n_models} classifiers, {len(a)} test probabilities; "
-          f"fastest of {repeats} runs, {threads} thread(s)")
-    for part in ("fits", "stage"):
-        bt, st = best["batched"][part], best["sklearn"][part]
-        print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
-    print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
+    for name, runs in (("table1", table1), ("kernel job", job)):
+        best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
+        outputs = {}
+        for _ in range(repeats):
+            for solver in ("batched", "sklearn"):
+                fit_seconds = 0.0
+                start = time.perf_counter()
+                outputs[solver] = train(runs, solver)
+                best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
+                best[solver]["fits"] = min(best[solver]["fits"], fit_seconds)
+        keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
+        n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
+        a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
+        b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
+        print(f"fold 0, {name} ({len(runs)} training fraction(s)): {n_models} classifiers, {len(a)} test probabilities; "
+              f"fastest of {repeats} runs, {threads} thread(s)")
+        for part in ("fits", "stage"):
+            bt, st = best["batched"][part], best["sklearn"][part]
+            print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
+        print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
 
 
 def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:

@@ -52,7 +52,7 @@ classifier:
   solver: batched
   C: 1.0
   class_weight: balanced
-  max_iter: 100
+  max_iter: null  # each solver's own limit: 100 Newton steps (batched), 1000 lbfgs iterations (sklearn)
   category_groups:
     colour: color
     shape: shape

@@ -125,3 +125,33 @@ def test_concept_without_both_classes_is_rejected():
     S[1, Y[1] == 0] = 0
     with pytest.raises(ValueError, match="lack a positive or a negative"):
         fit_logistic_batched(Xtr, Y, S, C=1.0)
+
+
+def test_ill_conditioned_systems_still_reach_the_optimum():
+    """With C = 1e6 and nearly duplicated columns the Newton systems have condition
+    numbers far beyond float32's reach: the solver must notice (failed factor or
+    no descent) and factor in float64, ending at the same optimum in both spaces."""
+    g = np.random.default_rng(7)
+    base = g.normal(size=(80, 10))
+    X = np.hstack([base, base + 1e-6 * g.normal(size=base.shape)]) * 30.0
+    Y = (g.random((4, 80)) < 0.4).astype(float)
+    Y[:, 0], Y[:, 1] = 1.0, 0.0
+    S = class_weights(Y, np.ones_like(Y, dtype=bool), "balanced")
+    C = 1e6
+    f = {}
+    for space in ("dual", "primal"):
+        coef, intercept = fit_logistic_batched(X, Y, S, C=C, space=space)
+        r = S * (predict_proba(X, coef, intercept) - Y)
+        # the gradient relative to the size of its terms (the dual's float64
+        # round-off at this conditioning is ~5e-7)
+        scale = np.abs(coef).max() + C * np.abs(r).sum(1, keepdims=True) * np.abs(X).max()
+        assert (np.abs(coef + C * r @ X) / scale).max() < 1e-6
+        assert (np.abs(C * r.sum(1, keepdims=True)) / scale).max() < 1e-6
+        f[space] = objective(X, Y, S, coef, intercept, C=C)
+    np.testing.assert_allclose(f["dual"], f["primal"], rtol=1e-10)
+
+
+def test_unconverged_fits_are_reported():
+    Xtr, _, Y, S = make_problem(N=60, d=40, K=3, seed=8)
+    with pytest.warns(RuntimeWarning, match="did not converge in 1 Newton steps"):
+        fit_logistic_batched(Xtr, Y, S, C=1.0, max_iter=1)

@@ -231,7 +231,7 @@ properties:
       class_weight:
         enum: [balanced, null]
         default: balanced
-      max_iter: {type: integer, minimum: 1, maximum: 100000, default: 100}
+      max_iter: {type: [integer, "null"], minimum: 1, maximum: 100000, default: null}
       category_groups:
         type: object
         additionalProperties: false

@@ -175,9 +175,15 @@ def _fold_tasks(
     params: dict,
     sources: Mapping[str, str] | None,
 ) -> tuple[dict[tuple, _Batch], list[dict]]:
-    """Training sets of every (setting, concept) of one fold, grouped by input view."""
+    """Training sets of every (setting, concept) of one fold, grouped by input view.
+
+    Concepts are those with training labels in this fold (in sorted order); a
+    concept's positives are its label-1 training instances, its negatives the
+    selected ones of the setting's strategy.  Masks over the training rows come
+    from one (concept x instance) table per setting."""
     batches: dict[tuple, _Batch] = {}
     summary: list[dict] = []
+    row_instances, row_code = np.unique(train_instances.astype(str), return_inverse=True)
     for s in settings:
         lang, strategy = s["language"], s["negatives"]
         if lang not in labels or lang not in negatives:
@@ -185,22 +191,35 @@ def _fold_tasks(
         lab = labels[lang]
         lab = lab[(lab["fold"].astype(int) == fold) & (lab["split"].astype(str) == "train")]
         neg = negatives[lang]
-        neg = neg[(neg["fold"].astype(int) == fold) & (neg["strategy"].astype(str) == strategy)]
-        neg = neg[neg["selected"].astype(bool)]
-        neg_by_concept = {c: g["instance_id"].astype(str).to_numpy() for c, g in neg.groupby("concept", sort=True)}
-        for concept, g in lab.groupby("concept", sort=True):
-            concept = str(concept)
-            pos_inst = g.loc[g["label"].astype(int) == 1, "instance_id"].astype(str).to_numpy()
-            neg_inst = neg_by_concept.get(concept, np.array([], dtype=object))
-            overlap = np.intersect1d(pos_inst, neg_inst)
-            if len(overlap):
-                raise InputError(
-                    _src(sources, f"negatives[{lang}]"),
-                    f"instance '{overlap[0]}' is both a positive and a selected negative",
-                    where=f"fold {fold}, strategy {strategy}, concept '{concept}'",
-                )
-            pos_mask = np.isin(train_instances, pos_inst)
-            neg_mask = np.isin(train_instances, neg_inst)
+        neg = neg[(neg["fold"].astype(int) == fold) & (neg["strategy"].astype(str) == strategy) & neg["selected"].astype(bool)]
+        concepts, lab_concept = np.unique(lab["concept"].astype(str).to_numpy(), return_inverse=True)
+        if len(concepts) == 0:
+            continue
+        # instances: those with training rows first (codes 0..R-1), then any others
+        lab_inst = lab["instance_id"].astype(str).to_numpy()
+        neg_inst = neg["instance_id"].astype(str).to_numpy()
+        instances = np.concatenate([row_instances, np.setdiff1d(np.union1d(lab_inst, neg_inst), row_instances)])
+        code = {inst: i for i, inst in enumerate(instances)}
+        positive = np.zeros((len(concepts), len(instances)), dtype=bool)
+        is_pos = lab["label"].astype(int).to_numpy() == 1
+        positive[lab_concept[is_pos], [code[i] for i in lab_inst[is_pos]]] = True
+        negative = np.zeros_like(positive)
+        neg_concept = np.searchsorted(concepts, neg["concept"].astype(str).to_numpy())
+        known = (neg_concept < len(concepts)) & (concepts[np.minimum(neg_concept, len(concepts) - 1)] == neg["concept"].astype(str).to_numpy())
+        negative[neg_concept[known], [code[i] for i in neg_inst[known]]] = True
+        both = positive & negative
+        if both.any():
+            c, i = np.argwhere(both)[0]
+            raise InputError(
+                _src(sources, f"negatives[{lang}]"),
+                f"instance '{instances[i]}' is both a positive and a selected negative",
+                where=f"fold {fold}, strategy {strategy}, concept '{concepts[c]}'",
+            )
+        pos_masks, neg_masks = positive[:, row_code], negative[:, row_code]
+        n_pos_instances = positive[:, : len(row_instances)].sum(axis=1)
+        mentions = np.bincount(lab_concept, weights=lab["n_mentions"].fillna(0).astype(int).to_numpy(), minlength=len(concepts))
+        for k, concept in enumerate(concepts.tolist()):
+            pos_mask, neg_mask = pos_masks[k], neg_masks[k]
             category = cats.get((lang, concept))
             group = params["category_groups"].get(category) if category else None
             available = bool(group and groups.get(group))
@@ -208,8 +227,7 @@ def _fold_tasks(
             summary.append({
                 "language": lang, "negatives": strategy, "fold": fold, "concept": concept,
                 "category": category, "n_train_pos": int(pos_mask.sum()), "n_train_neg": int(neg_mask.sum()),
-                "n_pos_instances": int(len(np.unique(train_instances[pos_mask]))),
-                "n_train_mentions": int(g["n_mentions"].fillna(0).astype(int).sum()),
+                "n_pos_instances": int(n_pos_instances[k]), "n_train_mentions": int(mentions[k]),
                 "predefined_available": available, "trained": trained,
             })
             if not trained:

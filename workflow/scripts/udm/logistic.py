@@ -144,14 +144,13 @@ def _line_search(f0: torch.Tensor, decrement: torch.Tensor, ray: _Ray, active: t
     Far from the optimum the best step is often 2-3 times the Newton step, so
     a few 1-D Newton steps on f(t) from t = 1 come first; near the optimum they
     return t ~ 1, which keeps Newton's quadratic convergence.  That t is kept if
-    it is no worse than t = 1 and satisfies Armijo; otherwise Armijo
-    backtracking from 1 (the largest t in 1, 1/2, ... with
-    f(t) <= f0 - 1e-4 * t * decrement).  Inactive concepts, and those that find
-    no such t (only at round-off level, i.e. converged), get t = 0."""
+    it satisfies Armijo; otherwise Armijo backtracking from 1 (the largest t in
+    1, 1/2, ... with f(t) <= f0 - 1e-4 * t * decrement).  Inactive concepts, and
+    those that find no such t (only at round-off level, i.e. converged), get
+    t = 0."""
     one = torch.ones_like(f0)
     t_best = ray.minimizer(one, steps=2)
-    f_best, f_one = ray.value(t_best), ray.value(one)
-    good = (f_best <= f_one) & (f_best <= f0 - 1e-4 * t_best * decrement)
+    good = ray.value(t_best) <= f0 - 1e-4 * t_best * decrement
     t = active.to(f0.dtype)
     done = ~active | good
     for _ in range(max_halvings):
@@ -179,24 +178,25 @@ def _step_sizes(f, decrement, active, tol, ray):
     return t, active
 
 
-def _newton_direction(direction: "callable", active: torch.Tensor) -> tuple:
-    """``direction(dtype)`` with its Newton system factored in float32, or in
-    float64 where float32 is not accurate enough.
+def _newton_direction(direction: "callable", active: torch.Tensor, dtype: torch.dtype) -> tuple[tuple, torch.dtype]:
+    """``direction(dtype)``, with its Newton system factored in float32 unless
+    that is not accurate enough; returns the result and the dtype to use next.
 
     The factor only shapes the step: gradients, objective values and the line
     search stay in float64, so a float32 factor gives an inexact Newton step
     that converges to the same float64 optimum (each step's error is multiplied
     by about cond * 6e-8 on top of Newton's squaring), at half the cost.  If a
     float32 factorization fails or a step is not a descent direction, the
-    whole batch is redone in float64.  ``direction`` returns (info, decrement,
-    ...), info being the Cholesky status per concept."""
-    out = direction(torch.float32)
+    batch is redone, and continues, in float64.  ``direction`` returns (info,
+    decrement, ...), info being the Cholesky status per concept."""
+    out = direction(dtype)
     info, decrement = out[0], out[1]
-    if bool((active & ((info != 0) | ~(decrement > 0))).any()):
-        out = direction(torch.float64)
-        if bool((active & (out[0] != 0)).any()):
-            raise FloatingPointError("a Newton system is not positive definite (NaN or inf in the data?)")
-    return out
+    if dtype != torch.float64 and bool((active & ((info != 0) | ~(decrement > 0))).any()):
+        dtype = torch.float64
+        out = direction(dtype)
+    if bool((active & (out[0] != 0)).any()):
+        raise FloatingPointError("a Newton system is not positive definite (NaN or inf in the data?)")
+    return out, dtype
 
 
 def _fit_dual(G, Y, S, C, max_iter, tol):
@@ -214,6 +214,7 @@ def _fit_dual(G, Y, S, C, max_iter, tol):
     Ga = torch.zeros_like(alpha)  # G @ alpha, kept up to date
     m = Ga + b[:, None]
     f = _loss_sum(m, Y, S, C)
+    dtype = torch.float32  # of the Newton systems; see _newton_direction
     for _ in range(max_iter):
         p = torch.sigmoid(m)
         e = C * S * (p - Y)  # gradient of the loss part w.r.t. the margins
@@ -242,7 +243,7 @@ def _fit_dual(G, Y, S, C, max_iter, tol):
             decrement = ((alpha + e) * Gda).sum(1) + gb * db  # g^T H^{-1} g
             return info, decrement, dalpha, Gda, db
 
-        _, decrement, dalpha, Gda, db = _newton_direction(direction, active)
+        (_, decrement, dalpha, Gda, db), dtype = _newton_direction(direction, active, dtype)
         dm = Gda + db[:, None]
         ray = _Ray((alpha * Ga).sum(1), (alpha * Gda).sum(1), (dalpha * Gda).sum(1), m, dm, Y, S, C)
         t, active = _step_sizes(f, decrement, active, tol, ray)
@@ -276,6 +277,7 @@ def _fit_primal(X1, Y, S, C, max_iter, tol):
 
     m = margins(theta)
     f = _loss_sum(m, Y, S, C)
+    dtype = torch.float32  # of the Newton systems; see _newton_direction
     for _ in range(max_iter):
         p = torch.sigmoid(m)
         g = torch.bmm(X1T, (C * S * (p - Y)).unsqueeze(2)).squeeze(2)
@@ -290,7 +292,7 @@ def _fit_primal(X1, Y, S, C, max_iter, tol):
             step = torch.cholesky_solve(g.to(dtype).unsqueeze(2), L).squeeze(2).to(g.dtype)
             return info, (g * step).sum(1), step
 
-        _, decrement, step = _newton_direction(direction, active)
+        (_, decrement, step), dtype = _newton_direction(direction, active, dtype)
         dm = margins(step)
         w, sw = theta[:, :d], step[:, :d]
         ray = _Ray((w * w).sum(1), (w * sw).sum(1), (sw * sw).sum(1), m, dm, Y, S, C)
