@@ -76,7 +76,7 @@ def test_batched_agrees_with_sklearn(d, mode):
     assert (np.abs(fb - fs) <= 1e-6 * scale).all()
 
 
-@pytest.mark.parametrize("d", [30, 300])
+@pytest.mark.parametrize("d", [30, 300, 600])  # 600: the blocked Hessian product
 def test_optimality_conditions_and_both_spaces(d):
     Xtr, _, Y, S = make_problem(N=120, d=d, K=12, seed=3)
     C = 0.5
@@ -155,3 +155,14 @@ def test_unconverged_fits_are_reported():
     Xtr, _, Y, S = make_problem(N=60, d=40, K=3, seed=8)
     with pytest.warns(RuntimeWarning, match="did not converge in 1 Newton steps"):
         fit_logistic_batched(Xtr, Y, S, C=1.0, max_iter=1)
+
+
+@pytest.mark.parametrize("d", [40, 512, 700])
+def test_weighted_gram_equals_the_plain_product(d):
+    from udm.logistic import _weighted_gram
+
+    g = torch.Generator().manual_seed(d)
+    X = torch.randn(3, 90, d, generator=g, dtype=torch.float64)
+    w = torch.rand(3, 90, generator=g, dtype=torch.float64)
+    expected = torch.bmm(X.transpose(1, 2), w.unsqueeze(2) * X)
+    torch.testing.assert_close(_weighted_gram(X, w), expected, rtol=1e-12, atol=1e-12)

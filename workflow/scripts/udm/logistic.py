@@ -257,6 +257,25 @@ def _fit_dual(G, Y, S, C, max_iter, tol):
     return alpha, b, active
 
 
+def _weighted_gram(X: torch.Tensor, weight: torch.Tensor, block: int = 256) -> torch.Tensor:
+    """X^T diag(weight) X for a batch (K x n x d -> K x d x d).
+
+    For large d only the block lower triangle is multiplied out and mirrored:
+    about 40% fewer flops than one full bmm, and this product is what a primal
+    Newton step with n >> d spends its time on."""
+    K, n, d = X.shape
+    Xw = weight.unsqueeze(2) * X
+    if d < 2 * block:
+        return torch.bmm(X.transpose(1, 2), Xw)
+    H = torch.empty((K, d, d), dtype=X.dtype)
+    for a in range(0, d, block):
+        b = min(a + block, d)
+        rows = torch.bmm(X[:, :, a:b].transpose(1, 2), Xw[:, :, :b])  # H[a:b, :b]
+        H[:, a:b, :b] = rows
+        H[:, :a, a:b] = rows[:, :, :a].transpose(1, 2)
+    return H
+
+
 def _fit_primal(X1, Y, S, C, max_iter, tol):
     """Newton with the exact (d+1) x (d+1) Hessian, intercept last and unpenalized.
 
@@ -285,8 +304,7 @@ def _fit_primal(X1, Y, S, C, max_iter, tol):
         weight = C * S * p * (1 - p)
 
         def direction(dtype):
-            Xd = X1_in[dtype]
-            H = torch.bmm(Xd.transpose(1, 2), weight.to(dtype).unsqueeze(2) * Xd)
+            H = _weighted_gram(X1_in[dtype], weight.to(dtype))
             H.diagonal(dim1=1, dim2=2)[:, :d].add_(1.0)
             L, info = torch.linalg.cholesky_ex(H)
             step = torch.cholesky_solve(g.to(dtype).unsqueeze(2), L).squeeze(2).to(g.dtype)
