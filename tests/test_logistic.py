@@ -166,3 +166,18 @@ def test_weighted_gram_equals_the_plain_product(d):
     w = torch.rand(3, 90, generator=g, dtype=torch.float64)
     expected = torch.bmm(X.transpose(1, 2), w.unsqueeze(2) * X)
     torch.testing.assert_close(_weighted_gram(X, w), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_chebyshev_steps_reach_the_same_optimum(monkeypatch):
+    """Large primal problems take third-order (Chebyshev) steps; forced on a
+    small one they must end where plain Newton steps end."""
+    import udm.logistic as logistic
+
+    Xtr, _, Y, S = make_problem(N=150, d=60, K=10, seed=9)
+    newton = fit_logistic_batched(Xtr, Y, S, C=1.0, space="primal")
+    monkeypatch.setattr(logistic, "THIRD_ORDER_MIN_WORK", 0)
+    chebyshev = fit_logistic_batched(Xtr, Y, S, C=1.0, space="primal")
+    np.testing.assert_allclose(chebyshev[0], newton[0], atol=1e-7)
+    np.testing.assert_allclose(chebyshev[1], newton[1], atol=1e-7)
+    p = predict_proba(Xtr, *chebyshev)
+    assert np.abs(chebyshev[0] + S * (p - Y) @ Xtr).max() < 1e-6
