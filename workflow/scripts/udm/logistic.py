@@ -13,7 +13,10 @@ works in whichever space is smaller:
   Hessian is inverted with the Woodbury identity through the N x N matrix
   M = I + C R G R (G = X X^T shared, R = diag(sqrt(s p (1-p)))), which is SPD with
   eigenvalues >= 1; the unpenalized intercept is handled by a Schur complement.
-* primal (N > d): the exact (d+1) x (d+1) Hessian, batched Cholesky.
+* primal (N > d): the exact (d+1) x (d+1) Hessian, batched Cholesky.  For
+  large d it is formed from its block lower triangle, and where forming it
+  dominates a step (n (d+1)^2 >= 1e8), steps get Chebyshev's third-order
+  correction, which reuses the factorization.
 
 Newton systems are factored in float32 (falling back to float64 where that is
 not accurate enough) while gradients, objectives and the line search stay in
