@@ -283,7 +283,9 @@ def test_cnn_features_pretrained_deterministic(tmp_path):
     ]
     images = pd.DataFrame(rows)
     f1, groups = cnn.extract_cnn_features(images, batch_size=2)
-    f2, _ = cnn.extract_cnn_features(images, batch_size=2)
+    # the same features whatever the job's threads (the VAE would amplify
+    # last-bit differences into different results)
+    f2, _ = cnn.extract_cnn_features(images, batch_size=2, threads=2)
     assert groups == {"cnn": 1280}
     assert f1.shape == (3, 2 + 1280) and group_columns(f1.columns, "cnn")[-1] == "cnn__1279"
     X = f1.iloc[:, 2:].to_numpy()

@@ -14,7 +14,11 @@ rule extract_features:
         "logs/{dataset}/extract_features/{base}.log",
     benchmark:
         "benchmarks/{dataset}/extract_features/{base}.tsv"
-    threads: 2
+    # features gate the longest chain (VAE -> classifiers): start them first, on
+    # one core each (the CNN runs on one thread for reproducibility anyway), so
+    # that a 2-core machine never waits for both cores to free up
+    priority: 2
+    threads: 1
     resources:
         mem_mb=4000,
         runtime=30,

@@ -102,12 +102,18 @@ def extract_cnn_features(
     base_dir: str | Path | None = None,
 ) -> tuple[pd.DataFrame, dict[str, int]]:
     """CNN features (group ``cnn``, columns cnn__0..cnn__1279) of every image's
-    RGB view, rows sorted by image_id.  Relative paths resolve against base_dir."""
+    RGB view, rows sorted by image_id.  Relative paths resolve against base_dir.
+    `threads` is for OpenCV's image decoding and resizing; the network runs on
+    one thread (see below)."""
     import torch
 
     if batch_size < 1:
         raise InputError(None, f"cnn batch_size must be >= 1, got {batch_size}")
-    torch.set_num_threads(int(threads))
+    # the convolutions' float sums depend on torch's thread count, and the VAE
+    # amplifies last-bit differences in its inputs into different embeddings
+    # (measured: up to 0.013 F1 on the cnn rows); one thread keeps the features,
+    # and every result after them, the same whatever the job's threads
+    torch.set_num_threads(1)
     cv2.setNumThreads(int(threads))
     model = load_model()
     rows = images.sort_values("image_id", kind="mergesort").reset_index(drop=True)
