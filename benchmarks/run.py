@@ -133,8 +133,8 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
                 features=features, groups=groups, images=images, folds=folds, categories=categories,
                 embeddings={L: read_table(stages.embedding_path(str(d / "embeddings" / "kernel"), run["pct"], L), "embeddings")
                             for L in latents},
-                labels={"en": stages._at_fraction(all_labels, fraction)},
-                negatives={"en": stages._at_fraction(all_negatives, fraction)},
+                labels={"en": stages.at_fraction(all_labels, fraction)},
+                negatives={"en": stages.at_fraction(all_negatives, fraction)},
                 train_image_ids={0: training_images(images, folds, 0, fraction, config["seed"])},
                 settings=run["settings"], params={**params, "solver": solver},
                 feature_set="kernel", fraction=fraction, threads=threads)

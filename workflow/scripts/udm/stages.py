@@ -191,8 +191,8 @@ def train_classifiers(*, inputs, outputs, params, wildcards, threads=1) -> None:
             embeddings=embeddings,
             images=images,
             folds=folds,
-            labels={lang: _at_fraction(all_labels[lang], fraction) for lang in languages},
-            negatives={lang: _at_fraction(all_negatives[lang], fraction) for lang in languages},
+            labels={lang: at_fraction(all_labels[lang], fraction) for lang in languages},
+            negatives={lang: at_fraction(all_negatives[lang], fraction) for lang in languages},
             categories=categories,
             train_image_ids=train_ids,
             settings=settings,
@@ -225,7 +225,9 @@ def normalized_categories(path: str, stem: bool) -> pd.DataFrame:
     return categories.drop_duplicates(["language", "token"]).reset_index(drop=True)
 
 
-def _at_fraction(df: pd.DataFrame, fraction: float) -> pd.DataFrame:
+def at_fraction(df: pd.DataFrame, fraction: float) -> pd.DataFrame:
+    """The rows of a labels or negatives artifact at one training fraction,
+    without the fraction column."""
     return df[np.isclose(df["fraction"].astype(float), fraction)].drop(columns="fraction").reset_index(drop=True)
 
 
@@ -237,7 +239,7 @@ def test_labels(labels: pd.DataFrame) -> pd.DataFrame:
 
 
 def read_fraction(path: str, artifact: str, fraction: float) -> pd.DataFrame:
-    return _at_fraction(read_table(path, artifact), fraction)
+    return at_fraction(read_table(path, artifact), fraction)
 
 
 # --- evaluation ----------------------------------------------------------------------------
