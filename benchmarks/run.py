@@ -124,46 +124,53 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
                 fit_seconds += time.perf_counter() - start
         return run
 
-    def train(runs, solver):
-        outputs = []
+    def inputs_of(runs):
+        """train_and_predict's arguments per run, read once (outside the timing)."""
+        out = []
         for run in runs:
             fraction = label_fraction(run["pct"])
             latents = sorted({L for s in run["settings"] for L in s["latent_dims"]})
-            out, _summary = classify.train_and_predict(
+            out.append(dict(
                 features=features, groups=groups, images=images, folds=folds, categories=categories,
                 embeddings={L: read_table(stages.embedding_path(str(d / "embeddings" / "kernel"), run["pct"], L), "embeddings")
                             for L in latents},
                 labels={"en": stages.at_fraction(all_labels, fraction)},
                 negatives={"en": stages.at_fraction(all_negatives, fraction)},
                 train_image_ids={0: training_images(images, folds, 0, fraction, config["seed"])},
-                settings=run["settings"], params={**params, "solver": solver},
-                feature_set="kernel", fraction=fraction, threads=threads)
-            outputs.append(out)
+                settings=run["settings"], feature_set="kernel", fraction=fraction, threads=threads))
+        return out
+
+    def train(inputs, solver):
+        outputs = [classify.train_and_predict(**kw, params={**params, "solver": solver})[0] for kw in inputs]
         return pd.concat(outputs, ignore_index=True)
 
     # instrument the two solver entry points train_and_predict calls (timing only)
-    classify.fit_logistic_batched = timed(classify.fit_logistic_batched)
-    classify.fit_logistic_sklearn = timed(classify.fit_logistic_sklearn)
-    for name, runs in (("table1", table1), ("kernel job", job)):
-        best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
-        outputs = {}
-        for _ in range(repeats):
-            for solver in ("batched", "sklearn"):
-                fit_seconds = 0.0
-                start = time.perf_counter()
-                outputs[solver] = train(runs, solver)
-                best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
-                best[solver]["fits"] = min(best[solver]["fits"], fit_seconds)
-        keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
-        n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
-        a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
-        b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
-        print(f"fold 0, {name} ({len(runs)} training fraction(s)): {n_models} classifiers, {len(a)} test probabilities; "
-              f"fastest of {repeats} runs, {threads} thread(s)")
-        for part in ("fits", "stage"):
-            bt, st = best["batched"][part], best["sklearn"][part]
-            print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
-        print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
+    originals = classify.fit_logistic_batched, classify.fit_logistic_sklearn
+    classify.fit_logistic_batched, classify.fit_logistic_sklearn = map(timed, originals)
+    try:
+        for name, runs in (("table1", table1), ("kernel job", job)):
+            inputs = inputs_of(runs)
+            best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
+            outputs = {}
+            for _ in range(repeats):
+                for solver in ("batched", "sklearn"):
+                    fit_seconds = 0.0
+                    start = time.perf_counter()
+                    outputs[solver] = train(inputs, solver)
+                    best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
+                    best[solver]["fits"] = min(best[solver]["fits"], fit_seconds)
+            keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
+            n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
+            a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
+            b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
+            print(f"fold 0, {name} ({len(runs)} training fraction(s)): {n_models} classifiers, {len(a)} test "
+                  f"probabilities; fastest of {repeats} runs, {threads} thread(s)")
+            for part in ("fits", "stage"):
+                bt, st = best["batched"][part], best["sklearn"][part]
+                print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
+            print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
+    finally:
+        classify.fit_logistic_batched, classify.fit_logistic_sklearn = originals
 
 
 def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:

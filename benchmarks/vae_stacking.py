@@ -28,7 +28,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow" / "scripts"))
 
-from udm.vae import VAE, batch_order, fit_vae, init_vae, per_example_loss, set_torch_determinism, vae_loss  # noqa: E402
+from udm.vae import VAE, fit_vae, init_vae, per_example_loss, set_torch_determinism, train_epoch, vae_loss  # noqa: E402
 
 LAYERS = ("fc1", "fc_mu", "fc_logvar", "fc3", "fc4")
 
@@ -140,21 +140,14 @@ def convergence(features: list[int], rows: int, latent: int, epochs: int) -> Non
             opt = torch.optim.Adam(model.parameters(), lr=lr, fused=True)
             cells, cpu = [], 0.0
             for epoch in range(1, epochs + 1):
-                c, total = time.process_time(), 0.0
-                for idx in batch_order(rows, batch, gen):
-                    xb = train[idx]
-                    recon, mu, logvar = model(xb, gen)
-                    loss = vae_loss(recon, xb, mu, logvar)
-                    opt.zero_grad(set_to_none=True)
-                    loss.backward()
-                    opt.step()
-                    total += float(loss.detach()) * len(idx)
+                c = time.process_time()
+                train_loss = train_epoch(model, opt, train, batch, gen)
                 cpu += time.process_time() - c
                 if epoch in checkpoints:
                     with torch.no_grad():
                         mu, logvar = model.encode(held_out)
                         held = float(vae_loss(model.decode(mu), held_out, mu, logvar))
-                    cells.append(f"{total / rows:.0f}/{held:.0f}")
+                    cells.append(f"{train_loss:.0f}/{held:.0f}")
             print(f"d={d} batch={batch} lr={lr:g}: {cpu / epochs * 1e3:.0f} ms/epoch cpu | " + " ".join(cells), flush=True)
 
 

@@ -204,8 +204,9 @@ def _fold_tasks(
         is_pos = lab["label"].astype(int).to_numpy() == 1
         positive[lab_concept[is_pos], [code[i] for i in lab_inst[is_pos]]] = True
         negative = np.zeros_like(positive)
-        neg_concept = np.searchsorted(concepts, neg["concept"].astype(str).to_numpy())
-        known = (neg_concept < len(concepts)) & (concepts[np.minimum(neg_concept, len(concepts) - 1)] == neg["concept"].astype(str).to_numpy())
+        concept_code = {c: k for k, c in enumerate(concepts.tolist())}
+        neg_concept = np.array([concept_code.get(c, -1) for c in neg["concept"].astype(str)], dtype=int)
+        known = neg_concept >= 0  # negatives of concepts without training labels play no part
         negative[neg_concept[known], [code[i] for i in neg_inst[known]]] = True
         both = positive & negative
         if both.any():

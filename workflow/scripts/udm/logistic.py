@@ -342,7 +342,7 @@ def _fit_primal(X1, Y, S, C, max_iter, tol, third_order):
         slope = decrement
         if third_order:
             dm = margins(step)
-            third = C * S * p * (1 - p) * (1 - 2 * p) * dm * dm
+            third = weight * (1 - 2 * p) * dm * dm
             correction = solve(torch.bmm(X1T, third.unsqueeze(2)).squeeze(2))
             step, slope = _chebyshev_step(step, correction, g, decrement)
         dm = margins(step)

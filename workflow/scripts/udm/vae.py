@@ -157,21 +157,25 @@ def fit_vae(
     generator = torch.Generator().manual_seed(seed)
     # fused Adam: one kernel per step instead of ~10 per tensor, 3-5x faster here
     optimizer = torch.optim.Adam(model.parameters(), lr=learning_rate, weight_decay=weight_decay, fused=True)
-    losses: list[float] = []
     model.train()
-    for _ in range(epochs):
-        total = 0.0
-        for idx in batch_order(X.shape[0], batch_size, generator):
-            xb = X[idx]
-            recon, mu, logvar = model(xb, generator)
-            loss = vae_loss(recon, xb, mu, logvar)
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
-            total += float(loss.detach()) * len(idx)
-        losses.append(total / X.shape[0])
+    losses = [train_epoch(model, optimizer, X, batch_size, generator) for _ in range(epochs)]
     model.eval()
     return model, losses
+
+
+def train_epoch(model: VAE, optimizer: torch.optim.Optimizer, X: torch.Tensor, batch_size: int,
+                generator: torch.Generator) -> float:
+    """One epoch of shuffled mini-batch steps; returns the mean per-example loss."""
+    total = 0.0
+    for idx in batch_order(X.shape[0], batch_size, generator):
+        xb = X[idx]
+        recon, mu, logvar = model(xb, generator)
+        loss = vae_loss(recon, xb, mu, logvar)
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        total += float(loss.detach()) * len(idx)
+    return total / X.shape[0]
 
 
 def embed(model: VAE, X: np.ndarray) -> np.ndarray:
