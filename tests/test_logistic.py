@@ -1,5 +1,6 @@
 """The batched Newton solver against scikit-learn's LogisticRegression."""
 
+import warnings
 import numpy as np
 import pytest
 import torch
@@ -168,16 +169,31 @@ def test_weighted_gram_equals_the_plain_product(d):
     torch.testing.assert_close(_weighted_gram(X, w), expected, rtol=1e-12, atol=1e-12)
 
 
-def test_chebyshev_steps_reach_the_same_optimum(monkeypatch):
-    """Large primal problems take third-order (Chebyshev) steps; forced on a
-    small one they must end where plain Newton steps end."""
+@pytest.mark.parametrize("space", ["dual", "primal"])
+def test_chebyshev_steps_reach_the_same_optimum(monkeypatch, space):
+    """Third-order (Chebyshev) steps must end where plain Newton steps end, in
+    fewer steps."""
     import udm.logistic as logistic
 
-    Xtr, _, Y, S = make_problem(N=150, d=60, K=10, seed=9)
-    newton = fit_logistic_batched(Xtr, Y, S, C=1.0, space="primal")
-    monkeypatch.setattr(logistic, "THIRD_ORDER_MIN_WORK", 0)
-    chebyshev = fit_logistic_batched(Xtr, Y, S, C=1.0, space="primal")
+    Xtr, _, Y, S = make_problem(N=150, d=60 if space == "primal" else 300, K=10, seed=9)
+    chebyshev = fit_logistic_batched(Xtr, Y, S, C=1.0, space=space, tol=1e-10)
+    monkeypatch.setattr(logistic, "_THIRD_ORDER", False)
+    newton = fit_logistic_batched(Xtr, Y, S, C=1.0, space=space, tol=1e-10)
     np.testing.assert_allclose(chebyshev[0], newton[0], atol=1e-7)
     np.testing.assert_allclose(chebyshev[1], newton[1], atol=1e-7)
     p = predict_proba(Xtr, *chebyshev)
     assert np.abs(chebyshev[0] + S * (p - Y) @ Xtr).max() < 1e-6
+
+    def steps_needed():
+        for k in range(1, 30):
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", RuntimeWarning)
+                try:
+                    fit_logistic_batched(Xtr, Y, S, C=1.0, space=space, max_iter=k)
+                    return k
+                except RuntimeWarning:
+                    pass
+
+    plain = steps_needed()
+    monkeypatch.setattr(logistic, "_THIRD_ORDER", True)
+    assert steps_needed() < plain

@@ -6,27 +6,27 @@ Every concept c minimizes scikit-learn's L2 objective (intercept not penalized)
 
 where ``s_ci`` is the sample weight of row i for concept c (0 = the row is not in
 the concept's training set).  All concepts share X, so the batched Newton solver
-works in whichever space is smaller:
+keeps every concept's margins, gradients and steps over the shared N rows and
+gets them from matrix products with X (or G = X X^T) for all concepts at once;
+only the Newton systems are per concept.  A concept is solved in whichever
+space is smaller:
 
-* dual (N rows <= d columns): the optimum and every Newton iterate started at
-  w = 0 lie in the row space of X, so w = X^T alpha.  The d x d block of the
-  Hessian is inverted with the Woodbury identity through the N x N matrix
-  M = I + C R G R (G = X X^T shared, R = diag(sqrt(s p (1-p)))), which is SPD with
-  eigenvalues >= 1; the unpenalized intercept is handled by a Schur complement.
-* primal (N > d): the exact (d+1) x (d+1) Hessian, batched Cholesky.  For
-  large d it is formed from its block lower triangle, and where forming it
-  dominates a step (n (d+1)^2 >= 1e8), steps get Chebyshev's third-order
-  correction, which reuses the factorization.
+* dual (n rows <= d columns): the optimum and every Newton iterate started at
+  w = 0 lie in the row space of the concept's rows, so w = X^T alpha.  The
+  Newton system is the concept's n x n Gram block plus a diagonal (see
+  _DualSystems); the unpenalized intercept is handled by a Schur complement.
+* primal (n > d): the exact (d+1) x (d+1) Hessian from the concept's rows.
 
-Newton systems are factored in float32 (falling back to float64 where that is
-not accurate enough) while gradients, objectives and the line search stay in
-float64.  The step size along each Newton direction comes from a few 1-D Newton
-steps on f (far from the optimum the best step is 2-3 times Newton's), guarded
-by Armijo backtracking, so every step decreases f and the solver converges
-from any start.  `fit_logistic_sklearn` is the reference (one
+Concepts are sorted by row count and factored in slices (batched Cholesky) with
+little padding.  Newton systems are factored in float32 (falling back to
+float64 where that is not accurate enough) while gradients, objectives and the
+line search stay in float64.  Every step is Chebyshev's third-order step, which
+reuses the Newton step's factorization.  The step size along it comes from a
+few 1-D Newton steps on f (far from the optimum the best step is 2-3 times
+Newton's), guarded by Armijo backtracking, so every step decreases f and the
+solver converges from any start.  `fit_logistic_sklearn` is the reference (one
 scikit-learn lbfgs fit per concept) used by the tests and selectable in config.
 """
-
 from __future__ import annotations
 
 import warnings
@@ -35,15 +35,13 @@ from typing import Literal
 import numpy as np
 import torch
 
-# at most this many concepts per batch, and at most this many float64 elements in
-# a batch's main tensor (K x n x n): small batches stay in cache, while big fresh
+# at most this many concepts per slice, and at most this many elements in a
+# slice's main tensor (k x n x n): small slices stay in cache, while big fresh
 # allocations page-fault and made the solver several times slower
 DEFAULT_CHUNK = 64
 DEFAULT_BUDGET = 300_000
-# primal batches whose Hessian costs at least this many multiply-adds per concept
-# (n (d+1)^2) take Chebyshev steps: 15-20% fewer Newton steps there, while on
-# smaller problems the extra solve costs more than the saved factorizations
-THIRD_ORDER_MIN_WORK = 10**8
+# third-order (Chebyshev) steps; off only to compare with plain Newton in tests
+_THIRD_ORDER = True
 
 
 def class_weights(Y: np.ndarray, included: np.ndarray, mode: Literal["balanced"] | None) -> np.ndarray:
@@ -187,89 +185,200 @@ def _step_sizes(f, decrement, slope, active, tol, ray):
     return t, active
 
 
-def _chebyshev_step(newton: torch.Tensor, correction: torch.Tensor, g: torch.Tensor, decrement: torch.Tensor):
+def _cholesky_solve(L: torch.Tensor, B: torch.Tensor) -> torch.Tensor:
+    """(L L^T)^-1 B for a batch of lower factors, by two triangular solves
+    (cheaper here than torch.cholesky_solve, which copies L)."""
+    return torch.linalg.solve_triangular(L.mT, torch.linalg.solve_triangular(L, B, upper=False), upper=True)
+
+
+def _chebyshev(step, correction, slope_of):
     """Chebyshev's step s = s_N + H^-1 T[s_N, s_N] / 2 where it is a descent
-    direction (per concept), else Newton's s_N; returns the step and g^T s.
+    direction, else Newton's s_N; returns the step and its slope g^T s.
 
-    T is the loss's third derivative along the margins' change dm:
+    T is the loss's third derivative along the margins' change dm,
     T[s, s] = X1^T (C s p (1 - p) (1 - 2p) dm^2).  Applying H^-1 to it reuses the
-    step's factorization, so the correction costs two matrix-vector products and
-    a triangular solve, and it makes Newton's quadratic convergence cubic."""
-    step = newton + 0.5 * correction
-    slope = (g * step).sum(1)
+    step's factorization, so it costs a solve, not a factorization, and it makes
+    Newton's quadratic convergence cubic: 15-20% fewer steps.  `step` and
+    `correction` are tuples of tensors (K x ... each); `slope_of` gives g^T s."""
+    newton_slope = slope_of(*step)
+    cheb = tuple(s + 0.5 * c for s, c in zip(step, correction))
+    slope = slope_of(*cheb)
     better = slope > 0
-    return torch.where(better[:, None], step, newton), torch.where(better, slope, decrement)
+    pick = tuple(torch.where(better.view(-1, *([1] * (s.dim() - 1))), c, s) for s, c in zip(step, cheb))
+    return pick, torch.where(better, slope, newton_slope)
 
 
-def _newton_direction(direction: "callable", active: torch.Tensor, dtype: torch.dtype) -> tuple[tuple, torch.dtype]:
-    """``direction(dtype)``, with its Newton system factored in float32 unless
-    that is not accurate enough; returns the result and the dtype to use next.
+class _Slice:
+    """Concepts a:b of the size-sorted order, factored together: each one's
+    included rows first (in original order), then excluded rows as padding up
+    to the slice's largest row count n."""
 
-    The factor only shapes the step: gradients, objective values and the line
-    search stay in float64, so a float32 factor gives an inexact Newton step
-    that converges to the same float64 optimum (each step's error is multiplied
-    by about cond * 6e-8 on top of Newton's squaring), at half the cost.  If a
-    float32 factorization fails or a step is not a descent direction, the
-    batch is redone, and continues, in float64.  ``direction`` returns (info,
-    decrement, ...), info being the Cholesky status per concept."""
-    out = direction(dtype)
-    info, decrement = out[0], out[1]
-    if dtype != torch.float64 and bool((active & ((info != 0) | ~(decrement > 0))).any()):
-        dtype = torch.float64
-        out = direction(dtype)
-    if bool((active & (out[0] != 0)).any()):
-        raise FloatingPointError("a Newton system is not positive definite (NaN or inf in the data?)")
-    return out, dtype
+    def __init__(self, a: int, b: int, included: np.ndarray):
+        self.a, self.b = a, b
+        inc = included[a:b]
+        self.n = int(inc.sum(axis=1).max())
+        idx = np.argsort(~inc, axis=1, kind="stable")[:, : self.n]
+        self.idx = torch.from_numpy(np.ascontiguousarray(idx))
+        self.pad = torch.from_numpy(~np.take_along_axis(inc, idx, axis=1))
+        self.dtype = torch.float32  # of its Newton systems; see _refactor
 
 
-def _fit_dual(G, Y, S, C, max_iter, tol):
-    """Newton in alpha (w = X^T alpha) with Woodbury + Schur solves; see module doc.
+def _slices(included: np.ndarray, per_concept: np.ndarray, chunk: int, budget: int) -> tuple[np.ndarray, list[_Slice]]:
+    """Concepts sorted by row count, cut into slices of at most `chunk` concepts
+    whose padded main tensor stays within `budget` elements (small slices stay
+    in cache; large fresh allocations page-fault).  Returns the order and the
+    slices (over the sorted concepts)."""
+    n_rows = included.sum(axis=1)
+    order = np.argsort(n_rows, kind="stable")
+    bounds, start = [], 0
+    for j, k in enumerate(order):
+        # concepts come in increasing size, so the newest one sets the padded size
+        if j > start and (j - start >= chunk or (j - start + 1) * per_concept[k] > budget):
+            bounds.append((start, j))
+            start = j
+    bounds.append((start, len(order)))
+    return order, [_Slice(a, b, included[order]) for a, b in bounds]
 
-    G is the batch of per-concept Gram matrices (K x n x n) of the rows kept for
-    each concept; returns alpha (K x n), b (K) and the still-unconverged mask."""
-    K, n = Y.shape
-    G_in = {torch.float64: G, torch.float32: G.to(torch.float32)}
-    pos = (S * Y).sum(1)
-    neg = (S * (1 - Y)).sum(1)
-    alpha = torch.zeros((K, n), dtype=G.dtype)
-    b = torch.log(pos / neg)
+
+def _refactor(slices, live, factor, bad: torch.Tensor) -> bool:
+    """Move the float32 slices with a bad concept to float64 and refactor them;
+    True if any was.  A float32 factor only shapes the step (gradients,
+    objectives and the line search stay in float64), so it gives an inexact
+    Newton step that converges to the same optimum at half the cost; where it
+    fails, or a step is not a descent direction, the slice is redone and
+    continues in float64."""
+    redo = [j for j in live if slices[j].dtype == torch.float32 and bool(bad[slices[j].a : slices[j].b].any())]
+    for j in redo:
+        slices[j].dtype = torch.float64
+        factor(j)
+    return bool(redo)
+
+
+def _not_positive_definite():
+    return FloatingPointError("a Newton system is not positive definite (NaN or inf in the data?)")
+
+
+class _DualSystems:
+    """One iterate's dual Newton systems, factored slice by slice.
+
+    With w = X^T alpha, applying the inverse Hessian to X^T v needs
+    v - R M^-1 R G v with M = I + R G R (R = diag(sqrt(C s p (1-p)))) on the
+    concept's rows; R M^-1 R G v = (G + R^-2)^-1 G v, whose matrix is the
+    concept's Gram block plus a diagonal: one copy per factorization.  Rows
+    with tiny weight get huge diagonals and drop out, as they should.  The
+    unpenalized intercept is eliminated by a Schur complement."""
+
+    def __init__(self, G, blocks, slices, live, cd):
+        self.G, self.blocks, self.slices, self.live, self.cd = G, blocks, slices, live, cd
+        self.inv_r2 = 1.0 / torch.clamp(cd, min=1e-30)
+        self.factors = {}
+        self.info = torch.zeros(cd.shape[0], dtype=torch.int32)
+        for j in live:
+            self.factor(j)
+
+    def factor(self, j: int) -> None:
+        s = self.slices[j]
+        M = self.blocks(s).clone()
+        diag = self.inv_r2[s.a : s.b].gather(1, s.idx).masked_fill_(s.pad, 1.0)
+        M.diagonal(dim1=1, dim2=2).add_(diag.to(M.dtype))
+        self.factors[j], self.info[s.a : s.b] = torch.linalg.cholesky_ex(M)
+
+    def apply(self, V: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Z = V - (G + R^-2)^-1 G V for q stacked vectors per concept (q x K x N), and G Z."""
+        q, K, N = V.shape
+        GV = (V.reshape(q * K, N) @ self.G).view(q, K, N)
+        Z = V.clone()
+        for j in self.live:
+            s = self.slices[j]
+            idx = s.idx.expand(q, -1, -1)
+            rhs = GV[:, s.a : s.b].gather(2, idx).masked_fill_(s.pad, 0.0).permute(1, 2, 0)
+            U = _cholesky_solve(self.factors[j], rhs.to(s.dtype)).to(V.dtype)
+            Z[:, s.a : s.b].scatter_add_(2, idx, -U.permute(2, 0, 1))
+        return Z, (Z.reshape(q * K, N) @ self.G).view(q, K, N)
+
+    def newton(self, v: torch.Tensor, gb: torch.Tensor):
+        """H^-1 [X^T v; gb] as (d alpha, G d alpha, d b); the intercept column's
+        solve is kept for `solve`."""
+        Z, GZ = self.apply(torch.stack([v, self.cd]))
+        self.z2, self.Gz2 = Z[1], GZ[1]
+        self.schur = torch.clamp(self.cd.sum(1) - (self.cd * self.Gz2).sum(1), min=1e-300)
+        return self._eliminate(Z[0], GZ[0], gb)
+
+    def solve(self, v: torch.Tensor, gb: torch.Tensor):
+        Z, GZ = self.apply(v[None])
+        return self._eliminate(Z[0], GZ[0], gb)
+
+    def _eliminate(self, z1, Gz1, gb):
+        db = (gb - (self.cd * Gz1).sum(1)) / self.schur
+        return z1 - self.z2 * db[:, None], Gz1 - self.Gz2 * db[:, None], db
+
+
+def _gram_blocks(G: torch.Tensor, slices: list[_Slice], cache_bytes: int = 2**28):
+    """Each slice's per-concept Gram blocks G[rows, rows] (padding zeroed), in
+    the slice's dtype; kept between Newton steps when they fit in cache_bytes."""
+    G32 = G.to(torch.float32)
+    keep = sum((s.b - s.a) * s.n**2 * 4 for s in slices) <= cache_bytes
+    cache = {}
+
+    def blocks(s: _Slice) -> torch.Tensor:
+        key = (id(s), s.dtype)
+        if key in cache:
+            return cache[key]
+        source = G32 if s.dtype == torch.float32 else G
+        k, n = s.idx.shape
+        # rows by index_select, then columns by gather: 2-3x faster than 2-D fancy indexing
+        B = source.index_select(0, s.idx.reshape(-1)).view(k, n, -1).gather(2, s.idx[:, None, :].expand(k, n, n))
+        B.masked_fill_(s.pad[:, :, None] | s.pad[:, None, :], 0.0)
+        if keep:
+            cache[key] = B
+        return B
+
+    return blocks
+
+
+def _fit_dual(Xt, Y, S, C, max_iter, tol, chunk, budget):
+    """Newton in alpha (w = X^T alpha, alpha zero off a concept's rows) for
+    every concept at once; see _DualSystems.  Returns coef, intercept and the
+    unconverged mask (numpy, in the given concept order)."""
+    K, N = Y.shape
+    G = Xt @ Xt.T
+    included = S > 0
+    order, slices = _slices(included, included.sum(axis=1) ** 2, chunk, budget)
+    blocks = _gram_blocks(G, slices)
+    Y, S = torch.from_numpy(Y[order]), torch.from_numpy(S[order])
+    alpha = torch.zeros((K, N), dtype=G.dtype)
+    b = torch.log((S * Y).sum(1) / (S * (1 - Y)).sum(1))
     active = torch.ones(K, dtype=torch.bool)
     Ga = torch.zeros_like(alpha)  # G @ alpha, kept up to date
     m = Ga + b[:, None]
     f = _loss_sum(m, Y, S, C)
-    dtype = torch.float32  # of the Newton systems; see _newton_direction
     for _ in range(max_iter):
         p = torch.sigmoid(m)
         e = C * S * (p - Y)  # gradient of the loss part w.r.t. the margins
-        dvec = S * p * (1 - p)
-        r = torch.sqrt(C * dvec)
+        cd = C * S * p * (1 - p)
+        v, gb = alpha + e, e.sum(1)  # the gradient is [X^T v; gb]
+        live = [j for j, s in enumerate(slices) if bool(active[s.a : s.b].any())]
+        systems = _DualSystems(G, blocks, slices, live, cd)
+        step = systems.newton(v, gb)
 
-        def direction(dtype):
-            # M = I + R G R with R = diag(sqrt(C d)): SPD, eigenvalues >= 1
-            rr = r.to(dtype)
-            M = torch.bmm(rr[:, :, None], rr[:, None, :]).mul_(G_in[dtype])
-            M.diagonal(dim1=1, dim2=2).add_(1.0)
-            L, info = torch.linalg.cholesky_ex(M)
-            # A^{-1} X^T v = X^T (v - R M^{-1} R G v) for the two right-hand sides
-            # v = alpha + e (the gradient) and v = C d (the Hessian's column for b)
-            V = torch.stack([alpha + e, C * dvec], dim=2)  # K x n x 2
-            RGV = (r[:, :, None] * torch.bmm(G, V)).to(dtype)
-            Z = V - r[:, :, None] * torch.cholesky_solve(RGV, L).to(G.dtype)
-            GZ = torch.bmm(G, Z)
-            z1, z2, Gz1, Gz2 = Z[..., 0], Z[..., 1], GZ[..., 0], GZ[..., 1]
-            # Schur complement for the unpenalized intercept
-            gb = e.sum(1)
-            schur = torch.clamp(C * (dvec.sum(1) - (dvec * Gz2).sum(1)), min=1e-300)
-            db = (gb - C * (dvec * Gz1).sum(1)) / schur
-            dalpha = z1 - z2 * db[:, None]
-            Gda = Gz1 - Gz2 * db[:, None]
-            decrement = ((alpha + e) * Gda).sum(1) + gb * db  # g^T H^{-1} g
-            return info, decrement, dalpha, Gda, db
+        def slope_of(da, Gda, db):
+            return (v * Gda).sum(1) + gb * db
 
-        (_, decrement, dalpha, Gda, db), dtype = _newton_direction(direction, active, dtype)
+        decrement = slope_of(*step)
+        if _refactor(slices, live, systems.factor, active & ((systems.info != 0) | ~(decrement > 0))):
+            step = systems.newton(v, gb)
+            decrement = slope_of(*step)
+        if bool((active & (systems.info != 0)).any()):
+            raise _not_positive_definite()
+        slope = decrement
+        if _THIRD_ORDER:
+            dm = step[1] + step[2][:, None]
+            third = cd * (1 - 2 * p) * dm * dm
+            step, slope = _chebyshev(step, systems.solve(third, third.sum(1)), slope_of)
+        dalpha, Gda, db = step
         dm = Gda + db[:, None]
         ray = _Ray((alpha * Ga).sum(1), (alpha * Gda).sum(1), (dalpha * Gda).sum(1), m, dm, Y, S, C)
-        t, active = _step_sizes(f, decrement, decrement, active, tol, ray)
+        t, active = _step_sizes(f, decrement, slope, active, tol, ray)
         alpha = alpha - t[:, None] * dalpha
         Ga = Ga - t[:, None] * Gda
         b = b - t * db
@@ -277,7 +386,8 @@ def _fit_dual(G, Y, S, C, max_iter, tol):
         f = 0.5 * (alpha * Ga).sum(1) + _loss_sum(m, Y, S, C)
         if not bool(active.any()):
             break
-    return alpha, b, active
+    back = np.argsort(order)
+    return (alpha @ Xt).numpy()[back], b.numpy()[back], active.numpy()[back]
 
 
 def _weighted_gram(X: torch.Tensor, weight: torch.Tensor, block: int = 256) -> torch.Tensor:
@@ -299,53 +409,62 @@ def _weighted_gram(X: torch.Tensor, weight: torch.Tensor, block: int = 256) -> t
     return H
 
 
-def _fit_primal(X1, Y, S, C, max_iter, tol, third_order):
-    """Newton with the exact (d+1) x (d+1) Hessian, intercept last and unpenalized.
-
-    X1 is the batch of per-concept rows with a trailing column of ones (K x n x d+1);
-    returns theta = [w, b] (K x d+1) and the still-unconverged mask.  With
-    `third_order`, steps get Chebyshev's correction (see _chebyshev_step)."""
-    K, n, d1 = X1.shape
-    d = d1 - 1
+def _fit_primal(Xt, Y, S, C, max_iter, tol, chunk, budget):
+    """Newton with the exact (d+1) x (d+1) Hessian (intercept last, not
+    penalized) for every concept at once: margins and gradients are products
+    with the shared X, only the Hessians take each concept's rows.  Returns
+    coef, intercept and the unconverged mask (numpy, in the given order)."""
+    K, N = Y.shape
+    d = Xt.shape[1]
+    X1 = torch.cat([Xt, torch.ones((N, 1), dtype=Xt.dtype)], dim=1)
     X1_in = {torch.float64: X1, torch.float32: X1.to(torch.float32)}
-    pos = (S * Y).sum(1)
-    neg = (S * (1 - Y)).sum(1)
-    theta = torch.zeros((K, d1), dtype=X1.dtype)
-    theta[:, d] = torch.log(pos / neg)
+    included = S > 0
+    order, slices = _slices(included, included.sum(axis=1) * (d + 1) + (d + 1) ** 2, chunk, budget)
+    Y, S = torch.from_numpy(Y[order]), torch.from_numpy(S[order])
+    theta = torch.zeros((K, d + 1), dtype=Xt.dtype)
+    theta[:, d] = torch.log((S * Y).sum(1) / (S * (1 - Y)).sum(1))
     active = torch.ones(K, dtype=torch.bool)
-    X1T = X1.transpose(1, 2)
-
-    def margins(th):
-        return torch.bmm(X1, th.unsqueeze(2)).squeeze(2)
-
-    m = margins(theta)
+    m = theta @ X1.T
     f = _loss_sum(m, Y, S, C)
-    dtype = torch.float32  # of the Newton systems; see _newton_direction
     for _ in range(max_iter):
         p = torch.sigmoid(m)
-        g = torch.bmm(X1T, (C * S * (p - Y)).unsqueeze(2)).squeeze(2)
+        g = (C * S * (p - Y)) @ X1
         g[:, :d] += theta[:, :d]
         weight = C * S * p * (1 - p)
+        live = [j for j, s in enumerate(slices) if bool(active[s.a : s.b].any())]
+        factors, info = {}, torch.zeros(K, dtype=torch.int32)
 
-        def direction(dtype):
-            H = _weighted_gram(X1_in[dtype], weight.to(dtype))
+        def factor(j):
+            s = slices[j]
+            rows = X1_in[s.dtype].index_select(0, s.idx.reshape(-1)).view(s.b - s.a, s.n, d + 1)
+            H = _weighted_gram(rows, weight[s.a : s.b].gather(1, s.idx).to(s.dtype))
             H.diagonal(dim1=1, dim2=2)[:, :d].add_(1.0)
-            L, info = torch.linalg.cholesky_ex(H)
+            factors[j], info[s.a : s.b] = torch.linalg.cholesky_ex(H)
 
-            def solve(v):
-                return torch.cholesky_solve(v.to(dtype).unsqueeze(2), L).squeeze(2).to(g.dtype)
+        def solve(v):
+            out = torch.zeros_like(v)
+            for j in live:
+                s = slices[j]
+                out[s.a : s.b] = _cholesky_solve(factors[j], v[s.a : s.b].to(s.dtype).unsqueeze(2)).squeeze(2).to(v.dtype)
+            return out
 
+        def slope_of(s):
+            return (g * s).sum(1)
+
+        for j in live:
+            factor(j)
+        step = solve(g)
+        decrement = slope_of(step)
+        if _refactor(slices, live, factor, active & ((info != 0) | ~(decrement > 0))):
             step = solve(g)
-            return info, (g * step).sum(1), step, solve
-
-        (_, decrement, step, solve), dtype = _newton_direction(direction, active, dtype)
+            decrement = slope_of(step)
+        if bool((active & (info != 0)).any()):
+            raise _not_positive_definite()
         slope = decrement
-        if third_order:
-            dm = margins(step)
-            third = weight * (1 - 2 * p) * dm * dm
-            correction = solve(torch.bmm(X1T, third.unsqueeze(2)).squeeze(2))
-            step, slope = _chebyshev_step(step, correction, g, decrement)
-        dm = margins(step)
+        if _THIRD_ORDER:
+            dm = step @ X1.T
+            (step,), slope = _chebyshev((step,), (solve((weight * (1 - 2 * p) * dm * dm) @ X1),), slope_of)
+        dm = step @ X1.T
         w, sw = theta[:, :d], step[:, :d]
         ray = _Ray((w * w).sum(1), (w * sw).sum(1), (sw * sw).sum(1), m, dm, Y, S, C)
         t, active = _step_sizes(f, decrement, slope, active, tol, ray)
@@ -354,24 +473,8 @@ def _fit_primal(X1, Y, S, C, max_iter, tol, third_order):
         f = 0.5 * (theta[:, :d] ** 2).sum(1) + _loss_sum(m, Y, S, C)
         if not bool(active.any()):
             break
-    return theta, active
-
-
-def _chunks(n_rows: np.ndarray, per_concept: np.ndarray, chunk: int, budget: int) -> list[np.ndarray]:
-    """Concept indices grouped so that concepts of similar row counts are solved
-    together (little padding) and a batch's main tensor stays within `budget`
-    float64 elements (small batches stay in cache; large ones page-fault)."""
-    order = np.argsort(n_rows, kind="stable")
-    out, current = [], []
-    for k in order:
-        # concepts come in increasing size, so the newest one sets the padded size
-        if current and (len(current) >= chunk or (len(current) + 1) * per_concept[k] > budget):
-            out.append(np.array(current))
-            current = []
-        current.append(k)
-    if current:
-        out.append(np.array(current))
-    return out
+    back = np.argsort(order)
+    return theta[:, :d].numpy()[back], theta[:, d].numpy()[back], active.numpy()[back]
 
 
 def fit_logistic_batched(
@@ -381,7 +484,7 @@ def fit_logistic_batched(
     *,
     C: float,
     max_iter: int = 100,
-    tol: float = 1e-8,
+    tol: float = 1e-6,
     space: Literal["auto", "dual", "primal"] = "auto",
     chunk: int = DEFAULT_CHUNK,
     budget: int = DEFAULT_BUDGET,
@@ -391,13 +494,13 @@ def fit_logistic_batched(
 
     Y (K x N) holds 0/1 labels, S (K x N) sample weights (0 = row not used by that
     concept).  Each concept needs a positive and a negative row of weight > 0.
-    Rows of weight 0 do not enter the objective, so each concept is solved on its
-    own included rows only; concepts with similar row counts n are batched
-    together (padded with weight-0 rows).  ``space="auto"`` solves a batch in the
-    dual when n <= d, else in the primal.  ``tol`` bounds half the Newton decrement
-    (an estimate of f - f*) relative to max(1, |f|); a converged concept takes one
-    last full Newton step.  `chunk`/`budget` only bound batch sizes.  Threads: torch's (set
-    `torch.set_num_threads` in the caller).
+    Rows of weight 0 do not enter the objective.  ``space="auto"`` solves a
+    concept in the dual when it has at most d rows, else in the primal.
+    ``tol`` bounds half the Newton decrement (an estimate of f - f*) relative
+    to max(1, |f|); a concept below it takes one last full (third-order) step,
+    which cubes that error.  `chunk`/`budget` only bound how many concepts are
+    factored together.  Threads: torch's (set `torch.set_num_threads` in the
+    caller).
     """
     X, Y, S = _check(X, Y, S)
     if C <= 0:
@@ -408,21 +511,13 @@ def fit_logistic_batched(
     K = Y.shape[0]
     coef = np.zeros((K, d))
     intercept = np.zeros(K)
-    if K == 0:
-        return coef, intercept
-    included = S > 0
-    n_rows = included.sum(axis=1)
-    dual = (n_rows <= d) if space == "auto" else np.full(K, space == "dual")
-    per_concept = np.where(dual, n_rows**2, n_rows * (d + 1) + (d + 1) ** 2)
-    Xt = torch.from_numpy(X)
-    G = Xt @ Xt.T if dual.any() else None  # shared by every dual batch
     unconverged = np.zeros(K, dtype=bool)
-    for part in (np.flatnonzero(dual), np.flatnonzero(~dual)):
-        for ks in _chunks(n_rows[part], per_concept[part], chunk, budget):
-            ks = part[ks]
-            coef[ks], intercept[ks], unconverged[ks] = _solve_batch(
-                Xt, G if dual[ks[0]] else None, Y[ks], S[ks], float(C), max_iter, tol
-            )
+    n_rows = (S > 0).sum(axis=1)
+    dual = (n_rows <= d) if space == "auto" else np.full(K, space == "dual")
+    Xt = torch.from_numpy(X)
+    for part, fit in ((np.flatnonzero(dual), _fit_dual), (np.flatnonzero(~dual), _fit_primal)):
+        if len(part):
+            coef[part], intercept[part], unconverged[part] = fit(Xt, Y[part], S[part], float(C), max_iter, tol, chunk, budget)
     if unconverged.any():
         warnings.warn(
             f"{int(unconverged.sum())} of {K} logistic regressions did not converge in {max_iter} Newton steps "
@@ -431,28 +526,6 @@ def fit_logistic_batched(
             stacklevel=2,
         )
     return coef, intercept
-
-
-def _solve_batch(Xt, G, Y, S, C, max_iter, tol) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One batch on its concepts' included rows; dual when the Gram matrix G is given.
-    Returns coef, intercept and which concepts did not converge within max_iter."""
-    N, d = Xt.shape
-    included = S > 0
-    n = int(included.sum(axis=1).max())
-    # included rows first (in original order), weight-0 rows as padding
-    idx = torch.from_numpy(np.argsort(~included, axis=1, kind="stable")[:, :n])
-    Yk = torch.from_numpy(Y).gather(1, idx)
-    Sk = torch.from_numpy(S).gather(1, idx)
-    if G is not None:
-        alpha, b, unconverged = _fit_dual(G[idx[:, :, None], idx[:, None, :]], Yk, Sk, C, max_iter, tol)
-        full = torch.zeros((len(Y), N), dtype=Xt.dtype).scatter_(1, idx, alpha)
-        return (full @ Xt).numpy(), b.numpy(), unconverged.numpy()
-    Xk = Xt[idx]
-    X1 = torch.cat([Xk, torch.ones((*Xk.shape[:2], 1), dtype=Xt.dtype)], dim=2)
-    # the correction pays off where forming the Hessian dominates a step
-    third_order = n * (d + 1) ** 2 >= THIRD_ORDER_MIN_WORK
-    theta, unconverged = _fit_primal(X1, Yk, Sk, C, max_iter, tol, third_order)
-    return theta[:, :d].numpy(), theta[:, d].numpy(), unconverged.numpy()
 
 
 def fit_logistic_sklearn(
