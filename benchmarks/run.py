@@ -92,6 +92,7 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     (alternating) and the fastest run counts.  "fits" is the time inside the
     solver calls alone (same inputs for both); "stage" adds the data
     preparation and prediction that train_and_predict does around them."""
+    import torch
     import udm.classify as classify
     from udm import stages
     from udm.artifacts import read_table
@@ -144,20 +145,38 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
         outputs = [classify.train_and_predict(**kw, params={**params, "solver": solver})[0] for kw in inputs]
         return pd.concat(outputs, ignore_index=True)
 
+    # the batched solver's Cholesky factorizations (LAPACK), timed on their own: a
+    # solver that needs these factorizations cannot beat scikit-learn by more
+    # than scikit-learn's time over theirs
+    cholesky_ex = torch.linalg.cholesky_ex
+    factor_seconds = 0.0
+
+    def timed_cholesky(*args, **kwargs):
+        nonlocal factor_seconds
+        start = time.perf_counter()
+        try:
+            return cholesky_ex(*args, **kwargs)
+        finally:
+            factor_seconds += time.perf_counter() - start
+
     # instrument the two solver entry points train_and_predict calls (timing only)
     originals = classify.fit_logistic_batched, classify.fit_logistic_sklearn
     classify.fit_logistic_batched, classify.fit_logistic_sklearn = map(timed, originals)
+    torch.linalg.cholesky_ex = timed_cholesky
     try:
         for name, runs in (("table1", table1), ("kernel job", job)):
             inputs = inputs_of(runs)
             best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
             outputs = {}
+            factors_of_best = float("nan")
             for _ in range(repeats):
                 for solver in ("batched", "sklearn"):
-                    fit_seconds = 0.0
+                    fit_seconds = factor_seconds = 0.0
                     start = time.perf_counter()
                     outputs[solver] = train(inputs, solver)
                     best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
+                    if solver == "batched" and fit_seconds < best[solver]["fits"]:
+                        factors_of_best = factor_seconds
                     best[solver]["fits"] = min(best[solver]["fits"], fit_seconds)
             keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
             n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
@@ -168,9 +187,13 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
             for part in ("fits", "stage"):
                 bt, st = best["batched"][part], best["sklearn"][part]
                 print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
+            bt, st = best["batched"]["fits"], best["sklearn"]["fits"]
+            print(f"  of the batched fits, Cholesky factorizations (LAPACK) {factors_of_best:.2f} s = "
+                  f"{factors_of_best / bt:.0%}: scikit-learn / that alone = {st / factors_of_best:.1f}x")
             print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
     finally:
         classify.fit_logistic_batched, classify.fit_logistic_sklearn = originals
+        torch.linalg.cholesky_ex = cholesky_ex
 
 
 def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:

@@ -197,3 +197,23 @@ def test_chebyshev_steps_reach_the_same_optimum(monkeypatch, space):
     plain = steps_needed()
     monkeypatch.setattr(logistic, "_THIRD_ORDER", True)
     assert steps_needed() < plain
+
+
+def test_line_search_never_settles_on_a_zero_step(monkeypatch):
+    """Where f along the step is far from quadratic the 1-D Newton minimizer
+    can clamp at t = 0, which passes Armijo trivially; that left concepts stuck
+    until max_iter on large data.  A descent direction must get a step t > 0."""
+    from udm import logistic
+
+    f64 = torch.float64
+    ray = logistic._Ray(
+        q0=torch.zeros(1, dtype=f64), q1=torch.zeros(1, dtype=f64), q2=torch.full((1,), 0.01, dtype=f64),
+        m=torch.zeros((1, 2), dtype=f64), dm=torch.tensor([[-1.0, 1.0]], dtype=f64),
+        Y=torch.tensor([[1.0, 0.0]], dtype=f64), S=torch.ones((1, 2), dtype=f64), C=1.0,
+    )
+    f0 = ray.value(torch.zeros(1, dtype=f64))
+    slope = torch.ones(1, dtype=f64)  # -f'(0): the margins move towards the labels
+    monkeypatch.setattr(logistic._Ray, "minimizer", lambda self, t, steps: torch.zeros_like(t))
+    t = logistic._line_search(f0, slope, ray, torch.ones(1, dtype=torch.bool))
+    assert t.item() > 0
+    assert ray.value(t).item() <= f0.item() - 1e-4 * t.item()

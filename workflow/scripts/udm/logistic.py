@@ -42,6 +42,11 @@ DEFAULT_CHUNK = 64
 DEFAULT_BUDGET = 300_000
 # third-order (Chebyshev) steps; off only to compare with plain Newton in tests
 _THIRD_ORDER = True
+# a float32-factored Newton step must solve its system to this relative
+# residual; worse, and the slice is refactored (and continues) in float64, so
+# a concept's last step still leaves at most ~1e-6 of its error.  On the
+# default data residuals reach 2e-3: 7 of 181 slice-steps are redone
+MAX_RESIDUAL = 1e-3
 
 
 def class_weights(Y: np.ndarray, included: np.ndarray, mode: Literal["balanced"] | None) -> np.ndarray:
@@ -155,7 +160,8 @@ def _line_search(f0: torch.Tensor, decrement: torch.Tensor, ray: _Ray, active: t
     t = 0."""
     one = torch.ones_like(f0)
     t_best = ray.minimizer(one, steps=2)
-    good = ray.value(t_best) <= f0 - 1e-4 * t_best * decrement
+    # t = 0 (the minimizer clamped where f is far from quadratic) passes Armijo trivially
+    good = (t_best > 0) & (ray.value(t_best) <= f0 - 1e-4 * t_best * decrement)
     t = active.to(f0.dtype)
     done = ~active | good
     for _ in range(max_halvings):
@@ -254,6 +260,18 @@ def _refactor(slices, live, factor, bad: torch.Tensor) -> bool:
     return bool(redo)
 
 
+def _relative(r: torch.Tensor, g: torch.Tensor) -> torch.Tensor:
+    return r.norm(dim=1) / torch.clamp(g.norm(dim=1), min=1e-300)
+
+
+def _bad_step(info: torch.Tensor, decrement: torch.Tensor, residual: torch.Tensor) -> torch.Tensor:
+    """Concepts whose Newton step needs a float64 factorization: the factor
+    failed, the step is no descent direction, or it solves the Newton system
+    worse than MAX_RESIDUAL (relative; float32 on an ill-conditioned Hessian,
+    e.g. thousands of rows, can give steps that stall the line search)."""
+    return (info != 0) | ~(decrement > 0) | ~(residual <= MAX_RESIDUAL)
+
+
 def _not_positive_definite():
     return FloatingPointError("a Newton system is not positive definite (NaN or inf in the data?)")
 
@@ -268,8 +286,8 @@ class _DualSystems:
     with tiny weight get huge diagonals and drop out, as they should.  The
     unpenalized intercept is eliminated by a Schur complement."""
 
-    def __init__(self, G, blocks, slices, live, cd):
-        self.G, self.blocks, self.slices, self.live, self.cd = G, blocks, slices, live, cd
+    def __init__(self, G, X, blocks, slices, live, cd):
+        self.G, self.X, self.blocks, self.slices, self.live, self.cd = G, X, blocks, slices, live, cd
         self.inv_r2 = 1.0 / torch.clamp(cd, min=1e-30)
         self.factors = {}
         self.info = torch.zeros(cd.shape[0], dtype=torch.int32)
@@ -283,10 +301,16 @@ class _DualSystems:
         M.diagonal(dim1=1, dim2=2).add_(diag.to(M.dtype))
         self.factors[j], self.info[s.a : s.b] = torch.linalg.cholesky_ex(M)
 
+    def product(self, V: torch.Tensor) -> torch.Tensor:
+        """G V for stacked vectors (... x N): through X where that is cheaper (N > 2 d)."""
+        flat = V.reshape(-1, V.shape[-1])
+        out = flat @ self.G if self.X is None else (flat @ self.X) @ self.X.T
+        return out.view(V.shape)
+
     def apply(self, V: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Z = V - (G + R^-2)^-1 G V for q stacked vectors per concept (q x K x N), and G Z."""
-        q, K, N = V.shape
-        GV = (V.reshape(q * K, N) @ self.G).view(q, K, N)
+        q = V.shape[0]
+        GV = self.product(V)
         Z = V.clone()
         for j in self.live:
             s = self.slices[j]
@@ -294,7 +318,18 @@ class _DualSystems:
             rhs = GV[:, s.a : s.b].gather(2, idx).masked_fill_(s.pad, 0.0).permute(1, 2, 0)
             U = _cholesky_solve(self.factors[j], rhs.to(s.dtype)).to(V.dtype)
             Z[:, s.a : s.b].scatter_add_(2, idx, -U.permute(2, 0, 1))
-        return Z, (Z.reshape(q * K, N) @ self.G).view(q, K, N)
+        return Z, self.product(Z)
+
+    def residual(self, step, v, gb) -> torch.Tensor:
+        """|H s - g| / |g| in the primal for the step s = [X^T da; db] and the
+        gradient g = [X^T v; gb] (|X^T u|^2 = u^T G u)."""
+        da, Gda, db = step
+        cdm = self.cd * (Gda + db[:, None])
+        q = da + cdm - v
+        Gq, Gv = self.product(torch.stack([q, v]))
+        r2 = (q * Gq).sum(1) + (cdm.sum(1) - gb) ** 2
+        g2 = (v * Gv).sum(1) + gb**2
+        return torch.sqrt(torch.clamp(r2, min=0.0) / torch.clamp(g2, min=1e-300))
 
     def newton(self, v: torch.Tensor, gb: torch.Tensor):
         """H^-1 [X^T v; gb] as (d alpha, G d alpha, d b); the intercept column's
@@ -358,14 +393,15 @@ def _fit_dual(Xt, Y, S, C, max_iter, tol, chunk, budget):
         cd = C * S * p * (1 - p)
         v, gb = alpha + e, e.sum(1)  # the gradient is [X^T v; gb]
         live = [j for j, s in enumerate(slices) if bool(active[s.a : s.b].any())]
-        systems = _DualSystems(G, blocks, slices, live, cd)
+        systems = _DualSystems(G, Xt if N > 2 * Xt.shape[1] else None, blocks, slices, live, cd)
         step = systems.newton(v, gb)
 
         def slope_of(da, Gda, db):
             return (v * Gda).sum(1) + gb * db
 
         decrement = slope_of(*step)
-        if _refactor(slices, live, systems.factor, active & ((systems.info != 0) | ~(decrement > 0))):
+        residual = systems.residual(step, v, gb)
+        if _refactor(slices, live, systems.factor, active & _bad_step(systems.info, decrement, residual)):
             step = systems.newton(v, gb)
             decrement = slope_of(*step)
         if bool((active & (systems.info != 0)).any()):
@@ -451,20 +487,25 @@ def _fit_primal(Xt, Y, S, C, max_iter, tol, chunk, budget):
         def slope_of(s):
             return (g * s).sum(1)
 
+        def newton():
+            """Newton's step, its margins, g^T s and its relative residual |H s - g| / |g|."""
+            step = solve(g)
+            dm = step @ X1.T
+            Hs = (weight * dm) @ X1
+            Hs[:, :d] += step[:, :d]
+            return step, dm, slope_of(step), _relative(Hs - g, g)
+
         for j in live:
             factor(j)
-        step = solve(g)
-        decrement = slope_of(step)
-        if _refactor(slices, live, factor, active & ((info != 0) | ~(decrement > 0))):
-            step = solve(g)
-            decrement = slope_of(step)
+        step, dm, decrement, residual = newton()
+        if _refactor(slices, live, factor, active & _bad_step(info, decrement, residual)):
+            step, dm, decrement, residual = newton()
         if bool((active & (info != 0)).any()):
             raise _not_positive_definite()
         slope = decrement
         if _THIRD_ORDER:
-            dm = step @ X1.T
             (step,), slope = _chebyshev((step,), (solve((weight * (1 - 2 * p) * dm * dm) @ X1),), slope_of)
-        dm = step @ X1.T
+            dm = step @ X1.T
         w, sw = theta[:, :d], step[:, :d]
         ray = _Ray((w * w).sum(1), (w * sw).sum(1), (sw * sw).sum(1), m, dm, Y, S, C)
         t, active = _step_sizes(f, decrement, slope, active, tol, ray)
