@@ -284,7 +284,8 @@ class _DualSystems:
     concept's rows; R M^-1 R G v = (G + R^-2)^-1 G v, whose matrix is the
     concept's Gram block plus a diagonal: one copy per factorization.  Rows
     with tiny weight get huge diagonals and drop out, as they should.  The
-    unpenalized intercept is eliminated by a Schur complement."""
+    unpenalized intercept is eliminated by a Schur complement.  Products with
+    G go through X instead when X is given (cheaper for N > 2 d)."""
 
     def __init__(self, G, X, blocks, slices, live, cd):
         self.G, self.X, self.blocks, self.slices, self.live, self.cd = G, X, blocks, slices, live, cd
