@@ -1,6 +1,7 @@
 """The batched Newton solver against scikit-learn's LogisticRegression."""
 
 import warnings
+
 import numpy as np
 import pytest
 import torch
@@ -196,7 +197,8 @@ def test_chebyshev_steps_reach_the_same_optimum(monkeypatch, space):
 
     plain = steps_needed()
     monkeypatch.setattr(logistic, "_THIRD_ORDER", True)
-    assert steps_needed() < plain
+    third_order = steps_needed()
+    assert plain is not None and third_order is not None and third_order < plain
 
 
 def test_line_search_never_settles_on_a_zero_step(monkeypatch):
