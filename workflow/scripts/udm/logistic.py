@@ -246,14 +246,14 @@ def _slices(included: np.ndarray, per_concept: np.ndarray, chunk: int, budget: i
     return order, [_Slice(a, b, included[order]) for a, b in bounds]
 
 
-def _refactor(slices, live, factor, bad: torch.Tensor) -> bool:
+def _refactor(slices, live, factor, bad: torch.Tensor, first: int = 0) -> bool:
     """Move the float32 slices with a bad concept to float64 and refactor them;
-    True if any was.  A float32 factor only shapes the step (gradients,
+    True if any was (`bad` covers concepts first, first + 1, ...).  A float32 factor only shapes the step (gradients,
     objectives and the line search stay in float64), so it gives an inexact
     Newton step that converges to the same optimum at half the cost; where it
     fails, or a step is not a descent direction, the slice is redone and
     continues in float64."""
-    redo = [j for j in live if slices[j].dtype == torch.float32 and bool(bad[slices[j].a : slices[j].b].any())]
+    redo = [j for j in live if slices[j].dtype == torch.float32 and bool(bad[slices[j].a - first : slices[j].b - first].any())]
     for j in redo:
         slices[j].dtype = torch.float64
         factor(j)
@@ -446,17 +446,88 @@ def _weighted_gram(X: torch.Tensor, weight: torch.Tensor, block: int = 256) -> t
     return H
 
 
+def _groups(slices: list[_Slice], bytes_per_concept: int, limit: int = 2**26) -> list[list[_Slice]]:
+    """Consecutive slices whose factors together stay within `limit` bytes:
+    a group's products with X are one matrix product (X streams through the
+    cache once per group), while memory holds one group's factors."""
+    out, current, size = [], [], 0
+    for s in slices:
+        k = s.b - s.a
+        if current and size + k * bytes_per_concept > limit:
+            out.append(current)
+            current, size = [], 0
+        current.append(s)
+        size += k * bytes_per_concept
+    if current:
+        out.append(current)
+    return out
+
+
+def _primal_direction(group: list[_Slice], X1_in: dict, g, weight, p, active, d: int):
+    """One group's steps, end to end: Newton's step from each concept's
+    (d+1) x (d+1) Hessian of its rows, slice by slice, redone in float64 for
+    slices where the float32 one is not good enough (see _refactor and
+    _bad_step), then Chebyshev's correction.  Inputs are the group's rows of
+    the iterate's tensors; returns the steps, their margins over all rows, the
+    Newton decrements and the steps' slopes g^T s."""
+    X1 = X1_in[torch.float64]
+    first = group[0].a
+    live = [j for j, s in enumerate(group) if bool(active[s.a - first : s.b - first].any())]
+    factors, info = {}, torch.zeros(len(g), dtype=torch.int32)
+
+    def factor(j):
+        s = group[j]
+        rows = X1_in[s.dtype].index_select(0, s.idx.reshape(-1)).view(s.b - s.a, s.n, d + 1)
+        H = _weighted_gram(rows, weight[s.a - first : s.b - first].gather(1, s.idx).to(s.dtype))
+        H.diagonal(dim1=1, dim2=2)[:, :d].add_(1.0)
+        factors[j], info[s.a - first : s.b - first] = torch.linalg.cholesky_ex(H)
+
+    def solve(v):
+        out = torch.zeros_like(v)
+        for j in live:
+            s = group[j]
+            rows = slice(s.a - first, s.b - first)
+            out[rows] = _cholesky_solve(factors[j], v[rows].to(s.dtype).unsqueeze(2)).squeeze(2).to(v.dtype)
+        return out
+
+    def slope_of(step):
+        return (g * step).sum(1)
+
+    def newton():
+        """Newton's step, its margins, g^T s and its relative residual |H s - g| / |g|."""
+        step = solve(g)
+        dm = step @ X1.T
+        Hs = (weight * dm) @ X1
+        Hs[:, :d] += step[:, :d]
+        return step, dm, slope_of(step), _relative(Hs - g, g)
+
+    for j in live:
+        factor(j)
+    step, dm, decrement, residual = newton()
+    if _refactor(group, live, factor, active & _bad_step(info, decrement, residual), first):
+        step, dm, decrement, residual = newton()
+    if bool((active & (info != 0)).any()):
+        raise _not_positive_definite()
+    slope = decrement
+    if _THIRD_ORDER:
+        (step,), slope = _chebyshev((step,), (solve((weight * (1 - 2 * p) * dm * dm) @ X1),), slope_of)
+        dm = step @ X1.T
+    return step, dm, decrement, slope
+
+
 def _fit_primal(Xt, Y, S, C, max_iter, tol, chunk, budget):
     """Newton with the exact (d+1) x (d+1) Hessian (intercept last, not
     penalized) for every concept at once: margins and gradients are products
-    with the shared X, only the Hessians take each concept's rows.  Returns
-    coef, intercept and the unconverged mask (numpy, in the given order)."""
+    with the shared X, only the Hessians take each concept's rows (group by
+    group, see _primal_direction).  Returns coef, intercept and the
+    unconverged mask (numpy, in the given order)."""
     K, N = Y.shape
     d = Xt.shape[1]
     X1 = torch.cat([Xt, torch.ones((N, 1), dtype=Xt.dtype)], dim=1)
     X1_in = {torch.float64: X1, torch.float32: X1.to(torch.float32)}
     included = S > 0
     order, slices = _slices(included, included.sum(axis=1) * (d + 1) + (d + 1) ** 2, chunk, budget)
+    groups = _groups(slices, 8 * (d + 1) ** 2)
     Y, S = torch.from_numpy(Y[order]), torch.from_numpy(S[order])
     theta = torch.zeros((K, d + 1), dtype=Xt.dtype)
     theta[:, d] = torch.log((S * Y).sum(1) / (S * (1 - Y)).sum(1))
@@ -468,45 +539,14 @@ def _fit_primal(Xt, Y, S, C, max_iter, tol, chunk, budget):
         g = (C * S * (p - Y)) @ X1
         g[:, :d] += theta[:, :d]
         weight = C * S * p * (1 - p)
-        live = [j for j, s in enumerate(slices) if bool(active[s.a : s.b].any())]
-        factors, info = {}, torch.zeros(K, dtype=torch.int32)
-
-        def factor(j):
-            s = slices[j]
-            rows = X1_in[s.dtype].index_select(0, s.idx.reshape(-1)).view(s.b - s.a, s.n, d + 1)
-            H = _weighted_gram(rows, weight[s.a : s.b].gather(1, s.idx).to(s.dtype))
-            H.diagonal(dim1=1, dim2=2)[:, :d].add_(1.0)
-            factors[j], info[s.a : s.b] = torch.linalg.cholesky_ex(H)
-
-        def solve(v):
-            out = torch.zeros_like(v)
-            for j in live:
-                s = slices[j]
-                out[s.a : s.b] = _cholesky_solve(factors[j], v[s.a : s.b].to(s.dtype).unsqueeze(2)).squeeze(2).to(v.dtype)
-            return out
-
-        def slope_of(s):
-            return (g * s).sum(1)
-
-        def newton():
-            """Newton's step, its margins, g^T s and its relative residual |H s - g| / |g|."""
-            step = solve(g)
-            dm = step @ X1.T
-            Hs = (weight * dm) @ X1
-            Hs[:, :d] += step[:, :d]
-            return step, dm, slope_of(step), _relative(Hs - g, g)
-
-        for j in live:
-            factor(j)
-        step, dm, decrement, residual = newton()
-        if _refactor(slices, live, factor, active & _bad_step(info, decrement, residual)):
-            step, dm, decrement, residual = newton()
-        if bool((active & (info != 0)).any()):
-            raise _not_positive_definite()
-        slope = decrement
-        if _THIRD_ORDER:
-            (step,), slope = _chebyshev((step,), (solve((weight * (1 - 2 * p) * dm * dm) @ X1),), slope_of)
-            dm = step @ X1.T
+        step, dm = torch.zeros_like(theta), torch.zeros_like(m)
+        decrement, slope = torch.zeros(K, dtype=m.dtype), torch.zeros(K, dtype=m.dtype)
+        for group in groups:
+            rows = slice(group[0].a, group[-1].b)
+            if bool(active[rows].any()):
+                step[rows], dm[rows], decrement[rows], slope[rows] = _primal_direction(
+                    group, X1_in, g[rows], weight[rows], p[rows], active[rows], d
+                )
         w, sw = theta[:, :d], step[:, :d]
         ray = _Ray((w * w).sum(1), (w * sw).sum(1), (sw * sw).sum(1), m, dm, Y, S, C)
         t, active = _step_sizes(f, decrement, slope, active, tol, ray)
