@@ -113,16 +113,15 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
            for r in Plan(config).classifier_runs("synthetic", "kernel")]
     params = {"C": 1.0, "class_weight": "balanced", "category_groups": config["classifier"]["category_groups"]}
 
-    fit_seconds = 0.0
+    seconds = {"fits": 0.0, "factors": 0.0}  # accumulated by the timed wrappers
 
-    def timed(fit):
+    def timed(function, key):
         def run(*args, **kwargs):
-            nonlocal fit_seconds
             start = time.perf_counter()
             try:
-                return fit(*args, **kwargs)
+                return function(*args, **kwargs)
             finally:
-                fit_seconds += time.perf_counter() - start
+                seconds[key] += time.perf_counter() - start
         return run
 
     def inputs_of(runs):
@@ -149,20 +148,11 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     # solver that needs these factorizations cannot beat scikit-learn by more
     # than scikit-learn's time over theirs
     cholesky_ex = torch.linalg.cholesky_ex
-    factor_seconds = 0.0
-
-    def timed_cholesky(*args, **kwargs):
-        nonlocal factor_seconds
-        start = time.perf_counter()
-        try:
-            return cholesky_ex(*args, **kwargs)
-        finally:
-            factor_seconds += time.perf_counter() - start
 
     # instrument the two solver entry points train_and_predict calls (timing only)
     originals = classify.fit_logistic_batched, classify.fit_logistic_sklearn
-    classify.fit_logistic_batched, classify.fit_logistic_sklearn = map(timed, originals)
-    torch.linalg.cholesky_ex = timed_cholesky
+    classify.fit_logistic_batched, classify.fit_logistic_sklearn = (timed(f, "fits") for f in originals)
+    torch.linalg.cholesky_ex = timed(cholesky_ex, "factors")
     try:
         for name, runs in (("table1", table1), ("kernel job", job)):
             inputs = inputs_of(runs)
@@ -171,13 +161,13 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
             factors_of_best = float("nan")
             for _ in range(repeats):
                 for solver in ("batched", "sklearn"):
-                    fit_seconds = factor_seconds = 0.0
+                    seconds.update(fits=0.0, factors=0.0)
                     start = time.perf_counter()
                     outputs[solver] = train(inputs, solver)
                     best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
-                    if solver == "batched" and fit_seconds < best[solver]["fits"]:
-                        factors_of_best = factor_seconds
-                    best[solver]["fits"] = min(best[solver]["fits"], fit_seconds)
+                    if solver == "batched" and seconds["fits"] < best[solver]["fits"]:
+                        factors_of_best = seconds["factors"]
+                    best[solver]["fits"] = min(best[solver]["fits"], seconds["fits"])
             keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
             n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
             a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)

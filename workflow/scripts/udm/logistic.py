@@ -308,8 +308,8 @@ class _DualSystems:
         out = flat @ self.G if self.X is None else (flat @ self.X) @ self.X.T
         return out.view(V.shape)
 
-    def apply(self, V: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Z = V - (G + R^-2)^-1 G V for q stacked vectors per concept (q x K x N), and G Z."""
+    def apply(self, V: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Z = V - (G + R^-2)^-1 G V for q stacked vectors per concept (q x K x N), G Z and G V."""
         q = V.shape[0]
         GV = self.product(V)
         Z = V.clone()
@@ -319,7 +319,7 @@ class _DualSystems:
             rhs = GV[:, s.a : s.b].gather(2, idx).masked_fill_(s.pad, 0.0).permute(1, 2, 0)
             U = _cholesky_solve(self.factors[j], rhs.to(s.dtype)).to(V.dtype)
             Z[:, s.a : s.b].scatter_add_(2, idx, -U.permute(2, 0, 1))
-        return Z, self.product(Z)
+        return Z, self.product(Z), GV
 
     def residual(self, step, v, gb) -> torch.Tensor:
         """|H s - g| / |g| in the primal for the step s = [X^T da; db] and the
@@ -327,21 +327,20 @@ class _DualSystems:
         da, Gda, db = step
         cdm = self.cd * (Gda + db[:, None])
         q = da + cdm - v
-        Gq, Gv = self.product(torch.stack([q, v]))
-        r2 = (q * Gq).sum(1) + (cdm.sum(1) - gb) ** 2
-        g2 = (v * Gv).sum(1) + gb**2
-        return torch.sqrt(torch.clamp(r2, min=0.0) / torch.clamp(g2, min=1e-300))
+        r2 = (q * self.product(q)).sum(1) + (cdm.sum(1) - gb) ** 2
+        return torch.sqrt(torch.clamp(r2, min=0.0) / torch.clamp(self.gradient2, min=1e-300))
 
     def newton(self, v: torch.Tensor, gb: torch.Tensor):
         """H^-1 [X^T v; gb] as (d alpha, G d alpha, d b); the intercept column's
-        solve is kept for `solve`."""
-        Z, GZ = self.apply(torch.stack([v, self.cd]))
+        solve is kept for `solve`, the gradient's norm for `residual`."""
+        Z, GZ, GV = self.apply(torch.stack([v, self.cd]))
+        self.gradient2 = (v * GV[0]).sum(1) + gb**2  # |g|^2, for `residual`
         self.z2, self.Gz2 = Z[1], GZ[1]
         self.schur = torch.clamp(self.cd.sum(1) - (self.cd * self.Gz2).sum(1), min=1e-300)
         return self._eliminate(Z[0], GZ[0], gb)
 
     def solve(self, v: torch.Tensor, gb: torch.Tensor):
-        Z, GZ = self.apply(v[None])
+        Z, GZ, _ = self.apply(v[None])
         return self._eliminate(Z[0], GZ[0], gb)
 
     def _eliminate(self, z1, Gz1, gb):
