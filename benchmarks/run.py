@@ -140,8 +140,8 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
                 settings=run["settings"], feature_set="kernel", fraction=fraction, threads=threads))
         return out
 
-    def train(inputs, solver):
-        outputs = [classify.train_and_predict(**kw, params={**params, "solver": solver})[0] for kw in inputs]
+    def train(inputs, solver, **settings):
+        outputs = [classify.train_and_predict(**kw, params={**params, "solver": solver, **settings})[0] for kw in inputs]
         return pd.concat(outputs, ignore_index=True)
 
     # the batched solver's Cholesky factorizations (LAPACK), timed on their own: a
@@ -181,9 +181,27 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
             print(f"  of the batched fits, Cholesky factorizations (LAPACK) {factors_of_best:.2f} s = "
                   f"{factors_of_best / bt:.0%}: scikit-learn / that alone = {st / factors_of_best:.1f}x")
             print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
+            if name == "table1" and threads == 1:
+                reference_tolerances(inputs, train, seconds, a, keys)
     finally:
         classify.fit_logistic_batched, classify.fit_logistic_sklearn = originals
         torch.linalg.cholesky_ex = cholesky_ex
+
+
+def reference_tolerances(inputs, train, seconds, batched, keys, tolerances=(1e-4, 1e-6, 1e-7, 1e-8)) -> None:
+    """Is the reference as fast as it may be?  scikit-learn's lbfgs at looser
+    tolerances is faster, but the agreement the tests demand (1e-4) needs one
+    that gets close to the optimum; one run each (the time is indicative)."""
+    import warnings
+
+    print("  scikit-learn reference at other tolerances (one run each; the default is 1e-4):")
+    for tol in tolerances:
+        seconds["fits"] = 0.0
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # lbfgs warns where it stops at max_iter
+            probabilities = train(inputs, "sklearn", tol=tol).sort_values(keys)["probability"].to_numpy(float)
+        print(f"    tol {tol:g}: fits {seconds['fits']:.2f} s, max |p_sklearn - p_batched| = "
+              f"{abs(probabilities - batched).max():.1e}")
 
 
 def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:
