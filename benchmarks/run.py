@@ -92,7 +92,6 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     (alternating) and the fastest run counts.  "fits" is the time inside the
     solver calls alone (same inputs for both); "stage" adds the data
     preparation and prediction that train_and_predict does around them."""
-    import torch
     import udm.classify as classify
     from udm import stages
     from udm.artifacts import read_table
@@ -113,15 +112,15 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
            for r in Plan(config).classifier_runs("synthetic", "kernel")]
     params = {"C": 1.0, "class_weight": "balanced", "category_groups": config["classifier"]["category_groups"]}
 
-    seconds = {"fits": 0.0, "factors": 0.0}  # accumulated by the timed wrappers
+    seconds = {"fits": 0.0}  # accumulated by the timed solver calls
 
-    def timed(function, key):
+    def timed(function):
         def run(*args, **kwargs):
             start = time.perf_counter()
             try:
                 return function(*args, **kwargs)
             finally:
-                seconds[key] += time.perf_counter() - start
+                seconds["fits"] += time.perf_counter() - start
         return run
 
     def inputs_of(runs):
@@ -144,29 +143,20 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
         outputs = [classify.train_and_predict(**kw, params={**params, "solver": solver, **settings})[0] for kw in inputs]
         return pd.concat(outputs, ignore_index=True)
 
-    # the batched solver's Cholesky factorizations (LAPACK), timed on their own: a
-    # solver that needs these factorizations cannot beat scikit-learn by more
-    # than scikit-learn's time over theirs
-    cholesky_ex = torch.linalg.cholesky_ex
-
     # instrument the two solver entry points train_and_predict calls (timing only)
     originals = classify.fit_logistic_batched, classify.fit_logistic_sklearn
-    classify.fit_logistic_batched, classify.fit_logistic_sklearn = (timed(f, "fits") for f in originals)
-    torch.linalg.cholesky_ex = timed(cholesky_ex, "factors")
+    classify.fit_logistic_batched, classify.fit_logistic_sklearn = (timed(f) for f in originals)
     try:
         for name, runs in (("table1", table1), ("kernel job", job)):
             inputs = inputs_of(runs)
             best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
             outputs = {}
-            factors_of_best = float("nan")
             for _ in range(repeats):
                 for solver in ("batched", "sklearn"):
-                    seconds.update(fits=0.0, factors=0.0)
+                    seconds["fits"] = 0.0
                     start = time.perf_counter()
                     outputs[solver] = train(inputs, solver)
                     best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
-                    if solver == "batched" and seconds["fits"] < best[solver]["fits"]:
-                        factors_of_best = seconds["factors"]
                     best[solver]["fits"] = min(best[solver]["fits"], seconds["fits"])
             keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
             n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
@@ -177,15 +167,11 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
             for part in ("fits", "stage"):
                 bt, st = best["batched"][part], best["sklearn"][part]
                 print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
-            bt, st = best["batched"]["fits"], best["sklearn"]["fits"]
-            print(f"  of the batched fits, Cholesky factorizations (LAPACK) {factors_of_best:.2f} s = "
-                  f"{factors_of_best / bt:.0%}: scikit-learn / that alone = {st / factors_of_best:.1f}x")
             print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
             if name == "table1" and threads == 1:
                 reference_tolerances(inputs, train, seconds, a, keys)
     finally:
         classify.fit_logistic_batched, classify.fit_logistic_sklearn = originals
-        torch.linalg.cholesky_ex = cholesky_ex
 
 
 def reference_tolerances(inputs, train, seconds, batched, keys, tolerances=(1e-4, 1e-6, 1e-7, 1e-8)) -> None:

@@ -3,7 +3,6 @@
 import numpy as np
 import pandas as pd
 import pytest
-import torch
 from threadpoolctl import threadpool_limits
 
 from udm.classify import train_and_predict
@@ -19,10 +18,8 @@ LATENT = [2, 3]
 
 @pytest.fixture(autouse=True)
 def one_thread():
-    before = torch.get_num_threads()
     with threadpool_limits(1):
         yield
-    torch.set_num_threads(before)
 
 
 def make_inputs(seed=0):

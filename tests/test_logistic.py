@@ -4,7 +4,6 @@ import warnings
 
 import numpy as np
 import pytest
-import torch
 from sklearn.utils.class_weight import compute_class_weight
 from threadpoolctl import threadpool_limits
 
@@ -20,11 +19,8 @@ from udm.logistic import (
 @pytest.fixture(autouse=True)
 def one_thread():
     """Small problems run fastest, and reproducibly, on one thread."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
     with threadpool_limits(1):
         yield
-    torch.set_num_threads(before)
 
 
 def make_problem(N=200, d=700, K=30, n_test=60, seed=0, mode="balanced"):
@@ -159,17 +155,6 @@ def test_unconverged_fits_are_reported():
         fit_logistic_batched(Xtr, Y, S, C=1.0, max_iter=1)
 
 
-@pytest.mark.parametrize("d", [40, 512, 700])
-def test_weighted_gram_equals_the_plain_product(d):
-    from udm.logistic import _weighted_gram
-
-    g = torch.Generator().manual_seed(d)
-    X = torch.randn(3, 90, d, generator=g, dtype=torch.float64)
-    w = torch.rand(3, 90, generator=g, dtype=torch.float64)
-    expected = torch.bmm(X.transpose(1, 2), w.unsqueeze(2) * X)
-    torch.testing.assert_close(_weighted_gram(X, w), expected, rtol=1e-12, atol=1e-12)
-
-
 @pytest.mark.parametrize("space", ["dual", "primal"])
 def test_chebyshev_steps_reach_the_same_optimum(monkeypatch, space):
     """Third-order (Chebyshev) steps must end where plain Newton steps end, in
@@ -201,21 +186,29 @@ def test_chebyshev_steps_reach_the_same_optimum(monkeypatch, space):
     assert plain is not None and third_order is not None and third_order < plain
 
 
-def test_line_search_never_settles_on_a_zero_step(monkeypatch):
+def test_line_search_never_settles_on_a_zero_step():
     """Where f along the step is far from quadratic the 1-D Newton minimizer
     can clamp at t = 0, which passes Armijo trivially; that left concepts stuck
     until max_iter on large data.  A descent direction must get a step t > 0."""
+    from udm import newton
+
+    ray = dict(q0=0.0, q1=0.0, q2=0.01, m=np.zeros(2), dm=np.array([-1.0, 1.0]),
+               y=np.array([1.0, 0.0]), s=np.ones(2), C=1.0)
+    f0 = newton.ray_value(0.0, **ray)
+    slope = 1.0  # -f'(0): the margins move towards the labels
+    t = newton.line_search(0.0, f0, slope, **ray)  # as if the minimizer had clamped at 0
+    assert t > 0
+    assert newton.ray_value(t, **ray) <= f0 - 1e-4 * t
+
+
+def test_gram_blocks_from_the_rows_equal_those_from_G(monkeypatch):
+    """The dual's Gram blocks come from G = X X^T up to MAX_GRAM_ENTRIES, from
+    the concept's rows beyond it: both must give the same fit."""
     from udm import logistic
 
-    f64 = torch.float64
-    ray = logistic._Ray(
-        q0=torch.zeros(1, dtype=f64), q1=torch.zeros(1, dtype=f64), q2=torch.full((1,), 0.01, dtype=f64),
-        m=torch.zeros((1, 2), dtype=f64), dm=torch.tensor([[-1.0, 1.0]], dtype=f64),
-        Y=torch.tensor([[1.0, 0.0]], dtype=f64), S=torch.ones((1, 2), dtype=f64), C=1.0,
-    )
-    f0 = ray.value(torch.zeros(1, dtype=f64))
-    slope = torch.ones(1, dtype=f64)  # -f'(0): the margins move towards the labels
-    monkeypatch.setattr(logistic._Ray, "minimizer", lambda self, t, steps: torch.zeros_like(t))
-    t = logistic._line_search(f0, slope, ray, torch.ones(1, dtype=torch.bool))
-    assert t.item() > 0
-    assert ray.value(t).item() <= f0.item() - 1e-4 * t.item()
+    Xtr, _, Y, S = make_problem(N=120, d=300, K=6, seed=11)
+    with_gram = fit_logistic_batched(Xtr, Y, S, C=1.0, space="dual")
+    monkeypatch.setattr(logistic, "MAX_GRAM_ENTRIES", 0)
+    from_rows = fit_logistic_batched(Xtr, Y, S, C=1.0, space="dual")
+    np.testing.assert_allclose(from_rows[0], with_gram[0], atol=1e-7)
+    np.testing.assert_allclose(from_rows[1], with_gram[1], atol=1e-7)

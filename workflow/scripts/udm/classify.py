@@ -21,7 +21,6 @@ from typing import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
-import torch
 from threadpoolctl import threadpool_limits
 
 from .artifacts import order_table
@@ -287,10 +286,8 @@ def train_and_predict(
     Xall = feat[all_columns].to_numpy(dtype=np.float64)
     col_pos = {c: i for i, c in enumerate(all_columns)}
 
-    previous_threads = torch.get_num_threads()
-    torch.set_num_threads(max(1, int(threads)))
     predictions, summaries = [], []
-    # torch for the batched solver, BLAS for scikit-learn: both get the job's threads
+    # both solvers' products and factorizations are BLAS / LAPACK: the job's threads
     limits = threadpool_limits(max(1, int(threads)))
     try:
         for fold in sorted(int(f) for f in train_image_ids):
@@ -331,7 +328,6 @@ def train_and_predict(
                 probs = _fit_predict(Xtr, Xte, batch, params)
                 predictions.append(_long_predictions(batch, probs, test_ids, method, view, fold))
     finally:
-        torch.set_num_threads(previous_threads)
         limits.restore_original_limits()
 
     return _predictions_frame(predictions, feature_set, fraction), _summary_frame(summaries, feature_set, fraction)
