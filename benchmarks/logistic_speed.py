@@ -19,7 +19,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import torch
 from threadpoolctl import threadpool_limits
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow" / "scripts"))
@@ -62,11 +61,10 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--C", type=float, default=1.0)
     args = parser.parse_args()
-    torch.set_num_threads(args.threads)
     total_b = total_s = 0.0
     print(f"{'view':<18} {'d':>5} {'N':>4} {'rows/concept':>12} {'batched s':>10} {'sklearn s':>10} {'ratio':>7} {'max |dp|':>9}")
     with threadpool_limits(args.threads):
-        fit_logistic_batched(*workload(10, 4, 0), C=1.0)  # warm-up: first torch calls are slow
+        fit_logistic_batched(*workload(10, 4, 0), C=1.0)  # warm-up: loads (or compiles) the solver
         for i, (name, d) in enumerate(VIEWS.items()):
             X, Y, S = workload(d, args.concepts, seed=i)
             t0 = time.perf_counter()
