@@ -40,41 +40,50 @@ MAX_STEP = 16.0  # the 1-D minimizer's range for the step size: [0, MAX_STEP]
 _jit = njit(cache=True, nogil=True)
 
 
+# Fortran LAPACK / BLAS take every argument by pointer: sizes and info as int32
+# arrays [n, nrhs or k, info], flags as characters
+_LOWER, _NO_TRANSPOSE = 76, 78  # 'L', 'N'
+
+
 @_jit
-def _lapack_args(n: int, nrhs: int) -> np.ndarray:
-    """[n, nrhs, info, 'L'] as int32s, for the LAPACK calls' pointer arguments."""
-    a = np.empty(4, np.int32)
-    a[0], a[1], a[2], a[3] = n, nrhs, 0, 76
+def _sizes(n: int, m: int) -> np.ndarray:
+    a = np.zeros(3, np.int32)
+    a[0], a[1] = n, m
     return a
+
+
+@_jit
+def _flag(char: int) -> np.ndarray:
+    return np.full(1, char, np.int8)
 
 
 @_jit
 def _factor32(M: np.ndarray) -> int:
     """Cholesky of the symmetric M in place (LAPACK's column-major lower
     triangle, i.e. M's upper triangle); returns LAPACK's info (0 = done)."""
-    a = _lapack_args(M.shape[0], 0)
-    _spotrf(a[3:].view(np.int8).ctypes, a[0:].ctypes, M.ctypes, a[0:].ctypes, a[2:].ctypes)
+    a = _sizes(M.shape[0], 0)
+    _spotrf(_flag(_LOWER).ctypes, a[0:].ctypes, M.ctypes, a[0:].ctypes, a[2:].ctypes)
     return a[2]
 
 
 @_jit
 def _factor64(M: np.ndarray) -> int:
-    a = _lapack_args(M.shape[0], 0)
-    _dpotrf(a[3:].view(np.int8).ctypes, a[0:].ctypes, M.ctypes, a[0:].ctypes, a[2:].ctypes)
+    a = _sizes(M.shape[0], 0)
+    _dpotrf(_flag(_LOWER).ctypes, a[0:].ctypes, M.ctypes, a[0:].ctypes, a[2:].ctypes)
     return a[2]
 
 
 @_jit
 def _solve32(L: np.ndarray, B: np.ndarray) -> None:
-    """Rows of B (nrhs x n) := (L L^T)^-1 rows, in place, L from _factor32."""
-    a = _lapack_args(L.shape[0], B.shape[0])
-    _spotrs(a[3:].view(np.int8).ctypes, a[0:].ctypes, a[1:].ctypes, L.ctypes, a[0:].ctypes, B.ctypes, a[0:].ctypes, a[2:].ctypes)
+    """Rows of B (nrhs x n) := M^-1 rows, in place, L the factor of M from _factor32."""
+    a = _sizes(L.shape[0], B.shape[0])
+    _spotrs(_flag(_LOWER).ctypes, a[0:].ctypes, a[1:].ctypes, L.ctypes, a[0:].ctypes, B.ctypes, a[0:].ctypes, a[2:].ctypes)
 
 
 @_jit
 def _solve64(L: np.ndarray, B: np.ndarray) -> None:
-    a = _lapack_args(L.shape[0], B.shape[0])
-    _dpotrs(a[3:].view(np.int8).ctypes, a[0:].ctypes, a[1:].ctypes, L.ctypes, a[0:].ctypes, B.ctypes, a[0:].ctypes, a[2:].ctypes)
+    a = _sizes(L.shape[0], B.shape[0])
+    _dpotrs(_flag(_LOWER).ctypes, a[0:].ctypes, a[1:].ctypes, L.ctypes, a[0:].ctypes, B.ctypes, a[0:].ctypes, a[2:].ctypes)
 
 
 @_jit
@@ -95,33 +104,26 @@ def _factor_gram(Gc, inv_cd, M32, M64, use64) -> int:
 
 
 @_jit
-def _syrk_args(d1: int, n: int) -> np.ndarray:
-    """[d1, n, 'L', 'N'] as int32s, for syrk's pointer arguments."""
-    a = np.empty(4, np.int32)
-    a[0], a[1], a[2], a[3] = d1, n, 76, 78
-    return a
-
-
-@_jit
 def _factor_hessian(X1, X32, weight, M32, M64, use64) -> int:
     """Factor the primal Hessian X1^T diag(weight) X1 + I (the intercept's
     entry unpenalized) in the chosen precision, as `_factor_gram`.  The product
     is BLAS's syrk of the rows scaled by sqrt(weight): one triangle, half the
     flops of a full product; it is the triangle that the factorization reads."""
     n, d1 = X1.shape
-    a = _syrk_args(d1, n)
+    a = _sizes(d1, n)
+    lower, plain = _flag(_LOWER), _flag(_NO_TRANSPOSE)
     r = np.sqrt(weight)
     if use64:
         B = X1 * r.reshape(n, 1)
         one, zero = np.ones(1), np.zeros(1)
-        _dsyrk(a[2:].view(np.int8).ctypes, a[3:].view(np.int8).ctypes, a[0:].ctypes, a[1:].ctypes,
+        _dsyrk(lower.ctypes, plain.ctypes, a[0:].ctypes, a[1:].ctypes,
                one.ctypes, B.ctypes, a[0:].ctypes, zero.ctypes, M64.ctypes, a[0:].ctypes)
         for j in range(d1 - 1):
             M64[j, j] += 1.0
         return _factor64(M64)
     B32 = X32 * r.astype(np.float32).reshape(n, 1)
     one32, zero32 = np.ones(1, np.float32), np.zeros(1, np.float32)
-    _ssyrk(a[2:].view(np.int8).ctypes, a[3:].view(np.int8).ctypes, a[0:].ctypes, a[1:].ctypes,
+    _ssyrk(lower.ctypes, plain.ctypes, a[0:].ctypes, a[1:].ctypes,
            one32.ctypes, B32.ctypes, a[0:].ctypes, zero32.ctypes, M32.ctypes, a[0:].ctypes)
     for j in range(d1 - 1):
         M32[j, j] += 1.0
@@ -130,7 +132,8 @@ def _factor_hessian(X1, X32, weight, M32, M64, use64) -> int:
 
 @_jit
 def _solve(B: np.ndarray, M32: np.ndarray, M64: np.ndarray, use64: bool) -> np.ndarray:
-    """(M M^T)^-1 for the rows of B (float64, nrhs x n), by the current factor."""
+    """M^-1 applied to the rows of B (float64, nrhs x n), by the factor of M
+    in the current precision's buffer."""
     if use64:
         out = B.copy()
         _solve64(M64, out)
@@ -387,7 +390,8 @@ def fit_concepts(X, G, Y, S, dual, C, tol, max_iter, third_order):
     """Every concept (row of Y and S) on the shared X (N x d): coef (K x d),
     intercepts, Newton steps, converged flags and error flags (1 = a Newton
     system was not positive definite).  G = X X^T serves the dual concepts'
-    Gram blocks (an empty array: from their rows instead)."""
+    Gram blocks (an empty array: from their rows instead); their coefficients
+    X^T alpha come from one product at the end."""
     K, N = Y.shape
     d = X.shape[1]
     coef = np.zeros((K, d))
@@ -395,14 +399,12 @@ def fit_concepts(X, G, Y, S, dual, C, tol, max_iter, third_order):
     steps = np.zeros(K, np.int64)
     converged = np.zeros(K, np.bool_)
     errors = np.zeros(K, np.int64)
+    A = np.zeros((K, N))  # the dual concepts' alpha over all rows
     for k in range(K):
         rows = np.flatnonzero(S[k] > 0)
         n = rows.shape[0]
         y = Y[k][rows]
         s = S[k][rows]
-        Xc = np.empty((n, d))
-        for i in range(n):
-            Xc[i] = X[rows[i]]
         if dual[k]:
             if G.shape[0] == N:
                 Gc = np.empty((n, n))
@@ -410,17 +412,27 @@ def fit_concepts(X, G, Y, S, dual, C, tol, max_iter, third_order):
                     for j in range(n):
                         Gc[i, j] = G[rows[i], rows[j]]
             else:
+                Xc = np.empty((n, d))
+                for i in range(n):
+                    Xc[i] = X[rows[i]]
                 Gc = Xc @ Xc.T
             alpha, b, n_steps, done, error = fit_dual(Gc, y, s, C, tol, max_iter, third_order)
-            coef[k] = alpha @ Xc
+            for i in range(n):
+                A[k, rows[i]] = alpha[i]
             intercept[k] = b
         else:
             X1 = np.ones((n, d + 1))
-            X1[:, :d] = Xc
+            for i in range(n):
+                X1[i, :d] = X[rows[i]]
             theta, n_steps, done, error = fit_primal(X1, y, s, C, tol, max_iter, third_order)
             coef[k] = theta[:d]
             intercept[k] = theta[d]
         steps[k] = n_steps
         converged[k] = done
         errors[k] = error
+    if dual.any():
+        W = A @ X
+        for k in range(K):
+            if dual[k]:
+                coef[k] = W[k]
     return coef, intercept, steps, converged, errors
