@@ -287,3 +287,25 @@ def test_predictions_round_trip_as_artifact(baseline, tmp_path):
     np.testing.assert_array_equal(back["latent_dim"][udm].astype(int), pred["latent_dim"][udm].astype(int))
     np.testing.assert_array_equal(back["probability"].to_numpy(), pred["probability"].to_numpy())
     assert back["image_id"].tolist() == pred["image_id"].tolist()
+
+
+def test_the_jobs_thread_limit_covers_the_solvers_blas():
+    """train_and_predict limits BLAS to the job's threads with threadpoolctl,
+    which only reaches libraries already loaded: importing the driver must load
+    every BLAS the solver uses (scipy's, for the compiled Newton solver).  A
+    fresh interpreter, so that no other test has loaded them first."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = (
+        "import numpy as np\n"
+        "from udm import classify\n"
+        "from threadpoolctl import threadpool_info, threadpool_limits\n"
+        "with threadpool_limits(1):\n"  # as train_and_predict does, then a fit
+        "    classify.fit_logistic_batched(np.eye(4), np.array([[1.0, 0, 1, 0]]), np.ones((1, 4)), C=1.0)\n"
+        "    print([i['filepath'] for i in threadpool_info() if i['num_threads'] != 1])\n"
+    )
+    scripts = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
+    out = subprocess.run([sys.executable, "-c", script], cwd=scripts, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -31,6 +31,10 @@ from typing import Literal
 
 import numpy as np
 
+# imported here, not on first use: it loads scipy's BLAS, which the callers'
+# threadpoolctl limits only cover if it is loaded before they are set
+from . import newton
+
 # third-order (Chebyshev) steps; off only to compare with plain Newton in tests
 _THIRD_ORDER = True
 # G = X X^T serves the dual concepts' Gram blocks up to this many entries
@@ -128,8 +132,6 @@ def fit_logistic_batched(
     to max(1, |f|); a concept below it takes one last full (third-order) step,
     which cubes that error.  Threads: BLAS's (threadpoolctl in the caller).
     """
-    from . import newton  # compiled on first use (cached on disk afterwards)
-
     X, Y, S = _check(X, Y, S)
     if C <= 0:
         raise ValueError(f"C must be > 0, got {C}")
