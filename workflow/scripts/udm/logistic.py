@@ -144,7 +144,7 @@ def fit_logistic_batched(
     n_rows = (S > 0).sum(axis=1)
     dual = (n_rows <= d) if space == "auto" else np.full(K, space == "dual")
     G = X @ X.T if dual.any() and N * N <= MAX_GRAM_ENTRIES else np.empty((0, 0))
-    coef, intercept, _, converged, errors = newton.fit_concepts(
+    coef, intercept, converged, errors = newton.fit_concepts(
         np.ascontiguousarray(X), G, np.ascontiguousarray(Y), np.ascontiguousarray(S),
         dual, float(C), float(tol), int(max_iter), bool(_THIRD_ORDER),
     )

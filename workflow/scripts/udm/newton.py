@@ -248,7 +248,7 @@ def fit_dual(Gc, y, s, C, tol, max_iter, third_order):
     M = I + R G R (R = diag(sqrt(C s p (1-p)))); R M^-1 R G v equals
     (G + R^-2)^-1 G v, whose matrix is the Gram block plus a diagonal.  The
     unpenalized intercept is eliminated by a Schur complement.  Returns alpha,
-    b, the number of steps and whether it converged."""
+    b, whether it converged and an error flag (1: not positive definite)."""
     n = Gc.shape[0]
     alpha = np.zeros(n)
     Ga = np.zeros(n)
@@ -261,7 +261,7 @@ def fit_dual(Gc, y, s, C, tol, max_iter, third_order):
     p = np.empty(n)
     inv_cd = np.empty(n)
     use64 = False
-    for step in range(1, max_iter + 1):
+    for _ in range(max_iter):
         gb = 0.0
         for i in range(n):
             p[i] = sigmoid(m[i])
@@ -293,7 +293,7 @@ def fit_dual(Gc, y, s, C, tol, max_iter, third_order):
                 break
             use64 = True  # float32 was not accurate enough: redo, and stay, in float64
         if info != 0:
-            return alpha, b, step, False, 1  # not positive definite even in float64
+            return alpha, b, False, 1  # not positive definite even in float64
         slope = decrement
         if third_order:
             # Chebyshev: s_N + H^-1 T[s_N, s_N] / 2, T the loss's third derivative
@@ -318,17 +318,17 @@ def fit_dual(Gc, y, s, C, tol, max_iter, third_order):
         m = Ga + b
         f = 0.5 * (alpha @ Ga) + _loss(m, y, s, C)
         if finishing:
-            return alpha, b, step, True, 0
+            return alpha, b, True, 0
         if t == 0.0:
-            return alpha, b, step, False, 0  # no decrease found: round-off level
-    return alpha, b, max_iter, False, 0
+            return alpha, b, False, 0  # no decrease found: round-off level
+    return alpha, b, False, 0
 
 
 @_jit
 def fit_primal(X1, y, s, C, tol, max_iter, third_order):
     """One concept in the primal from its rows X1 (n x (d+1), the intercept's
     column of ones last, not penalized): the exact (d+1) x (d+1) Hessian.
-    Returns theta = [w; b], the number of steps and whether it converged."""
+    Returns theta = [w; b], whether it converged and an error flag."""
     n, d1 = X1.shape
     d = d1 - 1
     X32 = X1.astype(np.float32)
@@ -340,7 +340,7 @@ def fit_primal(X1, y, s, C, tol, max_iter, third_order):
     M64 = np.empty((d1, d1))
     G = np.empty((1, d1))
     use64 = False
-    for step in range(1, max_iter + 1):
+    for _ in range(max_iter):
         p = np.empty(n)
         for i in range(n):
             p[i] = sigmoid(m[i])
@@ -362,7 +362,7 @@ def fit_primal(X1, y, s, C, tol, max_iter, third_order):
                 break
             use64 = True
         if info != 0:
-            return theta, step, False, 1
+            return theta, False, 1
         slope = decrement
         if third_order:
             T = np.empty((1, d1))
@@ -379,27 +379,26 @@ def fit_primal(X1, y, s, C, tol, max_iter, third_order):
         m = m - t * dm
         f = 0.5 * (theta[:d] @ theta[:d]) + _loss(m, y, s, C)
         if finishing:
-            return theta, step, True, 0
+            return theta, True, 0
         if t == 0.0:
-            return theta, step, False, 0
-    return theta, max_iter, False, 0
+            return theta, False, 0
+    return theta, False, 0
 
 
 @_jit
 def fit_concepts(X, G, Y, S, dual, C, tol, max_iter, third_order):
     """Every concept (row of Y and S) on the shared X (N x d): coef (K x d),
-    intercepts, Newton steps, converged flags and error flags (1 = a Newton
-    system was not positive definite).  G = X X^T serves the dual concepts'
+    intercepts, converged flags and error flags (1 = a Newton system was not
+    positive definite).  G = X X^T serves the dual concepts'
     Gram blocks (an empty array: from their rows instead); their coefficients
     X^T alpha come from one product at the end."""
     K, N = Y.shape
     d = X.shape[1]
     coef = np.zeros((K, d))
     intercept = np.zeros(K)
-    steps = np.zeros(K, np.int64)
     converged = np.zeros(K, np.bool_)
     errors = np.zeros(K, np.int64)
-    A = np.zeros((K, N))  # the dual concepts' alpha over all rows
+    A = np.zeros((K, N))  # the dual concepts' alpha over all rows (zero for the primal ones)
     for k in range(K):
         rows = np.flatnonzero(S[k] > 0)
         n = rows.shape[0]
@@ -416,7 +415,7 @@ def fit_concepts(X, G, Y, S, dual, C, tol, max_iter, third_order):
                 for i in range(n):
                     Xc[i] = X[rows[i]]
                 Gc = Xc @ Xc.T
-            alpha, b, n_steps, done, error = fit_dual(Gc, y, s, C, tol, max_iter, third_order)
+            alpha, b, done, error = fit_dual(Gc, y, s, C, tol, max_iter, third_order)
             for i in range(n):
                 A[k, rows[i]] = alpha[i]
             intercept[k] = b
@@ -424,15 +423,12 @@ def fit_concepts(X, G, Y, S, dual, C, tol, max_iter, third_order):
             X1 = np.ones((n, d + 1))
             for i in range(n):
                 X1[i, :d] = X[rows[i]]
-            theta, n_steps, done, error = fit_primal(X1, y, s, C, tol, max_iter, third_order)
+            theta, done, error = fit_primal(X1, y, s, C, tol, max_iter, third_order)
             coef[k] = theta[:d]
             intercept[k] = theta[d]
-        steps[k] = n_steps
         converged[k] = done
         errors[k] = error
-    if dual.any():
-        W = A @ X
-        for k in range(K):
-            if dual[k]:
-                coef[k] = W[k]
-    return coef, intercept, steps, converged, errors
+    duals = np.flatnonzero(dual)
+    if duals.shape[0]:
+        coef[duals] = A[duals] @ X
+    return coef, intercept, converged, errors
