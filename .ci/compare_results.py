@@ -26,7 +26,9 @@ def compare(committed: Path, regenerated: Path) -> list[str]:
             continue
         old, new = pd.read_csv(old_path), pd.read_csv(new_path)
         if list(old.columns) != list(new.columns) or old.shape != new.shape:
-            problems.append(f"{rel}: shape/columns changed {old.shape} {list(old.columns)} -> {new.shape} {list(new.columns)}")
+            problems.append(
+                f"{rel}: shape/columns changed {old.shape} {list(old.columns)} -> {new.shape} {list(new.columns)}"
+            )
             continue
         for col in old.columns:
             a, b = old[col], new[col]

@@ -43,7 +43,7 @@ features:
 
 vae:
   hidden_units: 500
-  epochs: 50          # held-out loss is flat by epoch 40-60 (benchmarks/vae_stacking.py --convergence)
+  epochs: 50          # held-out loss is flat by epoch 40-60 (perf/vae_stacking.py --convergence)
   batch_size: 64
   learning_rate: 0.001
   weight_decay: 0.0

@@ -5,8 +5,9 @@ import pandas as pd
 import pytest
 from threadpoolctl import threadpool_limits
 
-from udm.classify import train_and_predict
-from udm.errors import InputError
+from udm.core.config import defaults
+from udm.core.errors import InputError
+from udm.models.classify import train_and_predict
 
 GROUPS = {"color": 3, "shape": 4, "object": 5}
 CLASSES = ["apple", "banana", "cube", "lime"]
@@ -14,6 +15,7 @@ CLASSES = ["apple", "banana", "cube", "lime"]
 CONCEPTS = {"red": ["apple", "cube"], "round": ["apple", "lime"], "banana": ["banana"], "thing": ["cube", "lime"]}
 CATEGORIES = {"red": "colour", "round": "shape", "banana": "object"}  # "thing": none
 LATENT = [2, 3]
+CLASSIFIER = defaults("classifier")  # batched solver, C=1, balanced
 
 
 @pytest.fixture(autouse=True)
@@ -24,9 +26,7 @@ def one_thread():
 
 def make_inputs(seed=0):
     g = np.random.default_rng(seed)
-    inst = pd.DataFrame(
-        [(f"{c}_{i}", c) for c in CLASSES for i in range(1, 5)], columns=["instance_id", "class"]
-    )
+    inst = pd.DataFrame([(f"{c}_{i}", c) for c in CLASSES for i in range(1, 5)], columns=["instance_id", "class"])
     folds = inst.assign(fold=np.tile(np.arange(4), len(CLASSES)).astype("int16"))
     rows = [(f"{i}_1_{v}", i, v) for i in inst["instance_id"] for v in range(1, 4)]
     images = pd.DataFrame(rows, columns=["image_id", "instance_id", "view"])
@@ -47,7 +47,9 @@ def make_inputs(seed=0):
         for f in range(4):
             P = g.normal(size=(values.shape[1], 2 * dim))
             Z = values @ P / 4
-            df = pd.DataFrame(Z.astype(np.float32), columns=[f"mu__{k}" for k in range(dim)] + [f"sigma__{k}" for k in range(dim)])
+            df = pd.DataFrame(
+                Z.astype(np.float32), columns=[f"mu__{k}" for k in range(dim)] + [f"sigma__{k}" for k in range(dim)]
+            )
             df.insert(0, "train", [fold_of[i] != f for i in images["instance_id"]])
             df.insert(0, "image_id", images["image_id"].to_numpy())
             df.insert(0, "latent_dim", np.int16(dim))
@@ -71,22 +73,27 @@ def make_inputs(seed=0):
     # guarantee at least one pvdm negative per (fold, concept)
     first = negatives[negatives["strategy"] == "pvdm"].groupby(["fold", "concept"]).head(1).index
     negatives.loc[first, "selected"] = True
-    categories = pd.DataFrame(
-        [("en", t, c) for t, c in CATEGORIES.items()], columns=["language", "token", "category"]
-    )
+    categories = pd.DataFrame([("en", t, c) for t, c in CATEGORIES.items()], columns=["language", "token", "category"])
     train_image_ids = {
         f: images.loc[[fold_of[i] != f for i in images["instance_id"]], "image_id"].to_numpy() for f in range(4)
     }
     return dict(
-        features=features, groups=dict(GROUPS), embeddings=embeddings, images=images, folds=folds,
-        labels={"en": labels}, negatives={"en": negatives}, categories=categories,
+        features=features,
+        groups=dict(GROUPS),
+        embeddings=embeddings,
+        images=images,
+        folds=folds,
+        labels={"en": labels},
+        negatives={"en": negatives},
+        categories=categories,
         train_image_ids=train_image_ids,
         settings=[
             {"language": "en", "negatives": "pvdm", "methods": ["predefined", "lr", "udm"], "latent_dims": LATENT},
             {"language": "en", "negatives": "all", "methods": ["lr", "udm"], "latent_dims": [2]},
         ],
-        params={"solver": "batched", "C": 1.0, "class_weight": "balanced"},
-        feature_set="classical", fraction=1.0,
+        params=CLASSIFIER,
+        feature_set="classical",
+        fraction=1.0,
     )
 
 
@@ -108,7 +115,7 @@ def test_every_test_image_and_only_test_images(baseline):
     fold_of = dict(zip(args["folds"]["instance_id"], args["folds"]["fold"]))
     inst_of = dict(zip(args["images"]["image_id"], args["images"]["instance_id"]))
     keys = ["language", "negatives", "fold", "concept", "method", "latent_dim"]
-    for (lang, strategy, fold, concept, method, dim), g in pred.groupby(keys, dropna=False):
+    for (_lang, _strategy, fold, _concept, _method, _dim), g in pred.groupby(keys, dropna=False):
         expected = sorted(i for i, inst in inst_of.items() if fold_of[inst] == fold)
         assert sorted(g["image_id"]) == expected
     # every fold x concept x method of the pvdm setting is there
@@ -225,7 +232,7 @@ def test_predefined_uses_only_its_group(baseline):
 
 def test_batched_and_sklearn_solvers_agree(baseline):
     pred, _ = baseline
-    ref, _ = run(params={"solver": "sklearn", "C": 1.0, "class_weight": "balanced"})
+    ref, _ = run(params={**CLASSIFIER, "solver": "sklearn"})
     assert ref[["concept", "method", "image_id"]].equals(pred[["concept", "method", "image_id"]])
     assert np.abs(ref["probability"].to_numpy(np.float64) - pred["probability"].to_numpy(np.float64)).max() < 1e-4
 
@@ -267,13 +274,13 @@ def test_test_image_in_training_set_is_rejected():
 
 def test_bad_params_are_rejected():
     with pytest.raises(InputError, match="solver"):
-        run(params={"solver": "magic"})
+        run(params={**CLASSIFIER, "solver": "magic"})
     with pytest.raises(InputError, match="C must be"):
-        run(params={"C": 0})
+        run(params={**CLASSIFIER, "C": 0})
 
 
 def test_predictions_round_trip_as_artifact(baseline, tmp_path):
-    from udm.artifacts import read_table, write_table
+    from udm.core.artifacts import read_table, write_table
 
     pred, _ = baseline
     path = tmp_path / "predictions.parquet"
@@ -300,7 +307,7 @@ def test_the_jobs_thread_limit_covers_the_solvers_blas():
 
     script = (
         "import numpy as np\n"
-        "from udm import classify\n"
+        "from udm.models import classify\n"
         "from threadpoolctl import threadpool_info, threadpool_limits\n"
         "with threadpool_limits(1):\n"  # as train_and_predict does, then a fit
         "    classify.fit_logistic_batched(np.eye(4), np.array([[1.0, 0, 1, 0]]), np.ones((1, 4)), C=1.0)\n"

@@ -10,8 +10,9 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from udm.errors import InputError
-from udm.experiments import Plan
+from udm.core.errors import InputError
+from udm.core.plan import Plan
+from udm.data.synthetic.params import check_synthetic_datasets
 
 REPO = Path(__file__).resolve().parents[1]
 SCHEMA = str(REPO / "workflow" / "schemas" / "config.schema.yaml")
@@ -89,15 +90,17 @@ def test_workflow_stops_on_a_bad_key_before_any_job(tmp_path):
     path.write_text(yaml.safe_dump(config))
     result = subprocess.run(
         [sys.executable, "-m", "snakemake", "-n", "--configfile", str(path), "--directory", str(REPO)],
-        capture_output=True, text=True, cwd=REPO,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
     )
     assert result.returncode != 0
     assert "'epoch' was unexpected" in result.stdout + result.stderr
 
 
-def test_plan_rejects_unknown_synthetic_parameter():
+def test_parse_time_check_rejects_unknown_synthetic_parameter():
     config = default_config()
     validate(config, SCHEMA)
     config["datasets"]["synthetic"]["synthetic"]["viewz"] = 3
     with pytest.raises(InputError, match=r"datasets\.synthetic\.synthetic.*viewz"):
-        Plan(config)
+        check_synthetic_datasets(config["datasets"])

@@ -5,9 +5,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from udm.artifacts import order_table
-from udm.errors import InputError
-from udm.evaluation import binary_metrics, evaluate, micro_f1, sample_trials, image_pools
+from udm.core.artifacts import order_table
+from udm.core.errors import InputError
+from udm.evaluation.protocol import binary_metrics, evaluate, image_pools, micro_f1, sample_trials
 
 SETTING = {"language": "en", "features": "classical", "negatives": "all", "fraction": 1.0}
 
@@ -29,12 +29,17 @@ def make_predictions(probabilities, concept="red", fold=0, method="lr", latent_d
     """probabilities: image_id -> probability."""
     s = {**SETTING, **setting}
     n = len(probabilities)
-    return pd.DataFrame({
-        **{k: [v] * n for k, v in s.items()},
-        "fold": fold, "concept": concept, "method": method,
-        "latent_dim": pd.array([latent_dim] * n, dtype="Int16"),
-        "image_id": list(probabilities), "probability": np.array(list(probabilities.values()), dtype="float32"),
-    })
+    return pd.DataFrame(
+        {
+            **{k: [v] * n for k, v in s.items()},
+            "fold": fold,
+            "concept": concept,
+            "method": method,
+            "latent_dim": pd.array([latent_dim] * n, dtype="Int16"),
+            "image_id": list(probabilities),
+            "probability": np.array(list(probabilities.values()), dtype="float32"),
+        }
+    )
 
 
 def make_summary(keys, category="colour"):
@@ -48,16 +53,29 @@ def make_summary(keys, category="colour"):
 
 
 # Fold 0 test side: a, b positive; c, d negative; e ambiguous.  Fold 0 train: t.
-HAND_LABELS = make_labels([
-    (0, "red", "a", "test", 1), (0, "red", "b", "test", 1),
-    (0, "red", "c", "test", 0), (0, "red", "d", "test", 0),
-    (0, "red", "e", "test", -1), (0, "red", "t", "train", 1),
-])
+HAND_LABELS = make_labels(
+    [
+        (0, "red", "a", "test", 1),
+        (0, "red", "b", "test", 1),
+        (0, "red", "c", "test", 0),
+        (0, "red", "d", "test", 0),
+        (0, "red", "e", "test", -1),
+        (0, "red", "t", "train", 1),
+    ]
+)
 HAND_IMAGES = make_images({"a": 2, "b": 1, "c": 2, "d": 2, "e": 1, "t": 3})
 # a_1_1 TP, a_1_2 FN, b_1_1 FN (0.5 is not > 0.5), c_1_1 FP, the rest TN; e and t
 # are not in any pool and must not count.
-HAND_PROBS = {"a_1_1": 0.9, "a_1_2": 0.4, "b_1_1": 0.5, "c_1_1": 0.7, "c_1_2": 0.1,
-              "d_1_1": 0.2, "d_1_2": 0.3, "e_1_1": 0.99}
+HAND_PROBS = {
+    "a_1_1": 0.9,
+    "a_1_2": 0.4,
+    "b_1_1": 0.5,
+    "c_1_1": 0.7,
+    "c_1_2": 0.1,
+    "d_1_1": 0.2,
+    "d_1_2": 0.3,
+    "e_1_1": 0.99,
+}
 
 
 def test_binary_metrics_zero_where_undefined():
@@ -69,14 +87,18 @@ def test_binary_metrics_zero_where_undefined():
 
 
 def test_hand_example_counts_and_scores():
-    preds = pd.concat([
-        make_predictions(HAND_PROBS, method="lr"),
-        make_predictions({k: 0.0 for k in HAND_PROBS}, method="udm", latent_dim=50),
-    ], ignore_index=True)
+    preds = pd.concat(
+        [
+            make_predictions(HAND_PROBS, method="lr"),
+            make_predictions({k: 0.0 for k in HAND_PROBS}, method="udm", latent_dim=50),
+        ],
+        ignore_index=True,
+    )
     # pools (3 positive, 4 negative images) are smaller than asked: every trial
     # takes all of them, so the counts are known exactly
     trials, scores, skipped = evaluate(
-        preds, {"en": HAND_LABELS}, HAND_IMAGES, make_summary(preds), dataset="toy", seed=1, n_trials=3)
+        preds, {"en": HAND_LABELS}, HAND_IMAGES, make_summary(preds), dataset="toy", seed=1, n_trials=3
+    )
     assert len(skipped) == 0
     lr = trials[trials["method"] == "lr"]
     assert (lr[["n_pos", "n_neg", "tp", "fp", "fn", "tn"]].to_numpy() == [3, 4, 1, 1, 2, 3]).all()
@@ -106,7 +128,7 @@ def test_sampling_without_replacement_and_sizes():
     labels, images = big_case()
     pools = image_pools({"en": labels}, images)
     samples = sample_trials(pools, dataset="toy", seed=3, n_trials=10)
-    for (_, _, concept, trial), g in samples.groupby(["language", "fold", "concept", "trial"]):
+    for (_, _, _concept, _trial), g in samples.groupby(["language", "fold", "concept", "trial"]):
         assert g["image_id"].is_unique
         n_pos, n_neg = int((g["label"] == 1).sum()), int((g["label"] == 0).sum())
         assert n_pos in (3, 4) and n_neg in (4, 5, 6)
@@ -122,11 +144,14 @@ def test_sampling_without_replacement_and_sizes():
 
 def test_small_pool_takes_everything_and_records_it():
     labels, images = big_case(n_pos_inst=2, views=1)
-    samples = sample_trials(image_pools({"en": labels}, images), dataset="toy", seed=3, n_trials=5,
-                            positives=(3, 4), negatives=(4, 6))
+    samples = sample_trials(
+        image_pools({"en": labels}, images), dataset="toy", seed=3, n_trials=5, positives=(3, 4), negatives=(4, 6)
+    )
     pos = samples[samples["label"] == 1]
     assert (pos["n_pos"] == 2).all()
-    assert (pos.groupby(["concept", "trial"])["image_id"].apply(lambda s: tuple(sorted(s))) == ("p0_1_1", "p1_1_1")).all()
+    assert (
+        pos.groupby(["concept", "trial"])["image_id"].apply(lambda s: tuple(sorted(s))) == ("p0_1_1", "p1_1_1")
+    ).all()
 
 
 def test_sample_does_not_depend_on_other_concepts():
@@ -139,13 +164,17 @@ def test_sample_does_not_depend_on_other_concepts():
 def test_methods_and_settings_are_paired():
     labels, images = big_case(n_pos_inst=8, n_neg_inst=8, views=4)
     probs = dict(zip(images["image_id"], np.random.default_rng(0).random(len(images))))
-    preds = pd.concat([
-        make_predictions(probs, method="lr"),
-        make_predictions(probs, method="udm", latent_dim=50, fraction=0.3),
-        make_predictions(probs, method="predefined", features="cnn", negatives="pvdm"),
-        make_predictions(dict(zip(images["image_id"], np.random.default_rng(1).random(len(images)))),
-                         method="udm", latent_dim=12),
-    ], ignore_index=True)
+    preds = pd.concat(
+        [
+            make_predictions(probs, method="lr"),
+            make_predictions(probs, method="udm", latent_dim=50, fraction=0.3),
+            make_predictions(probs, method="predefined", features="cnn", negatives="pvdm"),
+            make_predictions(
+                dict(zip(images["image_id"], np.random.default_rng(1).random(len(images)))), method="udm", latent_dim=12
+            ),
+        ],
+        ignore_index=True,
+    )
     trials, _, _ = evaluate(preds, {"en": labels}, images, make_summary(preds), dataset="toy", seed=5)
     cols = ["n_pos", "n_neg", "tp", "fp", "fn", "tn"]
     trials["key"] = trials["method"] + trials["latent_dim"].astype("string").fillna("")
@@ -164,13 +193,27 @@ def test_concept_without_test_positive_is_skipped_and_counted():
     only_neg = labels.assign(concept="blue", label=0)
     all_labels = pd.concat([labels, only_neg], ignore_index=True)
     probs = dict(zip(images["image_id"], [0.6] * len(images)))
-    preds = pd.concat([make_predictions(probs, concept=c, method=m, latent_dim=d)
-                       for c in ("red", "blue") for m, d in (("lr", None), ("udm", 50))], ignore_index=True)
+    preds = pd.concat(
+        [
+            make_predictions(probs, concept=c, method=m, latent_dim=d)
+            for c in ("red", "blue")
+            for m, d in (("lr", None), ("udm", 50))
+        ],
+        ignore_index=True,
+    )
     trials, scores, skipped = evaluate(preds, {"en": all_labels}, images, make_summary(preds), dataset="toy", seed=1)
     assert set(scores["concept"]) == {"red"}
-    assert skipped.to_dict("records") == [{"language": "en", "fold": 0, "concept": "blue",
-                                           "reason": "no positive test image", "n_pos_pool": 0,
-                                           "n_neg_pool": len(images), "n_classifiers": 2}]
+    assert skipped.to_dict("records") == [
+        {
+            "language": "en",
+            "fold": 0,
+            "concept": "blue",
+            "reason": "no positive test image",
+            "n_pos_pool": 0,
+            "n_neg_pool": len(images),
+            "n_classifiers": 2,
+        }
+    ]
 
 
 def test_missing_prediction_for_sampled_image_is_an_error():

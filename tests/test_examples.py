@@ -7,7 +7,7 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from udm.experiments import Plan
+from udm.core.plan import Plan
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -23,10 +23,13 @@ def merged(example: str) -> dict:
     return config
 
 
-@pytest.mark.parametrize("example, dataset, features", [
-    ("uw300.yaml", "uw300", ["external"]),
-    ("trilingual72.yaml", "trilingual72", ["kernel"]),
-])
+@pytest.mark.parametrize(
+    "example, dataset, features",
+    [
+        ("uw300.yaml", "uw300", ["external"]),
+        ("trilingual72.yaml", "trilingual72", ["kernel"]),
+    ],
+)
 def test_example_config_is_valid_and_plans_its_dataset(example, dataset, features):
     plan = Plan(merged(example))
     assert plan.datasets() == [dataset]

@@ -7,18 +7,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from udm.artifacts import write_table
-from udm.errors import InputError
-from udm.features import (
-    combine_feature_tables,
-    extract_kernel_features,
-    group_columns,
-    load_feature_set,
-    parse_feature_set,
-)
+from udm.core.artifacts import read_feature_tables, write_table
+from udm.core.config import defaults
+from udm.core.errors import InputError
 from udm.features import kernel
+from udm.features.combine import combine_feature_tables, group_columns, parse_feature_set
 from udm.features.segment import load_view, object_mask
 
+KERNEL_PARAMS = defaults("features")["kernel"]
 SIZE = 128
 BACKGROUND_MM = 1800
 OBJECT_MM = 700
@@ -172,7 +168,8 @@ def test_work_size_makes_features_resolution_independent(tmp_path):
     small = _write(tmp_path, "s_1_1_1", *_scene("disc", RED)[:2])
     rgb, depth, _ = _scene("disc", RED)
     big = _write(
-        tmp_path, "b_1_1_1",
+        tmp_path,
+        "b_1_1_1",
         cv2.resize(rgb, (2 * SIZE, 2 * SIZE), interpolation=cv2.INTER_NEAREST),
         cv2.resize(depth, (2 * SIZE, 2 * SIZE), interpolation=cv2.INTER_NEAREST),
     )
@@ -191,7 +188,7 @@ def test_bad_inputs_raise_input_error(tmp_path, scenes):
     broken = images.iloc[[0]].assign(rgb_path=str(tmp_path / "nope.png"))
     with pytest.raises(InputError, match="nope.png"):
         extract_kernel_features(broken)
-    with pytest.raises(InputError, match="work_sise"):
+    with pytest.raises(InputError, match="expected exactly"):
         extract_kernel_features(images.iloc[[0]], params={"work_sise": 64})
     colour_depth = tmp_path / "depth3.png"
     cv2.imwrite(str(colour_depth), np.zeros((8, 8, 3), np.uint8))
@@ -207,6 +204,7 @@ def test_relative_paths_resolve_against_base_dir(tmp_path):
 
 
 # ---------------------------------------------------------------- combine
+
 
 def _table(ids, group, n, seed=0):
     rng = np.random.default_rng(seed)
@@ -236,7 +234,15 @@ def test_combine_joins_on_image_id():
     b, gb = _table(ids[::-1], "cnn", 2, seed=1)
     out, groups = combine_feature_tables([(a, ga), (b, gb)])
     assert groups == {"kernelgrp": 3, "cnn": 2}
-    assert list(out.columns) == ["image_id", "instance_id", "kernelgrp__0", "kernelgrp__1", "kernelgrp__2", "cnn__0", "cnn__1"]
+    assert list(out.columns) == [
+        "image_id",
+        "instance_id",
+        "kernelgrp__0",
+        "kernelgrp__1",
+        "kernelgrp__2",
+        "cnn__0",
+        "cnn__1",
+    ]
     assert list(out["image_id"]) == sorted(ids)
     # values travel with their image, not their row position
     expect = b.set_index("image_id").loc["y_1_1_1", "cnn__1"]
@@ -252,6 +258,14 @@ def test_combine_errors():
         combine_feature_tables([(a, ga), (a.copy(), dict(ga))])
     with pytest.raises(InputError, match="should have 5 columns"):
         combine_feature_tables([(a, {"k": 5})])
+
+
+def load_feature_set(paths):
+    return combine_feature_tables(read_feature_tables(paths), names=[str(p) for p in paths])
+
+
+def extract_kernel_features(images, *, params=None, base_dir=None):
+    return kernel.extract_kernel_features(images, params={**KERNEL_PARAMS, **(params or {})}, base_dir=base_dir)
 
 
 def test_load_feature_set_roundtrip(tmp_path):
@@ -271,6 +285,7 @@ def test_load_feature_set_roundtrip(tmp_path):
 
 
 # ---------------------------------------------------------------- CNN
+
 
 def test_cnn_features_pretrained_deterministic(tmp_path):
     torch = pytest.importorskip("torch")

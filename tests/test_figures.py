@@ -4,10 +4,18 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from udm import figures
+from udm.report import figures
 
-CONCEPTS = {"red": "colour", "green": "colour", "cube": "shape", "arch": "shape",
-            "banana": "object", "lemon": "object", "the": None, "picture": None}
+CONCEPTS = {
+    "red": "colour",
+    "green": "colour",
+    "cube": "shape",
+    "arch": "shape",
+    "banana": "object",
+    "lemon": "object",
+    "the": None,
+    "picture": None,
+}
 
 
 def synthetic_scores():
@@ -22,13 +30,30 @@ def synthetic_scores():
                             continue
                         for fold in range(2):
                             f1 = float(r.random())
-                            rows.append({"language": "en", "features": features, "negatives": negatives,
-                                         "fraction": fraction, "latent_dim": dim, "fold": fold,
-                                         "concept": concept, "category": category, "method": method,
-                                         "n_trials": 10, "n_train_pos": int(r.integers(1, 60)),
-                                         "n_train_neg": 40, "tp": 5, "fp": 3, "fn": 2,
-                                         "precision": f1, "recall": f1, "f1": f1,
-                                         "n_train_mentions": int(r.integers(2, 300)), "n_pos_instances": 3})
+                            rows.append(
+                                {
+                                    "language": "en",
+                                    "features": features,
+                                    "negatives": negatives,
+                                    "fraction": fraction,
+                                    "latent_dim": dim,
+                                    "fold": fold,
+                                    "concept": concept,
+                                    "category": category,
+                                    "method": method,
+                                    "n_trials": 10,
+                                    "n_train_pos": int(r.integers(1, 60)),
+                                    "n_train_neg": 40,
+                                    "tp": 5,
+                                    "fp": 3,
+                                    "fn": 2,
+                                    "precision": f1,
+                                    "recall": f1,
+                                    "f1": f1,
+                                    "n_train_mentions": int(r.integers(2, 300)),
+                                    "n_pos_instances": 3,
+                                }
+                            )
     df = pd.DataFrame(rows)
     df["latent_dim"] = df["latent_dim"].astype("Int16")
     return df
@@ -91,29 +116,65 @@ def test_probability_matrix(tmp_path):
         for x in insts:
             labels.append((fold_of[x], concept, x, "test", int(r.integers(-1, 2)), 1))
             for v in (1, 2):
-                preds.append(("en", "classical", "all", 1.0, fold_of[x], concept, "udm", 50, f"{x}_1_{v}",
-                              float(r.random())))
-    preds = pd.DataFrame(preds, columns=["language", "features", "negatives", "fraction", "fold", "concept",
-                                         "method", "latent_dim", "image_id", "probability"])
+                preds.append(
+                    ("en", "classical", "all", 1.0, fold_of[x], concept, "udm", 50, f"{x}_1_{v}", float(r.random()))
+                )
+    preds = pd.DataFrame(
+        preds,
+        columns=[
+            "language",
+            "features",
+            "negatives",
+            "fraction",
+            "fold",
+            "concept",
+            "method",
+            "latent_dim",
+            "image_id",
+            "probability",
+        ],
+    )
     preds["latent_dim"] = preds["latent_dim"].astype("Int16")
     labels = pd.DataFrame(labels, columns=["fold", "concept", "instance_id", "split", "label", "n_mentions"])
-    figures.plot_probability_matrix(preds, images, labels, *paths(tmp_path, "e"), language="en",
-                                    features="classical", negatives="all", n_concepts=5, categories=CONCEPTS)
+    figures.plot_probability_matrix(
+        preds,
+        images,
+        labels,
+        *paths(tmp_path, "e"),
+        language="en",
+        features="classical",
+        negatives="all",
+        n_concepts=5,
+        categories=CONCEPTS,
+    )
     check(tmp_path, "e")
-    figures.plot_probability_matrix(preds, images, labels, *paths(tmp_path, "f"), concepts=["red", "cube"],
-                                    fold=0, language="en", features="classical", negatives="all")
+    figures.plot_probability_matrix(
+        preds,
+        images,
+        labels,
+        *paths(tmp_path, "f"),
+        concepts=["red", "cube"],
+        fold=0,
+        language="en",
+        features="classical",
+        negatives="all",
+    )
     check(tmp_path, "f")
 
 
 def test_vae_loss(tmp_path):
-    losses = pd.DataFrame([(f, d, e, 100.0 / (e + 1) + f) for f in range(4) for d in (12, 50) for e in range(20)],
-                          columns=["fold", "latent_dim", "epoch", "loss"])
+    losses = pd.DataFrame(
+        [(f, d, e, 100.0 / (e + 1) + f) for f in range(4) for d in (12, 50) for e in range(20)],
+        columns=["fold", "latent_dim", "epoch", "loss"],
+    )
     figures.plot_vae_loss(losses, *paths(tmp_path, "g"))
     check(tmp_path, "g")
 
 
 def test_missing_columns_is_an_input_error(tmp_path):
-    from udm.errors import InputError
+    from udm.core.errors import InputError
+
     with pytest.raises(InputError, match="n_train_mentions"):
-        figures.plot_f1_vs_annotation_frequency(SCORES.drop(columns="n_train_mentions"), *paths(tmp_path, "h"),
-                                                language="en", negatives="all")
+        figures.plot_f1_vs_annotation_frequency(
+            SCORES.drop(columns="n_train_mentions"), *paths(tmp_path, "h"), language="en", negatives="all"
+        )

@@ -9,10 +9,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from udm.artifacts import SCHEMAS, read_table, write_table
-from udm.errors import InputError
-from udm.ingest import ingest_dataset
-from udm.ingest.ids import InstanceIndex
+from udm.core.artifacts import SCHEMAS, read_table, write_table
+from udm.core.errors import InputError
+from udm.data.ingest.assemble import ingest_dataset
+from udm.data.ingest.ids import InstanceIndex
 
 INSTANCES = {"apple_1": "apple", "apple_2": "apple", "coffee_mug_1": "coffee_mug", "coffee_mug_2": "coffee_mug"}
 
@@ -131,7 +131,8 @@ def test_uw_layout_with_gls_descriptions(tmp_path):
     out = ingest_dataset(uw_spec(), ["en"], base_dir=tmp_path)
 
     assert out["instances"].to_dict("list") == {
-        "instance_id": sorted(INSTANCES), "class": [INSTANCES[i] for i in sorted(INSTANCES)]
+        "instance_id": sorted(INSTANCES),
+        "class": [INSTANCES[i] for i in sorted(INSTANCES)],
     }
     img = out["images"]
     assert list(img.columns) == list(SCHEMAS["images"][0])
@@ -159,8 +160,11 @@ def test_parallel_tree_layout_and_devanagari(tmp_path):
     write_gls(tmp_path / "hi.txt", lines)
     spec = {
         "descriptions": {"hi": {"path": "hi.txt"}},
-        "images": {"root": "data", "rgb_pattern": "rgb/{class}/{instance}/{image}.png",
-                   "depth_pattern": "depth/{class}/{instance}/{image}.png"},
+        "images": {
+            "root": "data",
+            "rgb_pattern": "rgb/{class}/{instance}/{image}.png",
+            "depth_pattern": "depth/{class}/{instance}/{image}.png",
+        },
     }
     out = ingest_dataset(spec, ["hi"], base_dir=tmp_path)
     assert len(out["images"]) == 8
@@ -216,15 +220,22 @@ def test_parquet_feature_table_with_images(tmp_path):
 def test_table_descriptions_with_quoting(tmp_path):
     uw_tree(tmp_path / "rgbd")
     write_gls(tmp_path / "en.txt", gls_lines())
-    csv_text = 'item_id,description,extra\n' + "".join(
-        f'{c}/{i},"una {c}, roja ""brillante""",x\n' for i, c in INSTANCES.items()
-    ) + 'apple_1,"dos\nlíneas",y\n'
+    csv_text = (
+        "item_id,description,extra\n"
+        + "".join(f'{c}/{i},"una {c}, roja ""brillante""",x\n' for i, c in INSTANCES.items())
+        + 'apple_1,"dos\nlíneas",y\n'
+    )
     write_bytes(tmp_path / "es.csv", csv_text.encode())
     tsv_text = "id\ttext\n" + "".join(f'{i}\t"a\tb {i}"\n' for i in INSTANCES)
     write_bytes(tmp_path / "hi.tsv", tsv_text.encode())
     spec = uw_spec()
-    spec["descriptions"]["es"] = {"path": "es.csv", "format": "table", "id_column": "item_id",
-                                  "text_column": "description", "delimiter": ","}
+    spec["descriptions"]["es"] = {
+        "path": "es.csv",
+        "format": "table",
+        "id_column": "item_id",
+        "text_column": "description",
+        "delimiter": ",",
+    }
     spec["descriptions"]["hi"] = {"path": "hi.tsv", "format": "table"}
     out = ingest_dataset(spec, ["en", "es", "hi"], base_dir=tmp_path)
     d = out["descriptions"]
@@ -240,13 +251,19 @@ def test_categories_table_and_annotation(tmp_path):
     for lang in ("en", "es"):
         write_gls(tmp_path / f"{lang}.txt", gls_lines())
     write_bytes(tmp_path / "cats.csv", b"token,category\nRed,colour\nround,shape\napple,object\ngreen,color\n")
-    ann = ["apple/apple_1,red apple round", "apple/apple_2,orange apple round",
-           "coffee_mug/coffee_mug_1,orange orange cylindrical", "coffee_mug/coffee_mug_2,white mug cylindrical"]
+    ann = [
+        "apple/apple_1,red apple round",
+        "apple/apple_2,orange apple round",
+        "coffee_mug/coffee_mug_1,orange orange cylindrical",
+        "coffee_mug/coffee_mug_2,white mug cylindrical",
+    ]
     write_gls(tmp_path / "ann_es.txt", ann)
     spec = uw_spec()
     spec["descriptions"]["es"] = {"path": "es.txt"}
-    spec["categories"] = {"en": {"path": "cats.csv", "format": "table"},
-                          "es": {"path": "ann_es.txt", "format": "annotation"}}
+    spec["categories"] = {
+        "en": {"path": "cats.csv", "format": "table"},
+        "es": {"path": "ann_es.txt", "format": "annotation"},
+    }
     out = ingest_dataset(spec, ["en", "es"], base_dir=tmp_path)
     cats = out["concept_categories"]
     en = dict(zip(cats[cats.language == "en"]["token"], cats[cats.language == "en"]["category"]))
@@ -369,8 +386,9 @@ def test_unknown_spec_key(uw):
 
 def test_table_missing_text_column(uw):
     path = write_bytes(uw / "es.csv", b"item_id,text\napple/apple_1,hola\n")
-    spec = uw_spec(descriptions={"en": {"path": "es.csv", "format": "table", "id_column": "item_id",
-                                        "text_column": "description"}})
+    spec = uw_spec(
+        descriptions={"en": {"path": "es.csv", "format": "table", "id_column": "item_id", "text_column": "description"}}
+    )
     expect_error(uw, spec, f"{path}:1:", "'description'")
 
 
@@ -382,8 +400,14 @@ def test_table_ragged_row(uw):
 
 @pytest.mark.parametrize(
     ("cell", "words"),
-    [("nan", ["missing value"]), ("", ["missing value"]), ("inf", ["infinite"]),
-     ("-Infinity", ["infinite"]), ("abc", ["non-numeric", "'abc'"]), ("1e39", ["float32"])],
+    [
+        ("nan", ["missing value"]),
+        ("", ["missing value"]),
+        ("inf", ["infinite"]),
+        ("-Infinity", ["infinite"]),
+        ("abc", ["non-numeric", "'abc'"]),
+        ("1e39", ["float32"]),
+    ],
 )
 def test_feature_csv_bad_cell(tmp_path, cell, words):
     write_gls(tmp_path / "en.txt", gls_lines())

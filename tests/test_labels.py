@@ -1,12 +1,10 @@
 """Per-fold concept labels on a hand-made example."""
 
-import io
-
 import pandas as pd
 import pytest
 
-from udm.artifacts import write_table
-from udm.errors import InputError
+from udm.core.artifacts import write_table
+from udm.core.errors import InputError
 from udm.text.labels import build_fold_labels, build_labels
 
 # fold 0 = test side (T1, T2), fold 1 = training side when fold 0 is evaluated
@@ -36,8 +34,10 @@ def make_tokens(docs=DOCS):
 
 def as_dict(labels, split):
     part = labels[labels["split"] == split]
-    return {(c, i): (int(lab), int(n)) for c, i, lab, n in
-            part[["concept", "instance_id", "label", "n_mentions"]].itertuples(index=False)}
+    return {
+        (c, i): (int(lab), int(n))
+        for c, i, lab, n in part[["concept", "instance_id", "label", "n_mentions"]].itertuples(index=False)
+    }
 
 
 def test_default_rule_min_mentions_2():
@@ -45,8 +45,11 @@ def test_default_rule_min_mentions_2():
     assert sorted(labels["concept"].unique()) == ["red"]  # blue/cube: too few positives; object: no negative
     train = as_dict(labels, "train")
     assert train == {
-        ("red", "P1"): (1, 2), ("red", "P2"): (1, 2), ("red", "P3"): (1, 2),
-        ("red", "P4"): (-1, 1), ("red", "N1"): (0, 0),
+        ("red", "P1"): (1, 2),
+        ("red", "P2"): (1, 2),
+        ("red", "P3"): (1, 2),
+        ("red", "P4"): (-1, 1),
+        ("red", "N1"): (0, 0),
     }  # N2 has no description: no row
     assert as_dict(labels, "test") == {("red", "T1"): (1, 2), ("red", "T2"): (0, 0)}
     assert labels["label"].dtype == "int8" and labels["fold"].dtype == "int16"

@@ -7,7 +7,7 @@ import pytest
 from sklearn.utils.class_weight import compute_class_weight
 from threadpoolctl import threadpool_limits
 
-from udm.logistic import (
+from udm.models.logistic import (
     class_weights,
     fit_logistic_batched,
     fit_logistic_sklearn,
@@ -159,7 +159,7 @@ def test_unconverged_fits_are_reported():
 def test_chebyshev_steps_reach_the_same_optimum(monkeypatch, space):
     """Third-order (Chebyshev) steps must end where plain Newton steps end, in
     fewer steps."""
-    import udm.logistic as logistic
+    import udm.models.logistic as logistic
 
     Xtr, _, Y, S = make_problem(N=150, d=60 if space == "primal" else 300, K=10, seed=9)
     chebyshev = fit_logistic_batched(Xtr, Y, S, C=1.0, space=space, tol=1e-10)
@@ -190,10 +190,11 @@ def test_line_search_never_settles_on_a_zero_step():
     """Where f along the step is far from quadratic the 1-D Newton minimizer
     can clamp at t = 0, which passes Armijo trivially; that left concepts stuck
     until max_iter on large data.  A descent direction must get a step t > 0."""
-    from udm import newton
+    from udm.models import newton
 
-    ray = dict(q0=0.0, q1=0.0, q2=0.01, m=np.zeros(2), dm=np.array([-1.0, 1.0]),
-               y=np.array([1.0, 0.0]), s=np.ones(2), C=1.0)
+    ray = dict(
+        q0=0.0, q1=0.0, q2=0.01, m=np.zeros(2), dm=np.array([-1.0, 1.0]), y=np.array([1.0, 0.0]), s=np.ones(2), C=1.0
+    )
     f0 = newton.ray_value(0.0, **ray)
     slope = 1.0  # -f'(0): the margins move towards the labels
     t = newton.line_search(0.0, f0, slope, **ray)  # as if the minimizer had clamped at 0
@@ -204,7 +205,7 @@ def test_line_search_never_settles_on_a_zero_step():
 def test_gram_blocks_from_the_rows_equal_those_from_G(monkeypatch):
     """The dual's Gram blocks come from G = X X^T up to MAX_GRAM_ENTRIES, from
     the concept's rows beyond it: both must give the same fit."""
-    from udm import logistic
+    from udm.models import logistic
 
     Xtr, _, Y, S = make_problem(N=120, d=300, K=6, seed=11)
     with_gram = fit_logistic_batched(Xtr, Y, S, C=1.0, space="dual")

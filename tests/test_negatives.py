@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from udm.artifacts import write_table
-from udm.errors import InputError
-from udm.folds import assign_folds
+from udm.core.artifacts import write_table
+from udm.core.errors import InputError
+from udm.data.folds import assign_folds
 from udm.text.negatives import labels_and_negatives, n_selected, select_negatives
 from udm.text.pvdm import train_paragraph_vectors
 from udm.text.tokenize import tokenize_descriptions
@@ -33,8 +33,9 @@ def labels_fold(rows):
 
 
 def vectors(mapping):
-    return pd.DataFrame({"instance_id": list(mapping),
-                         "vector": [np.asarray(v, dtype=np.float32) for v in mapping.values()]})
+    return pd.DataFrame(
+        {"instance_id": list(mapping), "vector": [np.asarray(v, dtype=np.float32) for v in mapping.values()]}
+    )
 
 
 def test_n_selected_rounds_half_up_and_keeps_at_least_one():
@@ -54,8 +55,9 @@ def test_strategy_all_takes_every_non_positive_training_instance():
 def test_pvdm_keeps_the_least_similar_candidates():
     angles = {"p1": 0.0, "p2": 0.2, "c1": 0.1, "c2": 1.0, "c3": 2.0, "c4": 3.0, "c5": 1.5, "x": 3.1}
     vecs = vectors({k: [math.cos(a), math.sin(a)] for k, a in angles.items()})
-    lab = labels_fold([("red", "p1", 1), ("red", "p2", 1), ("red", "x", -1)]
-                      + [("red", c, 0) for c in ["c1", "c2", "c3", "c4", "c5"]])
+    lab = labels_fold(
+        [("red", "p1", 1), ("red", "p2", 1), ("red", "x", -1)] + [("red", c, 0) for c in ["c1", "c2", "c3", "c4", "c5"]]
+    )
     neg = select_negatives(lab, vecs, strategy="pvdm", keep_fraction=0.5)
     assert set(neg["instance_id"]) == {"c1", "c2", "c3", "c4", "c5"}  # no positive, no -1
     assert set(neg.loc[neg["selected"], "instance_id"]) == {"c3", "c4", "c5"}  # round(2.5) -> 3
@@ -98,8 +100,17 @@ def make_dataset(seed=0, per_instance=10):
 
 def run(desc, folds, fraction=1.0, strategies=("all", "pvdm")):
     tokens = tokenize_descriptions(desc, "en")
-    return labels_and_negatives(tokens, folds, desc, fraction, 11, label_params=LABELS,
-                                pvdm_params=PV, keep_fraction=0.5, strategies=list(strategies))
+    return labels_and_negatives(
+        tokens,
+        folds,
+        desc,
+        fraction,
+        11,
+        label_params=LABELS,
+        pvdm_params=PV,
+        keep_fraction=0.5,
+        strategies=list(strategies),
+    )
 
 
 def parquet_bytes(df, artifact, tmp_path, name):
@@ -116,7 +127,7 @@ def test_driver_outputs_are_consistent():
     assert (merged["split"] == "train").all()
     assert (merged["label"] != 1).all()  # a positive is never a negative
     assert (merged.loc[merged["strategy"] == "pvdm", "label"] == 0).all()
-    for (fold, concept), grp in merged[merged["strategy"] == "pvdm"].groupby(["fold", "concept"]):
+    for (_fold, _concept), grp in merged[merged["strategy"] == "pvdm"].groupby(["fold", "concept"]):
         k = n_selected(len(grp), 0.5)
         assert grp["selected"].sum() == k >= 1
         if k < len(grp):
@@ -144,29 +155,38 @@ def test_changing_a_test_description_leaves_the_training_side_byte_identical(tmp
     outputs = []
     for d in (desc, changed):
         labels, negatives, vecs = run(d, folds, fraction=fraction)
-        outputs.append({
-            "labels": labels[(labels["fold"] == 0) & (labels["split"] == "train")],
-            "negatives": negatives[negatives["fold"] == 0],
-            "paragraph_vectors": vecs[vecs["fold"] == 0],
-            "other_vectors": vecs[vecs["fold"] == 1],
-            "test_labels": labels[(labels["fold"] == 0) & (labels["split"] == "test")],
-        })
+        outputs.append(
+            {
+                "labels": labels[(labels["fold"] == 0) & (labels["split"] == "train")],
+                "negatives": negatives[negatives["fold"] == 0],
+                "paragraph_vectors": vecs[vecs["fold"] == 0],
+                "other_vectors": vecs[vecs["fold"] == 1],
+                "test_labels": labels[(labels["fold"] == 0) & (labels["split"] == "test")],
+            }
+        )
     for artifact in ("labels", "negatives", "paragraph_vectors"):
         a, b = (parquet_bytes(o[artifact], artifact, tmp_path, f"{artifact}{k}") for k, o in enumerate(outputs))
         assert a == b, artifact
     # the change is real: where the instance trains, and its own test labels, do move
     assert not outputs[0]["test_labels"].equals(outputs[1]["test_labels"])
-    assert not all(np.array_equal(x, y) for x, y in
-                   zip(outputs[0]["other_vectors"]["vector"], outputs[1]["other_vectors"]["vector"]))
+    assert not all(
+        np.array_equal(x, y)
+        for x, y in zip(outputs[0]["other_vectors"]["vector"], outputs[1]["other_vectors"]["vector"])
+    )
 
 
-TINY = [["red", "cube", "toy"], ["yellow", "banana", "fruit"], ["green", "lime", "fruit", "round"],
-        ["red", "toy", "block"]]
+TINY = [
+    ["red", "cube", "toy"],
+    ["yellow", "banana", "fruit"],
+    ["green", "lime", "fruit", "round"],
+    ["red", "toy", "block"],
+]
 
 
 def tiny_tokens():
-    return pd.DataFrame({"description_id": [f"d{k}" for k in range(len(TINY))],
-                         "instance_id": ["a", "b", "c", "a"], "tokens": TINY})
+    return pd.DataFrame(
+        {"description_id": [f"d{k}" for k in range(len(TINY))], "instance_id": ["a", "b", "c", "a"], "tokens": TINY}
+    )
 
 
 def test_pvdm_is_deterministic_and_uses_only_the_given_instances():
@@ -177,8 +197,10 @@ def test_pvdm_is_deterministic_and_uses_only_the_given_instances():
     assert all(np.array_equal(x, y) for x, y in zip(v1["vector"], v2["vector"]))
     assert v1["vector"].iloc[0].dtype == np.float32 and len(v1["vector"].iloc[0]) == 8
     # rows of other instances are ignored
-    extra = pd.concat([tokens, pd.DataFrame({"description_id": ["d9"], "instance_id": ["z"],
-                                             "tokens": [["purple", "wedge"]]})], ignore_index=True)
+    extra = pd.concat(
+        [tokens, pd.DataFrame({"description_id": ["d9"], "instance_id": ["z"], "tokens": [["purple", "wedge"]]})],
+        ignore_index=True,
+    )
     v3 = train_paragraph_vectors(extra, ["a", "b", "c"], seed=5, **PV)
     assert all(np.array_equal(x, y) for x, y in zip(v1["vector"], v3["vector"]))
     v4 = train_paragraph_vectors(tokens, ["a", "b", "c"], seed=6, **PV)
@@ -199,11 +221,16 @@ sys.stdout.write("".join(x.tobytes().hex() for x in v["vector"]))
 
 
 def test_pvdm_vectors_identical_across_processes_with_different_hash_seeds():
-    here = "".join(x.tobytes().hex() for x in
-                   train_paragraph_vectors(tiny_tokens(), ["a", "b", "c"], seed=5, **PV)["vector"])
+    here = "".join(
+        x.tobytes().hex() for x in train_paragraph_vectors(tiny_tokens(), ["a", "b", "c"], seed=5, **PV)["vector"]
+    )
     children = [
-        subprocess.Popen([sys.executable, "-c", CHILD], stdout=subprocess.PIPE, text=True,
-                         env=dict(os.environ, PYTHONHASHSEED=hash_seed, PYTHONPATH=str(SCRIPTS)))
+        subprocess.Popen(
+            [sys.executable, "-c", CHILD],
+            stdout=subprocess.PIPE,
+            text=True,
+            env=dict(os.environ, PYTHONHASHSEED=hash_seed, PYTHONPATH=str(SCRIPTS)),
+        )
         for hash_seed in ("0", "4242")
     ]
     outs = [child.communicate(timeout=120)[0] for child in children]

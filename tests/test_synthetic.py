@@ -10,13 +10,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from udm.artifacts import SCHEMAS
-from udm.contact_sheet import write_contact_sheet
-from udm.errors import InputError
-from udm.synthetic import default_params, generate_synthetic, resolve_params
-from udm.synthetic.generate import instance_colours
-from udm.synthetic.lexicon import inflect
-from udm.synthetic.stats import description_stats, filler_words, instance_reach, instances_using, spread_stats
+from udm.core.artifacts import SCHEMAS
+from udm.core.errors import InputError
+from udm.data.synthetic.generate import generate_synthetic, instance_colours
+from udm.data.synthetic.lexicon import inflect
+from udm.data.synthetic.params import default_params, resolve_params
+from udm.data.synthetic.realism import description_stats, filler_words, instance_reach, instances_using, spread_stats
+from udm.report.contact_sheet import write_contact_sheet
 from udm.text.tokenize import tokenize_descriptions
 
 LANGS = ["en", "es", "hi"]
@@ -101,8 +101,7 @@ def test_every_language_present_and_devanagari_nfc(default_run):
 
 
 def test_inflection_agrees_with_gender():
-    assert [inflect("हर{aa}", "hi", g, o) for g, o in (("m", False), ("f", False), ("m", True))] == \
-        ["हरा", "हरी", "हरे"]
+    assert [inflect("हर{aa}", "hi", g, o) for g, o in (("m", False), ("f", False), ("m", True))] == ["हरा", "हरी", "हरे"]
     assert inflect("लाल", "hi", "f") == "लाल"
     assert [inflect("roj{o}", "es", g) for g in "mf"] == ["rojo", "roja"]
 
@@ -116,8 +115,16 @@ def test_ground_truth_agreement_and_categories(default_run):
     assert set(cabbage_hi.colour) <= {"हरी", "बैंगनी"}  # गोभी is feminine
     banana_hi = gt[(gt.language == "hi") & gt.instance_id.str.startswith("banana_")]
     assert set(banana_hi.colour) <= {"हरा", "पीला"}  # केला is masculine
-    assert set(gt[gt.language == "en"].colour) <= {"yellow", "blue", "green", "red", "orange", "purple",
-                                                  "white", "brown"}
+    assert set(gt[gt.language == "en"].colour) <= {
+        "yellow",
+        "blue",
+        "green",
+        "red",
+        "orange",
+        "purple",
+        "white",
+        "brown",
+    }
     cats = out["concept_categories"]
     assert cats.groupby("language").token.apply(lambda s: s.is_unique).all()
     assert set(cats.category) == {"colour", "shape", "object"}
@@ -181,9 +188,13 @@ def test_per_instance_spread_resembles_real_data(default_run):
 
 
 def test_instances_using_counts_instances_not_descriptions():
-    tokens = pd.DataFrame({"description_id": ["d1", "d2", "d3", "d4"],
-                           "instance_id": ["a_1", "a_1", "b_1", "c_1"],
-                           "tokens": [["red", "cube"], ["red"], ["blue"], []]})
+    tokens = pd.DataFrame(
+        {
+            "description_id": ["d1", "d2", "d3", "d4"],
+            "instance_id": ["a_1", "a_1", "b_1", "c_1"],
+            "tokens": [["red", "cube"], ["red"], ["blue"], []],
+        }
+    )
     assert instances_using(tokens, "red") == 1
     assert instances_using(tokens, "green") == 0
     reach = instance_reach(tokens)
@@ -202,8 +213,10 @@ def test_same_seed_identical_other_seed_differs(tmp_path):
                 left[col] = [Path(p).relative_to(tmp_path / "a").as_posix() for p in left[col]]
                 right[col] = [Path(p).relative_to(tmp_path / "b").as_posix() for p in right[col]]
         pd.testing.assert_frame_equal(left, right)
-    for pa, pb in zip(a["images"].rgb_path.tolist() + a["images"].depth_path.tolist(),
-                      b["images"].rgb_path.tolist() + b["images"].depth_path.tolist()):
+    for pa, pb in zip(
+        a["images"].rgb_path.tolist() + a["images"].depth_path.tolist(),
+        b["images"].rgb_path.tolist() + b["images"].depth_path.tolist(),
+    ):
         assert Path(pa).read_bytes() == Path(pb).read_bytes()
     assert not a["descriptions"].text.equals(c["descriptions"].text)
     first_a, first_c = a["images"].rgb_path[0], c["images"].rgb_path[0]

@@ -4,8 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from udm.stats import paired_comparison
-from udm.tables import fraction_table, per_category_table, table1, write_csv_md
+from udm.evaluation.statistics import paired_comparison
+from udm.report.tables import fraction_table, per_category_table, table1, write_csv_md
 
 CATEGORY = {"red": "colour", "cube": "shape", "banana": "object", "the": None}
 # (method, latent_dim) -> concept -> [(f1, tp, fp, fn) per fold]
@@ -38,10 +38,26 @@ def make_scores(hand=HAND, category=CATEGORY, **setting):
     for (method, dim), concepts in hand.items():
         for concept, folds in concepts.items():
             for fold, (f1, tp, fp, fn) in enumerate(folds):
-                rows.append({**s, "latent_dim": dim, "fold": fold, "concept": concept,
-                             "category": category[concept], "method": method, "n_trials": 10,
-                             "n_train_pos": 5, "n_train_neg": 10, "tp": tp, "fp": fp, "fn": fn,
-                             "precision": f1, "recall": f1, "f1": f1, "n_train_mentions": 7})
+                rows.append(
+                    {
+                        **s,
+                        "latent_dim": dim,
+                        "fold": fold,
+                        "concept": concept,
+                        "category": category[concept],
+                        "method": method,
+                        "n_trials": 10,
+                        "n_train_pos": 5,
+                        "n_train_neg": 10,
+                        "tp": tp,
+                        "fp": fp,
+                        "fn": fn,
+                        "precision": f1,
+                        "recall": f1,
+                        "f1": f1,
+                        "n_train_mentions": 7,
+                    }
+                )
     df = pd.DataFrame(rows)
     df["latent_dim"] = df["latent_dim"].astype("Int16")
     return df
@@ -50,8 +66,9 @@ def make_scores(hand=HAND, category=CATEGORY, **setting):
 def all_scores():
     # a second slice with other numbers that must never leak into the first
     noise = {k: {c: [(0.0, 0, 9, 9)] for c in v} for k, v in HAND.items()}
-    return pd.concat([make_scores(), make_scores(noise, fraction=0.5), make_scores(noise, language="es")],
-                     ignore_index=True)
+    return pd.concat(
+        [make_scores(), make_scores(noise, fraction=0.5), make_scores(noise, language="es")], ignore_index=True
+    )
 
 
 def test_table1_categorised_concepts():
@@ -95,10 +112,17 @@ def test_per_category_table():
 
 
 def test_fraction_table_rows_and_percent_columns():
-    scores = pd.concat([make_scores(), make_scores(fraction=0.1), make_scores(language="es", fraction=0.1)],
-                       ignore_index=True)
-    t = fraction_table(scores, rows=["language", "method", "latent_dim"], features="classical",
-                       negatives="all", latent_dim=[50, None], method=["lr", "udm"])
+    scores = pd.concat(
+        [make_scores(), make_scores(fraction=0.1), make_scores(language="es", fraction=0.1)], ignore_index=True
+    )
+    t = fraction_table(
+        scores,
+        rows=["language", "method", "latent_dim"],
+        features="classical",
+        negatives="all",
+        latent_dim=[50, None],
+        method=["lr", "udm"],
+    )
     assert list(t.columns) == ["language", "method", "latent_dim", "10%", "100%", "n_concepts_min", "n_concepts_max"]
     assert list(zip(t["language"], t["method"])) == [("en", "lr"), ("en", "udm-50"), ("es", "lr"), ("es", "udm-50")]
     en_lr = t.iloc[0]
@@ -108,8 +132,9 @@ def test_fraction_table_rows_and_percent_columns():
 
 
 def test_paired_comparison_hand_example():
-    r = paired_comparison(all_scores(), reference=("udm", 50), baselines=[("lr", None), ("predefined", None)],
-                          seed=7, **SLICE).set_index("baseline")
+    r = paired_comparison(
+        all_scores(), reference=("udm", 50), baselines=[("lr", None), ("predefined", None)], seed=7, **SLICE
+    ).set_index("baseline")
     lr = r.loc["lr"]
     # differences 0.2, 0.1, 0.05, 0.25: all positive, n = 4 -> exact two-sided p = 2 / 2**4
     assert lr["n_concepts"] == 4
@@ -147,8 +172,7 @@ def test_write_csv_md(tmp_path):
 
 def test_fraction_table_per_category_rows():
     scores = pd.concat([make_scores(), make_scores(fraction=0.1)], ignore_index=True)
-    t = fraction_table(scores, rows=["category", "method", "latent_dim"], with_category_only=True,
-                       method="lr")
+    t = fraction_table(scores, rows=["category", "method", "latent_dim"], with_category_only=True, method="lr")
     assert list(t["category"]) == ["colour", "object", "shape"]  # "the" has no category
     assert t.set_index("category").loc["shape", "10%"] == pytest.approx(0.3)
     assert (t["method"] == "lr").all() and (t["n_concepts_max"] == 1).all()

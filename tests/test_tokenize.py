@@ -5,8 +5,8 @@ import unicodedata
 import pandas as pd
 import pytest
 
-from udm.artifacts import read_table, write_table
-from udm.errors import InputError
+from udm.core.artifacts import read_table, write_table
+from udm.core.errors import InputError
 from udm.text.tokenize import (
     DEFAULT_KEEP_WORDS,
     KEEP_WORDS_BY_LANGUAGE,
@@ -23,8 +23,11 @@ NFD = lambda s: unicodedata.normalize("NFD", s)  # noqa: E731
 
 @pytest.mark.parametrize(
     "text, language",
-    [("Un plátano amarillo y un limón", "es"), ("यह हरी पीले किताब ख़ सब्ज़ी है", "hi"),
-     ("Crème brûlée coloured cube", "en")],
+    [
+        ("Un plátano amarillo y un limón", "es"),
+        ("यह हरी पीले किताब ख़ सब्ज़ी है", "hi"),
+        ("Crème brûlée coloured cube", "en"),
+    ],
 )
 def test_nfc_and_nfd_input_give_the_same_tokens(text, language):
     nfc = tokenize(unicodedata.normalize("NFC", text), language)
@@ -70,8 +73,11 @@ def test_hyphenated_words_split():
 
 @pytest.mark.parametrize(
     "text, language, expected",
-    [("this is a picture of the", "en", ["picture"]), ("esto es una foto de los", "es", ["foto"]),
-     ("यह एक केला है और", "hi", ["केला"])],
+    [
+        ("this is a picture of the", "en", ["picture"]),
+        ("esto es una foto de los", "es", ["foto"]),
+        ("यह एक केला है और", "hi", ["केला"]),
+    ],
 )
 def test_stop_words_removed(text, language, expected):
     assert tokenize(text, language) == expected
@@ -89,14 +95,19 @@ def test_keep_list_words_are_stop_words_that_survive(language):
 @pytest.mark.parametrize(
     "language, words",
     [
-        ("en", "red green blue yellow orange purple white brown light dark round half long "
-               "small large big little side cube cuboid cylinder semicylinder arch triangle "
-               "rectangular block wedge prism semicircle shaped banana lime tomato mug"),
-        ("es", "rojo roja verde azul amarillo amarilla naranja morado blanco marrón claro "
-               "oscuro redondo medio largo pequeño grande grandes lado cubo cilindro arco "
-               "triángulo bloque plátano limón"),
-        ("hi", "लाल हरा हरी हरे पीला पीली पीले नीला नारंगी बैंगनी सफ़ेद भूरा गोल आधा "
-               "छोटा बड़ा लंबा घन बेलन केला नींबू टमाटर"),
+        (
+            "en",
+            "red green blue yellow orange purple white brown light dark round half long "
+            "small large big little side cube cuboid cylinder semicylinder arch triangle "
+            "rectangular block wedge prism semicircle shaped banana lime tomato mug",
+        ),
+        (
+            "es",
+            "rojo roja verde azul amarillo amarilla naranja morado blanco marrón claro "
+            "oscuro redondo medio largo pequeño grande grandes lado cubo cilindro arco "
+            "triángulo bloque plátano limón",
+        ),
+        ("hi", "लाल हरा हरी हरे पीला पीली पीले नीला नारंगी बैंगनी सफ़ेद भूरा गोल आधा छोटा बड़ा लंबा घन बेलन केला नींबू टमाटर"),
     ],
 )
 def test_domain_words_survive_in_all_languages(language, words):
@@ -142,8 +153,9 @@ def _descriptions(language, texts):
 
 
 def test_tokenize_descriptions_and_parquet_roundtrip(tmp_path):
-    desc = _descriptions("en", [("cube_1", "A red cube, red!"), ("banana_1", "this is a"),
-                                ("banana_1", "a yellow banana")]).iloc[::-1]
+    desc = _descriptions(
+        "en", [("cube_1", "A red cube, red!"), ("banana_1", "this is a"), ("banana_1", "a yellow banana")]
+    ).iloc[::-1]
     out = tokenize_descriptions(desc, "en")
     assert list(out.columns) == ["description_id", "instance_id", "tokens"]
     assert list(out["description_id"]) == sorted(desc["description_id"])

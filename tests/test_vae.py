@@ -7,14 +7,14 @@ import pandas as pd
 import pytest
 import torch
 
-from udm.artifacts import read_table, write_table
-from udm.embed import load_fold_vae, pretrain_fold_vaes
-from udm.errors import InputError
-from udm.seeds import derive_seed
-from udm.standardize import Standardizer
-from udm.vae import VAE, embed, fit_vae, init_vae, vae_loss
+from udm.core.artifacts import read_table, write_table
+from udm.core.errors import InputError
+from udm.core.seeds import derive_seed
+from udm.models.pretraining import load_fold_vae, pretrain_fold_vaes
+from udm.models.standardize import Standardizer
+from udm.models.vae import VAE, embed, fit_vae, init_vae, vae_loss
 
-FAST = dict(hidden_units=32, epochs=8, batch_size=16, learning_rate=3e-3)
+FAST = dict(hidden_units=32, epochs=8, batch_size=16, learning_rate=3e-3, weight_decay=0.0)
 
 
 def clustered(n_rows: int = 60, n_features: int = 40, seed: int = 0) -> np.ndarray:
@@ -48,6 +48,7 @@ def two_folds(table: pd.DataFrame) -> dict[int, np.ndarray]:
 
 
 # --- the model and the loss ---------------------------------------------------------------
+
 
 def test_vae_shapes_and_loss_value():
     torch.manual_seed(0)
@@ -135,12 +136,11 @@ def test_non_finite_training_rows_are_rejected():
 
 # --- the per-job driver -------------------------------------------------------------------
 
+
 def test_driver_outputs_follow_the_artifact_schemas(tmp_path):
     table = feature_table()
     folds = two_folds(table)
-    embeddings, losses, states = pretrain_fold_vaes(
-        table, folds, latent_dims=[2, 3], params=FAST, seed=11, threads=1
-    )
+    embeddings, losses, states = pretrain_fold_vaes(table, folds, latent_dims=[2, 3], params=FAST, seed=11, threads=1)
     assert sorted(embeddings) == [2, 3]
     Z = embeddings[3]
     assert list(Z.columns[:4]) == ["fold", "latent_dim", "image_id", "train"]
@@ -158,7 +158,9 @@ def test_driver_outputs_follow_the_artifact_schemas(tmp_path):
     write_table(Z, tmp_path / "z.parquet", "embeddings")
     write_table(losses, tmp_path / "loss.parquet", "vae_loss")
     back = read_table(tmp_path / "z.parquet", "embeddings")
-    pd.testing.assert_frame_equal(back, Z.sort_values(["fold", "latent_dim", "image_id"]).reset_index(drop=True), check_dtype=False)
+    pd.testing.assert_frame_equal(
+        back, Z.sort_values(["fold", "latent_dim", "image_id"]).reset_index(drop=True), check_dtype=False
+    )
 
 
 def test_saved_state_rebuilds_the_embedding(tmp_path):
@@ -189,7 +191,9 @@ def test_no_leakage_from_the_test_fold():
     changed.loc[test_rows, feature_columns] = noise.astype(np.float32)
     changed = changed.sample(frac=1.0, random_state=3)  # row order must not matter either
     emb_a, loss_a, states_a = pretrain_fold_vaes(table, {0: folds[0]}, latent_dims=[2], params=FAST, seed=1, threads=1)
-    emb_b, loss_b, states_b = pretrain_fold_vaes(changed, {0: folds[0]}, latent_dims=[2], params=FAST, seed=1, threads=1)
+    emb_b, loss_b, states_b = pretrain_fold_vaes(
+        changed, {0: folds[0]}, latent_dims=[2], params=FAST, seed=1, threads=1
+    )
     a, b = states_a[(0, 2)], states_b[(0, 2)]
     assert torch.equal(a["mean"], b["mean"]) and torch.equal(a["scale"], b["scale"])
     assert a["model"].keys() == b["model"].keys()
@@ -206,7 +210,9 @@ def test_constant_and_zero_columns_give_no_nan():
     table = feature_table()
     table["color__0"] = np.float32(0.0)
     table["shape__3"] = np.float32(4.2)
-    embeddings, losses, states = pretrain_fold_vaes(table, two_folds(table), latent_dims=[2], params=FAST, seed=0, threads=1)
+    embeddings, losses, states = pretrain_fold_vaes(
+        table, two_folds(table), latent_dims=[2], params=FAST, seed=0, threads=1
+    )
     Z = embeddings[2]
     assert np.isfinite(Z.iloc[:, 4:].to_numpy()).all()
     assert np.isfinite(losses["loss"]).all()
@@ -222,7 +228,7 @@ def test_driver_rejects_bad_input():
         pretrain_fold_vaes(table, folds, latent_dims=[0], params=FAST, seed=0, threads=1)
     with pytest.raises(ValueError, match="learning_rate"):
         pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "learning_rate": -1.0}, seed=0, threads=1)
-    with pytest.raises(InputError, match="unknown parameter"):
+    with pytest.raises(InputError, match="expected exactly"):
         pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "epoch": 3}, seed=0, threads=1)
     with pytest.raises(InputError, match="not in the feature table"):
         pretrain_fold_vaes(table, {0: np.array(["nope_1_1"])}, latent_dims=[2], params=FAST, seed=0, threads=1)

@@ -5,7 +5,6 @@ layout (GLS descriptions + external feature table) and bad input."""
 from __future__ import annotations
 
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -62,8 +61,21 @@ TINY = {
 }
 
 
-def snakemake(workdir: Path, *args: str, configfile: Path | None = None, check: bool = True) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "snakemake", *args, "--cores", "2", "--snakefile", str(SNAKEFILE), "--directory", str(workdir)]
+def snakemake(
+    workdir: Path, *args: str, configfile: Path | None = None, check: bool = True
+) -> subprocess.CompletedProcess:
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakemake",
+        *args,
+        "--cores",
+        "2",
+        "--snakefile",
+        str(SNAKEFILE),
+        "--directory",
+        str(workdir),
+    ]
     if configfile is not None:
         cmd += ["--configfile", str(configfile)]
     result = subprocess.run(cmd, capture_output=True, text=True, cwd=workdir)
@@ -100,8 +112,18 @@ def tiny_run(tmp_path_factory):
 def test_default_config_dry_run_plans_every_stage():
     result = snakemake(REPO, "-n", "--forceall")
     jobs = planned_jobs(result)
-    for rule in ["prepare_dataset", "tokenize_descriptions", "select_negatives", "extract_features", "pretrain_vae",
-                 "train_classifiers", "evaluate_predictions", "make_tables", "plot_figure", "plot_contact_sheet"]:
+    for rule in [
+        "prepare_dataset",
+        "tokenize_descriptions",
+        "select_negatives",
+        "extract_features",
+        "pretrain_vae",
+        "train_classifiers",
+        "evaluate_predictions",
+        "make_tables",
+        "plot_figure",
+        "plot_contact_sheet",
+    ]:
         assert jobs.get(rule, 0) >= 1, (rule, jobs)
     # table1 + low_resource + multilingual + larger share the kernel VAE at full data
     assert jobs["prepare_dataset"] == 2
@@ -110,18 +132,43 @@ def test_default_config_dry_run_plans_every_stage():
 def test_tiny_run_produces_every_artifact(tiny_run):
     workdir, _ = tiny_run
     r = workdir / "results" / "tiny"
-    for rel in ["dataset/instances.parquet", "dataset/images.parquet", "dataset/descriptions.parquet",
-                "dataset/folds.parquet", "dataset/concept_categories.parquet", "dataset/contact_sheet.png",
-                "tokens/en.parquet", "labels/en.parquet", "negatives/en.parquet", "features/kernel.parquet",
-                "embeddings/kernel/p100/latent4.parquet", "embeddings/kernel/p50/latent8_loss.parquet",
-                "predictions/kernel.parquet",
-                "metrics/scores.parquet", "metrics/trials.parquet",
-                "figures/tiny_table_vae_loss.png", "figures/tiny_table_probability_matrix.pdf",
-                "figures/tiny_low_low_resource_curves.png"]:
+    for rel in [
+        "dataset/instances.parquet",
+        "dataset/images.parquet",
+        "dataset/descriptions.parquet",
+        "dataset/folds.parquet",
+        "dataset/concept_categories.parquet",
+        "dataset/contact_sheet.png",
+        "tokens/en.parquet",
+        "labels/en.parquet",
+        "negatives/en.parquet",
+        "features/kernel.parquet",
+        "embeddings/kernel/p100/latent4.parquet",
+        "embeddings/kernel/p50/latent8_loss.parquet",
+        "predictions/kernel.parquet",
+        "metrics/scores.parquet",
+        "metrics/trials.parquet",
+        "figures/tiny_table_vae_loss.png",
+        "figures/tiny_table_probability_matrix.pdf",
+        "figures/tiny_low_low_resource_curves.png",
+    ]:
         assert (r / rel).exists(), rel
     scores = pd.read_parquet(r / "metrics" / "scores.parquet")
-    for col in ["language", "features", "negatives", "fraction", "latent_dim", "fold", "concept", "category",
-                "method", "n_trials", "precision", "recall", "f1"]:
+    for col in [
+        "language",
+        "features",
+        "negatives",
+        "fraction",
+        "latent_dim",
+        "fold",
+        "concept",
+        "category",
+        "method",
+        "n_trials",
+        "precision",
+        "recall",
+        "f1",
+    ]:
         assert col in scores.columns
     assert set(scores["method"]) == {"predefined", "lr", "udm"}
     assert scores["f1"].between(0, 1).all()
@@ -140,8 +187,7 @@ def test_tiny_table1_rows_columns_and_ranges(tiny_run):
         assert table[col].between(0, 1).all(), col
     assert (table["min_f1"] <= table["mean_f1"]).all() and (table["mean_f1"] <= table["max_f1"]).all()
     everything = pd.read_csv(workdir / "results" / "tiny" / "tables" / "tiny_table_all_concepts.csv")
-    assert (everything.set_index("method").loc["lr", "n_concepts"]
-            >= table.set_index("method").loc["lr", "n_concepts"])
+    assert everything.set_index("method").loc["lr", "n_concepts"] >= table.set_index("method").loc["lr", "n_concepts"]
     low = pd.read_csv(workdir / "results" / "tiny" / "tables" / "tiny_low.csv")
     assert {"50%", "100%"} <= set(low.columns)
 
@@ -157,7 +203,14 @@ def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_pat
     config = tmp_path / "changed.yaml"
     config.write_text(yaml.safe_dump(changed))
     jobs = planned_jobs(snakemake(workdir, "-n", configfile=config))
-    assert set(jobs) == {"pretrain_vae", "train_classifiers", "evaluate_predictions", "make_tables", "plot_figure", "all"}
+    assert set(jobs) == {
+        "pretrain_vae",
+        "train_classifiers",
+        "evaluate_predictions",
+        "make_tables",
+        "plot_figure",
+        "all",
+    }
     assert jobs["pretrain_vae"] == 1  # one job trains every VAE of the kernel feature set
 
 
@@ -262,8 +315,19 @@ def test_bad_description_line_stops_before_any_other_job(tiny_run, tmp_path):
 
 def test_slurm_profile_dry_run_plans_the_same_jobs():
     local = planned_jobs(snakemake(REPO, "-n", "--forceall"))
-    cmd = [sys.executable, "-m", "snakemake", "-n", "--forceall", "--executor", "slurm",
-           "--workflow-profile", str(REPO / "profiles" / "slurm"), "--directory", str(REPO)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakemake",
+        "-n",
+        "--forceall",
+        "--executor",
+        "slurm",
+        "--workflow-profile",
+        str(REPO / "profiles" / "slurm"),
+        "--directory",
+        str(REPO),
+    ]
     result = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
     assert result.returncode == 0, result.stderr[-3000:]
     assert planned_jobs(result) == local
@@ -272,30 +336,41 @@ def test_slurm_profile_dry_run_plans_the_same_jobs():
 def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
     """The batched Newton solver and scikit-learn, on the tiny run's real
     artifacts (features, embeddings, labels, negatives) for every method."""
-    from udm import stages
-    from udm.artifacts import read_table
-    from udm.classify import train_and_predict
-    from udm.subsets import training_images
+    from udm.core.artifacts import embedding_file, read_feature_tables, read_table
+    from udm.core.config import defaults
+    from udm.data.subsets import at_fraction, training_images
+    from udm.features.combine import combine_feature_tables
+    from udm.models.classify import train_and_predict
+    from udm.text.tokenize import normalize_categories
 
     workdir, _ = tiny_run
     d = workdir / "results" / "tiny"
-    features, groups = stages.load_features([str(d / "features" / "kernel.parquet")])
+    features, groups = combine_feature_tables(read_feature_tables([d / "features" / "kernel.parquet"]))
     images = read_table(d / "dataset" / "images.parquet", "images")
     folds = read_table(d / "dataset" / "folds.parquet", "folds")
-    embeddings = {L: read_table(stages.embedding_path(str(d / "embeddings" / "kernel"), "p100", L), "embeddings")
-                  for L in (4, 8)}
-    categories = stages.normalized_categories(str(d / "dataset" / "concept_categories.parquet"), stem=False)
+    embeddings = {L: read_table(embedding_file(d / "embeddings" / "kernel", "p100", L), "embeddings") for L in (4, 8)}
+    categories = normalize_categories(
+        read_table(d / "dataset" / "concept_categories.parquet", "concept_categories"), stem=False
+    )
     out = {}
     for solver in ("batched", "sklearn"):
         out[solver], _ = train_and_predict(
-            features=features, groups=groups, embeddings=embeddings, images=images, folds=folds,
-            labels={"en": stages.read_fraction(str(d / "labels" / "en.parquet"), "labels", 1.0)},
-            negatives={"en": stages.read_fraction(str(d / "negatives" / "en.parquet"), "negatives", 1.0)},
-            categories=categories, train_image_ids={k: training_images(images, folds, k, 1.0, 3) for k in range(4)},
-            settings=[{"language": "en", "negatives": "pvdm", "methods": ["lr", "predefined", "udm"], "latent_dims": [4, 8]}],
-            params={"solver": solver, "C": 1.0, "class_weight": "balanced",
-                    "category_groups": {"colour": "color", "shape": "shape", "object": "object"}},
-            feature_set="kernel", fraction=1.0)
+            features=features,
+            groups=groups,
+            embeddings=embeddings,
+            images=images,
+            folds=folds,
+            labels={"en": at_fraction(read_table(d / "labels" / "en.parquet", "labels"), 1.0)},
+            negatives={"en": at_fraction(read_table(d / "negatives" / "en.parquet", "negatives"), 1.0)},
+            categories=categories,
+            train_image_ids={k: training_images(images, folds, k, 1.0, 3) for k in range(4)},
+            settings=[
+                {"language": "en", "negatives": "pvdm", "methods": ["lr", "predefined", "udm"], "latent_dims": [4, 8]}
+            ],
+            params={**defaults("classifier"), "solver": solver},
+            feature_set="kernel",
+            fraction=1.0,
+        )
     keys = ["fold", "concept", "method", "latent_dim", "image_id"]
     a = out["batched"].sort_values(keys).reset_index(drop=True)
     b = out["sklearn"].sort_values(keys).reset_index(drop=True)
@@ -311,8 +386,13 @@ def test_report_target_writes_html_with_every_table_and_figure(tiny_run):
     workdir, config = tiny_run
     snakemake(workdir, "report", configfile=config)
     html = (workdir / "results" / "report.html").read_text(errors="ignore")
-    for name in ["tiny_table.csv", "tiny_table_paired.csv", "tiny_table_vae_loss.png", "tiny_low_low_resource_curves.png",
-                 "contact_sheet.png"]:
+    for name in [
+        "tiny_table.csv",
+        "tiny_table_paired.csv",
+        "tiny_table_vae_loss.png",
+        "tiny_low_low_resource_curves.png",
+        "contact_sheet.png",
+    ]:
         assert name in html, name
 
 

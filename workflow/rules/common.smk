@@ -1,5 +1,6 @@
-# Shared helpers: config validation, the experiment plan, input functions.
-# No rules here.
+# Shared helpers: config validation (the schema fills in every default), the
+# experiment plan, input functions. No rules here. Parsing imports only the
+# library's light modules (no torch, cv2, scipy).
 
 import sys
 from pathlib import Path
@@ -11,18 +12,12 @@ validate(config, schema="../schemas/config.schema.yaml")
 # the library lives next to the rule scripts
 sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 
-from udm.experiments import Plan  # noqa: E402
-from udm.subsets import fraction_label  # noqa: E402
+from udm.core.plan import Plan  # noqa: E402
+from udm.core.vocab import FIGURES, TABLE_KINDS, feature_set_bases  # noqa: E402
+from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
 
 PLAN = Plan(config)
-FIGURES = [
-    "f1_vs_labelled_examples",
-    "f1_by_category",
-    "probability_matrix",
-    "vae_loss",
-    "low_resource_curves",
-    "f1_vs_annotation_frequency",
-]
+check_synthetic_datasets(config["datasets"])
 DATASETS = PLAN.datasets()
 
 
@@ -39,18 +34,14 @@ wildcard_constraints:
     figure="|".join(FIGURES),
 
 
-def dataset_dir(dataset):
-    return f"results/{dataset}/dataset"
+def dataset_file(dataset, name):
+    """One of the dataset stage's outputs (prepare_dataset), for a dataset."""
+    return expand(getattr(rules.prepare_dataset.output, name), dataset=dataset)[0]
 
 
-def dataset_artifacts(dataset):
-    names = ["instances", "images", "descriptions", "folds", "ground_truth", "concept_categories", "feature_table"]
-    return {n: f"{dataset_dir(dataset)}/{n}.parquet" for n in names}
-
-
-def stage_params(name):
-    """A stage's config sub-dict, so a change reruns exactly that stage's jobs."""
-    return config.get(name, {})
+def dataset_input(name):
+    """Input function: the dataset stage's `name` output of the job's dataset."""
+    return lambda wc: dataset_file(wc.dataset, name)
 
 
 def has_images(dataset):
@@ -58,10 +49,12 @@ def has_images(dataset):
     return spec["source"] == "synthetic" or bool(spec.get("images"))
 
 
-def feature_inputs(wc):
-    from udm.experiments import base_sets
+def per_language(rule_output, dataset, languages):
+    return expand(rule_output, dataset=dataset, lang=languages)
 
-    return [f"results/{wc.dataset}/features/{b}.parquet" for b in base_sets(wc.fs)]
+
+def feature_inputs(wc):
+    return expand(rules.extract_features.output.table, dataset=wc.dataset, base=feature_set_bases(wc.fs))
 
 
 def classifier_inputs(wc):
@@ -69,58 +62,63 @@ def classifier_inputs(wc):
     languages = PLAN.classifier_languages(d, wc.fs)
     inputs = {
         "features": feature_inputs(wc),
-        "labels": [f"results/{d}/labels/{lang}.parquet" for lang in languages],
-        "negatives": [f"results/{d}/negatives/{lang}.parquet" for lang in languages],
-        "images": f"{dataset_dir(d)}/images.parquet",
-        "folds": f"{dataset_dir(d)}/folds.parquet",
-        "categories": f"{dataset_dir(d)}/concept_categories.parquet",
+        "labels": per_language(rules.select_negatives.output.labels, d, languages),
+        "negatives": per_language(rules.select_negatives.output.negatives, d, languages),
+        "images": dataset_file(d, "images"),
+        "folds": dataset_file(d, "folds"),
+        "categories": dataset_file(d, "concept_categories"),
     }
     if wc.fs in PLAN.vae_feature_sets(d):
-        inputs["embeddings"] = f"results/{d}/embeddings/{wc.fs}"
+        inputs["embeddings"] = expand(rules.pretrain_vae.output.embeddings, dataset=d, fs=wc.fs)[0]
     return inputs
 
 
-def prediction_files(dataset):
-    return [f"results/{dataset}/predictions/{fs}.parquet" for fs in PLAN.feature_sets(dataset)]
-
-
-TABLE_KINDS = {
-    "": ("table.rst", "the main table"),
-    "_all_concepts": ("table_all_concepts.rst", "over all concepts"),
-    "_per_category": ("table_per_category.rst", "per category"),
-    "_paired": ("table_paired.rst", "paired comparison"),
-}
+def prediction_files(dataset, output="predictions"):
+    return expand(getattr(rules.train_classifiers.output, output), dataset=dataset, fs=PLAN.feature_sets(dataset))
 
 
 def table_outputs(dataset, experiment):
-    return [
-        f"results/{dataset}/tables/{experiment}{suffix}.{ext}"
-        for suffix in TABLE_KINDS
-        for ext in ("csv", "md")
-    ]
+    return [f"results/{dataset}/tables/{experiment}{suffix}.{ext}" for suffix in TABLE_KINDS for ext in ("csv", "md")]
 
 
 def table_output_patterns():
     """Named outputs: CSV files go into the HTML report, Markdown beside them."""
     outputs = {}
-    for suffix, (caption, _) in TABLE_KINDS.items():
+    for suffix in TABLE_KINDS:
         path = f"results/{{dataset}}/tables/{{experiment}}{suffix}"
         name = f"table{suffix}"
         outputs[f"{name}_csv"] = report(
-            f"{path}.csv", caption=f"../report/{caption}", category="Tables", subcategory="{experiment}"
+            f"{path}.csv",
+            caption=f"../report/table{suffix}.rst",
+            category="Tables",
+            subcategory="{experiment}",
         )
         outputs[f"{name}_md"] = f"{path}.md"
     return outputs
 
 
+def table_params(wc):
+    """What make_tables reads of an experiment (not its figures)."""
+    exp = PLAN.experiments[wc.experiment].__dict__
+    return {k: v for k, v in exp.items() if k != "figures"}
+
+
+def figure_params(wc):
+    """What plot_figure reads of an experiment."""
+    exp = PLAN.experiments[wc.experiment].__dict__
+    return {k: v for k, v in exp.items() if k not in ("figures", "name", "dataset")}
+
+
 def figure_inputs(wc):
     d = wc.dataset
     exp = PLAN.experiments[wc.experiment]
-    inputs = {"scores": f"results/{d}/metrics/scores.parquet"}
+    inputs = {"scores": expand(rules.evaluate_predictions.output.scores, dataset=d)[0]}
     if wc.figure == "vae_loss":
-        inputs["losses"] = [f"results/{d}/embeddings/{fs}" for fs in exp.features if exp.udm_latents]
+        inputs["losses"] = expand(
+            rules.pretrain_vae.output.embeddings, dataset=d, fs=exp.features if exp.udm_latents else []
+        )
     if wc.figure == "probability_matrix":
-        inputs["predictions"] = [f"results/{d}/predictions/{fs}.parquet" for fs in exp.features]
-        inputs["labels"] = [f"results/{d}/labels/{lang}.parquet" for lang in exp.languages]
-        inputs["images"] = f"{dataset_dir(d)}/images.parquet"
+        inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=exp.features)
+        inputs["labels"] = per_language(rules.select_negatives.output.labels, d, exp.languages)
+        inputs["images"] = dataset_file(d, "images")
     return inputs

@@ -4,38 +4,44 @@
 
 rule prepare_dataset:
     output:
-        **dataset_artifacts("{dataset}"),
-    params:
-        spec=lambda wc: config["datasets"][wc.dataset],
-        n_folds=config["cv"]["n_folds"],
-        seed=config["seed"],
-        image_dir=lambda wc: f"{dataset_dir(wc.dataset)}/images",
+        instances="results/{dataset}/dataset/instances.parquet",
+        images="results/{dataset}/dataset/images.parquet",
+        descriptions="results/{dataset}/dataset/descriptions.parquet",
+        folds="results/{dataset}/dataset/folds.parquet",
+        ground_truth="results/{dataset}/dataset/ground_truth.parquet",
+        concept_categories="results/{dataset}/dataset/concept_categories.parquet",
+        feature_table="results/{dataset}/dataset/feature_table.parquet",
     log:
         "logs/{dataset}/prepare_dataset.log",
     benchmark:
-        "benchmarks/{dataset}/prepare_dataset.tsv"
+        "logs/{dataset}/benchmarks/prepare_dataset.tsv"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        spec=lambda wc: config["datasets"][wc.dataset],
+        n_folds=config["cv"]["n_folds"],
+        seed=config["seed"],
+        image_dir=lambda wc: f"results/{wc.dataset}/dataset/images",
     script:
         "../scripts/prepare_dataset.py"
 
 
 rule plot_contact_sheet:
     input:
-        images=f"{dataset_dir('{dataset}')}/images.parquet",
-        instances=f"{dataset_dir('{dataset}')}/instances.parquet",
+        images=rules.prepare_dataset.output.images,
+        instances=rules.prepare_dataset.output.instances,
     output:
         sheet=report(
-            f"{dataset_dir('{dataset}')}/contact_sheet.png",
+            "results/{dataset}/dataset/contact_sheet.png",
             caption="../report/contact_sheet.rst",
             category="Dataset",
         ),
     log:
         "logs/{dataset}/plot_contact_sheet.log",
     benchmark:
-        "benchmarks/{dataset}/plot_contact_sheet.tsv"
+        "logs/{dataset}/benchmarks/plot_contact_sheet.tsv"
     threads: 1
     resources:
         mem_mb=1000,
@@ -46,5 +52,5 @@ rule plot_contact_sheet:
 
 rule dataset:
     input:
-        [list(dataset_artifacts(d).values()) for d in DATASETS],
-        [f"{dataset_dir(d)}/contact_sheet.png" for d in DATASETS if has_images(d)],
+        expand(rules.prepare_dataset.output, dataset=DATASETS),
+        expand(rules.plot_contact_sheet.output.sheet, dataset=[d for d in DATASETS if has_images(d)]),

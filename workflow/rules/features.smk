@@ -4,16 +4,14 @@
 
 rule extract_features:
     input:
-        images=f"{dataset_dir('{dataset}')}/images.parquet",
-        feature_table=f"{dataset_dir('{dataset}')}/feature_table.parquet",
+        images=rules.prepare_dataset.output.images,
+        feature_table=rules.prepare_dataset.output.feature_table,
     output:
         table="results/{dataset}/features/{base}.parquet",
-    params:
-        options=lambda wc: stage_params("features").get(wc.base, {}),
     log:
         "logs/{dataset}/extract_features/{base}.log",
     benchmark:
-        "benchmarks/{dataset}/extract_features/{base}.tsv"
+        "logs/{dataset}/benchmarks/extract_features/{base}.tsv"
     # features gate the longest chain (VAE -> classifiers): start them first, on
     # one core each (the CNN runs on one thread for reproducibility anyway), so
     # that a 2-core machine never waits for both cores to free up
@@ -22,10 +20,12 @@ rule extract_features:
     resources:
         mem_mb=4000,
         runtime=30,
+    params:
+        options=lambda wc: config["features"].get(wc.base, {}),
     script:
         "../scripts/extract_features.py"
 
 
 rule features:
     input:
-        [f"results/{d}/features/{b}.parquet" for d in DATASETS for b in PLAN.base_feature_sets(d)],
+        [expand(rules.extract_features.output.table, dataset=d, base=PLAN.base_feature_sets(d)) for d in DATASETS],

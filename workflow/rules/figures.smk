@@ -13,16 +13,16 @@ rule plot_figure:
             subcategory="{experiment}",
         ),
         pdf="results/{dataset}/figures/{experiment}_{figure}.pdf",
-    params:
-        experiment=lambda wc: PLAN.experiments[wc.experiment].__dict__,
     log:
         "logs/{dataset}/plot_figure/{experiment}_{figure}.log",
     benchmark:
-        "benchmarks/{dataset}/plot_figure/{experiment}_{figure}.tsv"
+        "logs/{dataset}/benchmarks/plot_figure/{experiment}_{figure}.tsv"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=5,
+    params:
+        experiment=figure_params,
     script:
         "../scripts/plot_figure.py"
 

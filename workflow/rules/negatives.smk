@@ -5,31 +5,31 @@
 
 rule select_negatives:
     input:
-        tokens="results/{dataset}/tokens/{lang}.parquet",
-        descriptions=f"{dataset_dir('{dataset}')}/descriptions.parquet",
-        folds=f"{dataset_dir('{dataset}')}/folds.parquet",
+        tokens=rules.tokenize_descriptions.output.tokens,
+        descriptions=rules.prepare_dataset.output.descriptions,
+        folds=rules.prepare_dataset.output.folds,
     output:
         labels="results/{dataset}/labels/{lang}.parquet",
         negatives="results/{dataset}/negatives/{lang}.parquet",
         vectors="results/{dataset}/negatives/{lang}_paragraph_vectors.parquet",
-    params:
-        fractions=lambda wc: PLAN.fractions(wc.dataset, wc.lang),
-        strategies=lambda wc: PLAN.strategies(wc.dataset, wc.lang),
-        labels=stage_params("labels"),
-        negatives=stage_params("negatives"),
-        seed=config["seed"],
     log:
         "logs/{dataset}/select_negatives/{lang}.log",
     benchmark:
-        "benchmarks/{dataset}/select_negatives/{lang}.tsv"
+        "logs/{dataset}/benchmarks/select_negatives/{lang}.tsv"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=15,
+    params:
+        fractions=lambda wc: PLAN.fractions(wc.dataset, wc.lang),
+        strategies=lambda wc: PLAN.strategies(wc.dataset, wc.lang),
+        labels=config["labels"],
+        negatives=config["negatives"],
+        seed=config["seed"],
     script:
         "../scripts/select_negatives.py"
 
 
 rule negatives:
     input:
-        [f"results/{d}/negatives/{lang}.parquet" for d in DATASETS for lang in PLAN.label_languages(d)],
+        [per_language(rules.select_negatives.output.negatives, d, PLAN.label_languages(d)) for d in DATASETS],

@@ -9,20 +9,20 @@ rule make_report:
         rules.tables.input,
         rules.figures.input,
     output:
-        "results/report.html",
-    params:
-        config=config,
-        snakefile=workflow.main_snakefile,
+        report="results/report.html",
     log:
         "logs/make_report.log",
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        config=config,
+        snakefile=workflow.main_snakefile,
     script:
         "../scripts/make_report.py"
 
 
 rule report:
     input:
-        "results/report.html",
+        rules.make_report.output.report,

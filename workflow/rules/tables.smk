@@ -4,21 +4,21 @@
 
 rule make_tables:
     input:
-        scores="results/{dataset}/metrics/scores.parquet",
-        trials="results/{dataset}/metrics/trials.parquet",
+        scores=rules.evaluate_predictions.output.scores,
+        trials=rules.evaluate_predictions.output.trials,
     output:
         **table_output_patterns(),
-    params:
-        experiment=lambda wc: PLAN.experiments[wc.experiment].__dict__,
-        seed=config["seed"],
     log:
         "logs/{dataset}/make_tables/{experiment}.log",
     benchmark:
-        "benchmarks/{dataset}/make_tables/{experiment}.tsv"
+        "logs/{dataset}/benchmarks/make_tables/{experiment}.tsv"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=5,
+    params:
+        experiment=table_params,
+        seed=config["seed"],
     script:
         "../scripts/make_tables.py"
 

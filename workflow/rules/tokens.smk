@@ -4,24 +4,24 @@
 
 rule tokenize_descriptions:
     input:
-        descriptions=f"{dataset_dir('{dataset}')}/descriptions.parquet",
+        descriptions=rules.prepare_dataset.output.descriptions,
     output:
         tokens="results/{dataset}/tokens/{lang}.parquet",
         mentions="results/{dataset}/tokens/{lang}_mentions.parquet",
-    params:
-        tokenize=stage_params("tokenize"),
     log:
         "logs/{dataset}/tokenize_descriptions/{lang}.log",
     benchmark:
-        "benchmarks/{dataset}/tokenize_descriptions/{lang}.tsv"
+        "logs/{dataset}/benchmarks/tokenize_descriptions/{lang}.tsv"
     threads: 1
     resources:
         mem_mb=1000,
         runtime=5,
+    params:
+        tokenize=config["tokenize"],
     script:
         "../scripts/tokenize_descriptions.py"
 
 
 rule tokens:
     input:
-        [f"results/{d}/tokens/{lang}.parquet" for d in DATASETS for lang in PLAN.languages(d)],
+        [expand(rules.tokenize_descriptions.output.tokens, dataset=d, lang=PLAN.languages(d)) for d in DATASETS],

@@ -14,6 +14,10 @@ $defs:
     type: number
     exclusiveMinimum: 0
     maximum: 1
+  base_feature_set:
+    description: a feature extractor's output; feature sets join them with "+"
+    type: string
+    enum: [kernel, cnn, external]
   probability:
     type: number
     minimum: 0
@@ -103,7 +107,8 @@ $defs:
         uniqueItems: true
         items:
           type: string
-          pattern: "^(kernel|cnn|external)(\\+(kernel|cnn|external))*$"
+          description: base feature sets ($defs/base_feature_set) joined by "+"
+          pattern: "^[a-z]+(\\+[a-z]+)*$"
       negatives:
         type: array
         minItems: 1

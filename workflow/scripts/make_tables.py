@@ -1,6 +1,6 @@
 """Rule make_tables: see udm.stages.make_tables."""
 
-from udm import stages
-from udm.rulelog import run_stage
+from udm.core.rulelog import run_stage
+from udm.stages import make_tables
 
-run_stage(snakemake, stages.make_tables)
+run_stage(snakemake, make_tables.main)

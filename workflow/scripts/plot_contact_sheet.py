@@ -1,14 +1,6 @@
-"""Rule plot_contact_sheet: one view per instance, RGB and depth side by side."""
+"""Rule plot_contact_sheet: see udm.stages.plot_contact_sheet."""
 
-import pandas as pd
+from udm.core.rulelog import run_stage
+from udm.stages import plot_contact_sheet
 
-from udm.contact_sheet import write_contact_sheet
-from udm.rulelog import run
-
-run(
-    snakemake,
-    write_contact_sheet,
-    images=pd.read_parquet(snakemake.input.images),
-    instances=pd.read_parquet(snakemake.input.instances),
-    path=snakemake.output.sheet,
-)
+run_stage(snakemake, plot_contact_sheet.main)

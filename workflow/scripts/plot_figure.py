@@ -1,6 +1,6 @@
 """Rule plot_figure: see udm.stages.plot_figure."""
 
-from udm import stages
-from udm.rulelog import run_stage
+from udm.core.rulelog import run_stage
+from udm.stages import plot_figure
 
-run_stage(snakemake, stages.plot_figure)
+run_stage(snakemake, plot_figure.main)

@@ -1,16 +1,6 @@
-"""Rule prepare_dataset: synthetic generation or file ingestion, then folds."""
+"""Rule prepare_dataset: see udm.stages.prepare_dataset."""
 
-import logging
+from udm.core.rulelog import run_stage
+from udm.stages import prepare_dataset
 
-from udm.dataset import prepare_dataset
-from udm.rulelog import run
-
-run(
-    snakemake,
-    prepare_dataset,
-    spec=snakemake.params.spec,
-    n_folds=snakemake.params.n_folds,
-    seed=snakemake.params.seed,
-    image_dir=snakemake.params.image_dir,
-    outputs=dict(snakemake.output.items()),
-)
+run_stage(snakemake, prepare_dataset.main)

@@ -1,6 +1,6 @@
 """Rule pretrain_vae: see udm.stages.pretrain_vae."""
 
-from udm import stages
-from udm.rulelog import run_stage
+from udm.core.rulelog import run_stage
+from udm.stages import pretrain_vae
 
-run_stage(snakemake, stages.pretrain_vae)
+run_stage(snakemake, pretrain_vae.main)

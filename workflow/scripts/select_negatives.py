@@ -1,6 +1,6 @@
 """Rule select_negatives: see udm.stages.select_negatives."""
 
-from udm import stages
-from udm.rulelog import run_stage
+from udm.core.rulelog import run_stage
+from udm.stages import select_negatives
 
-run_stage(snakemake, stages.select_negatives)
+run_stage(snakemake, select_negatives.main)

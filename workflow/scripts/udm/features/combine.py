@@ -9,16 +9,14 @@ of several base tables on image_id.
 
 from __future__ import annotations
 
-import os
-from typing import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
-from udm.artifacts import read_metadata, read_table
-from udm.errors import InputError
+from udm.core.errors import InputError
+from udm.core.vocab import BASE_FEATURE_SETS
 
-BASE_SETS = ("kernel", "cnn", "external")
 SEPARATOR = "__"
 
 
@@ -30,8 +28,8 @@ def group_columns(columns: Iterable[str], group: str) -> list[str]:
     """The columns of one group, in their index order (``shape__2`` before
     ``shape__10``)."""
     prefix = group + SEPARATOR
-    cols = [c for c in columns if c.startswith(prefix) and c[len(prefix):].isdigit()]
-    return sorted(cols, key=lambda c: int(c[len(prefix):]))
+    cols = [c for c in columns if c.startswith(prefix) and c[len(prefix) :].isdigit()]
+    return sorted(cols, key=lambda c: int(c[len(prefix) :]))
 
 
 def feature_frame(
@@ -41,7 +39,9 @@ def feature_frame(
 ) -> pd.DataFrame:
     """A feature table from per-group matrices (rows aligned with the ids).
     Non-finite values are a bug upstream and raise."""
-    ids = pd.DataFrame({"image_id": np.asarray(image_ids, dtype=object), "instance_id": np.asarray(instance_ids, dtype=object)})
+    ids = pd.DataFrame(
+        {"image_id": np.asarray(image_ids, dtype=object), "instance_id": np.asarray(instance_ids, dtype=object)}
+    )
     ids = ids.astype("str")
     parts = [ids]
     for group, mat in matrices.items():
@@ -59,11 +59,13 @@ def feature_frame(
 
 def parse_feature_set(name: str) -> list[str]:
     """``"kernel+cnn"`` -> ``["kernel", "cnn"]``; each base name must be one of
-    BASE_SETS and appear once."""
+    BASE_FEATURE_SETS and appear once."""
     parts = [p.strip() for p in str(name).split("+")]
-    bad = [p for p in parts if p not in BASE_SETS]
+    bad = [p for p in parts if p not in BASE_FEATURE_SETS]
     if not parts or bad:
-        raise InputError(None, f"feature set {name!r}: unknown part(s) {bad}; use base sets {list(BASE_SETS)} joined by '+'")
+        raise InputError(
+            None, f"feature set {name!r}: unknown part(s) {bad}; use base sets {list(BASE_FEATURE_SETS)} joined by '+'"
+        )
     if len(set(parts)) != len(parts):
         raise InputError(None, f"feature set {name!r} names a base set twice")
     return parts
@@ -101,7 +103,9 @@ def combine_feature_tables(
             if g in groups:
                 raise InputError(name, f"feature group {g!r} appears in more than one table")
             if len(group_columns(df.columns, g)) != n:
-                raise InputError(name, f"group {g!r} should have {n} columns, found {len(group_columns(df.columns, g))}")
+                raise InputError(
+                    name, f"group {g!r} should have {n} columns, found {len(group_columns(df.columns, g))}"
+                )
             groups[g] = int(n)
         ids = set(df["image_id"])
         if ids != ref_ids or len(df) != len(base):
@@ -115,19 +119,9 @@ def combine_feature_tables(
         df = df.sort_values("image_id", kind="mergesort").reset_index(drop=True)
         wrong = df["instance_id"].astype(str).to_numpy() != base["instance_id"].astype(str).to_numpy()
         if wrong.any():
-            raise InputError(name, f"instance_id differs from {names[0]} for image(s) {_ids_preview(df.loc[wrong, 'image_id'])}")
+            raise InputError(
+                name, f"instance_id differs from {names[0]} for image(s) {_ids_preview(df.loc[wrong, 'image_id'])}"
+            )
         cols = [c for g in sizes for c in group_columns(df.columns, g)]
         merged.append(df[cols].astype(np.float32))
     return pd.concat(merged, axis=1), groups
-
-
-def load_feature_set(paths: Sequence[str | os.PathLike]) -> tuple[pd.DataFrame, dict[str, int]]:
-    """Read per-base-set feature tables (artifact ``feature_table`` with
-    ``groups`` in the metadata) and join them."""
-    tables = []
-    for path in paths:
-        groups = read_metadata(path).get("groups")
-        if not isinstance(groups, dict) or not groups:
-            raise InputError(path, "no feature 'groups' in the Parquet metadata (not written as a feature table?)")
-        tables.append((read_table(path, "feature_table"), {str(g): int(n) for g, n in groups.items()}))
-    return combine_feature_tables(tables, names=[str(p) for p in paths])

@@ -54,36 +54,45 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from udm.errors import InputError
+from udm.core.errors import InputError
 from udm.features import descriptors as D
 from udm.features.combine import feature_frame
 from udm.features.segment import View, bounding_box, load_view, object_mask, resolve
 
 log = logging.getLogger(__name__)
 
-DEFAULT_PARAMS: dict[str, float] = {
-    "work_size": 128,  # longer image side (px) at which features are computed
-    "focal_length_px": 570.0,  # depth camera focal length at the original resolution
-    "depth_tolerance_mm": 30.0,  # object = nearer than background - max(this, 5%)
-    "depth_edge_mm": 15.0,  # a depth jump above this between neighbours is an edge
-    "min_object_fraction": 0.01,  # smaller masks are not trusted (fall back)
-}
+# `params` keys (defaults and ranges: config schema, features.kernel):
+# work_size - longer image side (px) at which features are computed;
+# focal_length_px - depth camera focal length at the original resolution;
+# depth_tolerance_mm - object = nearer than background - max(this, 5%);
+# depth_edge_mm - a depth jump above this between neighbours is an edge;
+# min_object_fraction - smaller masks are not trusted (fall back).
+PARAM_KEYS = ("work_size", "focal_length_px", "depth_tolerance_mm", "depth_edge_mm", "min_object_fraction")
 
 # (block name, size) per group: the layout documented above, used for names/sizes.
 LAYOUT: dict[str, list[tuple[str, int]]] = {
     "color": [
-        ("rgb_mean", 3), ("rgb_std", 3), ("hue_cos_sin", 2), ("sv_mean_std", 4),
-        ("lab_mean_std", 6), ("hs_hist", 72), ("rgb_hist", 64), ("lab_hist", 48),
+        ("rgb_mean", 3),
+        ("rgb_std", 3),
+        ("hue_cos_sin", 2),
+        ("sv_mean_std", 4),
+        ("lab_mean_std", 6),
+        ("hs_hist", 72),
+        ("rgb_hist", 64),
+        ("lab_hist", 48),
     ],
     "shape": [
-        ("depth_hog", 144), ("normals", 22), ("curvature", 10), ("depth_edges", 11),
-        ("depth_profile", 13), ("silhouette", 17), ("radial_fft", 8), ("has_depth", 1),
+        ("depth_hog", 144),
+        ("normals", 22),
+        ("curvature", 10),
+        ("depth_edges", 11),
+        ("depth_profile", 13),
+        ("silhouette", 17),
+        ("radial_fft", 8),
+        ("has_depth", 1),
     ],
     "object": [("grey_hog", 180), ("lbp", 69), ("gabor", D.N_GABOR), ("edges", 2)],
 }
-# concept category (udm.ingest.categories spelling) -> kernel feature group, for the
-# predefined-category baseline
-CATEGORY_GROUPS: dict[str, str] = {"colour": "color", "shape": "shape", "object": "object"}
 GROUP_SIZES: dict[str, int] = {g: sum(n for _, n in blocks) for g, blocks in LAYOUT.items()}
 CROP = 64  # side of the resized bounding-box crop for HOG / Gabor
 
@@ -96,6 +105,7 @@ def feature_names() -> dict[str, list[str]]:
 
 # ---------------------------------------------------------------- colour
 
+
 def colour_features(rgb: np.ndarray, mask: np.ndarray) -> np.ndarray:
     px = rgb[mask].astype(np.float64)  # (n, 3) in [0, 1]
     hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)[mask].astype(np.float64)  # H deg, S, V in [0,1]
@@ -104,10 +114,13 @@ def colour_features(rgb: np.ndarray, mask: np.ndarray) -> np.ndarray:
     hue = np.deg2rad(hsv[:, 0])
     q = np.minimum((px * 4).astype(np.int64), 3)
     parts = [
-        px.mean(0), px.std(0),
+        px.mean(0),
+        px.std(0),
         [np.cos(hue).mean(), np.sin(hue).mean()],
-        hsv[:, 1:].mean(0), hsv[:, 1:].std(0),
-        lab_n.mean(0), lab_n.std(0),
+        hsv[:, 1:].mean(0),
+        hsv[:, 1:].std(0),
+        lab_n.mean(0),
+        lab_n.std(0),
         D.normalized_histogram(D.bin_index(hsv[:, 0], 0, 360, 18) * 4 + D.bin_index(hsv[:, 1], 0, 1, 4), 72),
         D.normalized_histogram(q[:, 0] * 16 + q[:, 1] * 4 + q[:, 2], 64),
         D.normalized_histogram(D.bin_index(lab[:, 0], 0, 100, 16), 16),
@@ -118,6 +131,7 @@ def colour_features(rgb: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- shape
+
 
 def fill_holes(depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """Depth inside the mask with dropouts filled by normalised convolution
@@ -151,20 +165,24 @@ def silhouette_features(mask: np.ndarray, pixel_mm: float | None, depth_range_mm
     major, minor = 4 * math.sqrt(lam1), 4 * math.sqrt(lam2)  # axes of the equivalent ellipse
     metric = np.zeros(4)
     if pixel_mm is not None:
-        metric = np.array([
-            math.log1p(area * pixel_mm**2 / 100.0),  # cm^2
-            math.log1p(major * pixel_mm),
-            math.log1p(minor * pixel_mm),
-            depth_range_mm / max(major * pixel_mm, 1.0),
-        ])
-    geom = np.array([
-        area / mask.size,
-        math.log(bh / bw),
-        area / (bh * bw),
-        min(area / hull_area, 1.0),
-        math.sqrt(lam2 / lam1),
-        perimeter**2 / (4 * math.pi * max(area, 1.0)),
-    ])
+        metric = np.array(
+            [
+                math.log1p(area * pixel_mm**2 / 100.0),  # cm^2
+                math.log1p(major * pixel_mm),
+                math.log1p(minor * pixel_mm),
+                depth_range_mm / max(major * pixel_mm, 1.0),
+            ]
+        )
+    geom = np.array(
+        [
+            area / mask.size,
+            math.log(bh / bw),
+            area / (bh * bw),
+            min(area / hull_area, 1.0),
+            math.sqrt(lam2 / lam1),
+            perimeter**2 / (4 * math.pi * max(area, 1.0)),
+        ]
+    )
     return np.concatenate([hu, geom[:1], metric[:1], geom[1:], metric[1:]])
 
 
@@ -219,11 +237,13 @@ def depth_features(view: View, mask: np.ndarray, params: dict) -> tuple[np.ndarr
     nx, ny, nz = -p / norm, -q / norm, 1 / norm
     slant = np.arccos(np.clip(nz, -1, 1))
     tilt = np.arctan2(ny, nx)
-    normals = np.concatenate([
-        D.normalized_histogram(D.bin_index(slant, 0, np.pi / 2, 8), 8),
-        D.normalized_histogram(D.bin_index(tilt, -np.pi, np.pi, 8), 8, weights=np.sin(slant)),
-        [nx.mean(), ny.mean(), nz.mean(), nx.std(), ny.std(), nz.std()],
-    ])
+    normals = np.concatenate(
+        [
+            D.normalized_histogram(D.bin_index(slant, 0, np.pi / 2, 8), 8),
+            D.normalized_histogram(D.bin_index(tilt, -np.pi, np.pi, 8), 8, weights=np.sin(slant)),
+            [nx.mean(), ny.mean(), nz.mean(), nx.std(), ny.std(), nz.std()],
+        ]
+    )
     zs64 = zs.astype(np.float64)
     fxx = cv2.Sobel(zs64, cv2.CV_64F, 2, 0, ksize=3)[inner] / 4 / (pixel_mm**2)
     fyy = cv2.Sobel(zs64, cv2.CV_64F, 0, 2, ksize=3)[inner] / 4 / (pixel_mm**2)
@@ -232,10 +252,12 @@ def depth_features(view: View, mask: np.ndarray, params: dict) -> tuple[np.ndarr
     k1, k2 = half_tr + det_sqrt, half_tr - det_sqrt
     shape_index = 2 / np.pi * np.arctan2(k1 + k2, k1 - k2)
     curvedness = np.sqrt((k1**2 + k2**2) / 2) * 100.0
-    curvature = np.concatenate([
-        D.normalized_histogram(D.bin_index(shape_index, -1, 1, 8), 8, weights=curvedness),
-        [curvedness.mean(), curvedness.std()],
-    ])
+    curvature = np.concatenate(
+        [
+            D.normalized_histogram(D.bin_index(shape_index, -1, 1, 8), 8, weights=curvedness),
+            [curvedness.mean(), curvedness.std()],
+        ]
+    )
 
     # depth discontinuities of the raw map (holes excluded)
     valid = depth > 0
@@ -253,17 +275,26 @@ def depth_features(view: View, mask: np.ndarray, params: dict) -> tuple[np.ndarr
     box[y0:y1, x0:x1] = True
     outline = mask & ~cv2.erode(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     slope = np.sqrt(p**2 + q**2)
-    edges = np.concatenate([
-        [jump[box].mean(), jump[inner].mean(), jump[outline].mean() if outline.any() else 0.0,
-         slope.mean(), slope.std()],
-        D.normalized_histogram(D.bin_index(np.arctan(slope), 0, np.pi / 2, 6), 6),
-    ])
+    edges = np.concatenate(
+        [
+            [
+                jump[box].mean(),
+                jump[inner].mean(),
+                jump[outline].mean() if outline.any() else 0.0,
+                slope.mean(),
+                slope.std(),
+            ],
+            D.normalized_histogram(D.bin_index(np.arctan(slope), 0, np.pi / 2, 6), 6),
+        ]
+    )
 
     rel = (zin - z_lo) / max(z_range, 1e-6)
-    profile = np.concatenate([
-        D.normalized_histogram(D.bin_index(rel, 0, 1, 10), 10),
-        [z_range / 100.0, float(zin.std()) / 100.0, z_med / 1000.0],
-    ])
+    profile = np.concatenate(
+        [
+            D.normalized_histogram(D.bin_index(rel, 0, 1, 10), 10),
+            [z_range / 100.0, float(zin.std()) / 100.0, z_med / 1000.0],
+        ]
+    )
     return np.concatenate([hog, normals, curvature, edges, profile]), pixel_mm, z_range
 
 
@@ -273,15 +304,18 @@ def shape_features(view: View, mask: np.ndarray, source: str, params: dict) -> n
         has_depth = 1.0
     else:
         depth_block, pixel_mm, z_range, has_depth = np.zeros(200), None, 0.0, 0.0
-    return np.concatenate([
-        depth_block,
-        silhouette_features(mask, pixel_mm, z_range),
-        radial_fft(mask),
-        [has_depth],
-    ])
+    return np.concatenate(
+        [
+            depth_block,
+            silhouette_features(mask, pixel_mm, z_range),
+            radial_fft(mask),
+            [has_depth],
+        ]
+    )
 
 
 # ---------------------------------------------------------------- object appearance
+
 
 def object_features(rgb: np.ndarray, mask: np.ndarray) -> np.ndarray:
     grey = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
@@ -292,15 +326,18 @@ def object_features(rgb: np.ndarray, mask: np.ndarray) -> np.ndarray:
     crop_mask = cv2.resize(mask[y0:y1, x0:x1].astype(np.uint8), (CROP, CROP), interpolation=cv2.INTER_NEAREST) > 0
     dx, dy = D.gradients(grey)
     canny = cv2.Canny((grey * 255).astype(np.uint8), 50, 150) > 0
-    return np.concatenate([
-        D.hog_pyramid(crop, 4),
-        D.lbp_histograms(grey, mask),
-        D.gabor_energies(crop, crop_mask),
-        [canny[mask].mean(), np.hypot(dx, dy)[mask].mean()],
-    ])
+    return np.concatenate(
+        [
+            D.hog_pyramid(crop, 4),
+            D.lbp_histograms(grey, mask),
+            D.gabor_energies(crop, crop_mask),
+            [canny[mask].mean(), np.hypot(dx, dy)[mask].mean()],
+        ]
+    )
 
 
 # ---------------------------------------------------------------- table
+
 
 def view_features(view: View, params: dict, image_id: str = "") -> dict[str, np.ndarray]:
     """All three groups for one loaded view."""
@@ -327,21 +364,20 @@ def _depth_path(value: object) -> str | None:
 def extract_kernel_features(
     images: pd.DataFrame,
     *,
-    params: dict | None = None,
+    params: dict,
     threads: int = 1,
     base_dir: str | Path | None = None,
 ) -> tuple[pd.DataFrame, dict[str, int]]:
     """Kernel features of every row of an `images` table.
 
-    `params` overrides `DEFAULT_PARAMS` (unknown keys are an error); relative
+    `params` holds every key of `PARAM_KEYS` (the validated config); relative
     rgb/depth paths are resolved against `base_dir` (default: the working
     directory).  Returns the feature table (image_id, instance_id, color__*,
     shape__*, object__*; float32, sorted by image_id) and `GROUP_SIZES`.
     """
-    unknown = set(params or {}) - set(DEFAULT_PARAMS)
-    if unknown:
-        raise InputError(None, f"unknown kernel feature parameter(s) {sorted(unknown)}; known: {sorted(DEFAULT_PARAMS)}")
-    p = {**DEFAULT_PARAMS, **(params or {})}
+    if sorted(params) != sorted(PARAM_KEYS):
+        raise InputError(None, f"kernel feature parameters {sorted(params)}; expected exactly {sorted(PARAM_KEYS)}")
+    p = dict(params)
     cv2.setNumThreads(int(threads))
     rows = images.sort_values("image_id", kind="mergesort")
     blocks: dict[str, list[np.ndarray]] = {g: [] for g in GROUP_SIZES}
@@ -355,9 +391,7 @@ def extract_kernel_features(
         )
         for group, values in view_features(view, p, rec.image_id).items():
             blocks[group].append(values)
-    matrices = {
-        g: (np.vstack(v) if v else np.zeros((0, GROUP_SIZES[g]))) for g, v in blocks.items()
-    }
+    matrices = {g: (np.vstack(v) if v else np.zeros((0, GROUP_SIZES[g]))) for g, v in blocks.items()}
     for g, mat in matrices.items():  # the layout is the contract: fail loudly if code drifts
         assert mat.shape[1] == GROUP_SIZES[g], (g, mat.shape)
     return feature_frame(rows["image_id"], rows["instance_id"], matrices), dict(GROUP_SIZES)

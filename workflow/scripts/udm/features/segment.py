@@ -16,9 +16,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from udm.errors import InputError
+from udm.core.errors import InputError
 
-# Default segmentation / geometry parameters (see `kernel.DEFAULT_PARAMS`).
+# pixels at the image border that count as background when segmenting
 BORDER_PX = 3
 
 
@@ -56,9 +56,13 @@ def load_view(
     if depth_path is not None:
         raw = cv2.imread(str(depth_path), cv2.IMREAD_UNCHANGED)
         if raw is None:
-            raise InputError(depth_path, f"cannot read the depth image of image_id {image_id!r} (missing or not an image)")
+            raise InputError(
+                depth_path, f"cannot read the depth image of image_id {image_id!r} (missing or not an image)"
+            )
         if raw.ndim != 2:
-            raise InputError(depth_path, f"depth image of image_id {image_id!r} must have one channel, found {raw.shape[2]}")
+            raise InputError(
+                depth_path, f"depth image of image_id {image_id!r} must have one channel, found {raw.shape[2]}"
+            )
         depth = cv2.resize(raw.astype(np.float32), size, interpolation=cv2.INTER_NEAREST)
     return View(rgb=rgb.astype(np.float32) / 255.0, depth=depth, scale=float(scale))
 
@@ -86,7 +90,7 @@ def clean_blob(candidates: np.ndarray) -> np.ndarray:
     ffmask = np.zeros((padded.shape[0] + 2, padded.shape[1] + 2), np.uint8)
     cv2.floodFill(flood, ffmask, (0, 0), 1)
     holes = flood[1:-1, 1:-1] == 0
-    return (blob.astype(bool) | holes)
+    return blob.astype(bool) | holes
 
 
 def depth_mask(depth: np.ndarray, tolerance_mm: float, min_pixels: int) -> np.ndarray | None:

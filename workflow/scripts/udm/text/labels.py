@@ -17,20 +17,18 @@ For one cross-validation fold:
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
 
-from ..errors import InputError
-from .tokenize import description_token_pairs
+from udm.core.errors import InputError
+from udm.text.tokenize import description_token_pairs
 
 LABEL_COLUMNS = ["fold", "concept", "instance_id", "split", "label", "n_mentions"]
 
 
-def _label_rows(
-    descriptions: pd.DataFrame, concepts: np.ndarray, min_mentions: int
-) -> pd.DataFrame:
+def _label_rows(descriptions: pd.DataFrame, concepts: np.ndarray, min_mentions: int) -> pd.DataFrame:
     """Rows (concept, instance_id, label, n_mentions) for every described instance
     in `descriptions` (tokens rows) and every concept."""
     instances = np.sort(descriptions["instance_id"].unique())
@@ -51,9 +49,7 @@ def _label_rows(
     )
 
 
-def fold_concepts(
-    train: pd.DataFrame, *, min_mentions: int, min_positive_instances: int
-) -> np.ndarray:
+def fold_concepts(train: pd.DataFrame, *, min_mentions: int, min_positive_instances: int) -> np.ndarray:
     """Sorted concepts of a fold from its (kept) training tokens rows."""
     n_instances = train["instance_id"].nunique()
     pairs = description_token_pairs(train)
@@ -68,9 +64,7 @@ def _check_params(min_mentions: int, min_positive_instances: int) -> None:
     if min_mentions < 1:
         raise InputError(None, f"labels.min_mentions must be at least 1, got {min_mentions}")
     if min_positive_instances < 1:
-        raise InputError(
-            None, f"labels.min_positive_instances must be at least 1, got {min_positive_instances}"
-        )
+        raise InputError(None, f"labels.min_positive_instances must be at least 1, got {min_positive_instances}")
 
 
 def build_fold_labels(
@@ -106,9 +100,7 @@ def build_fold_labels(
                 "training-fold description of this language",
             )
         train = train[train["description_id"].isin(kept)]
-    concepts = fold_concepts(
-        train, min_mentions=min_mentions, min_positive_instances=min_positive_instances
-    )
+    concepts = fold_concepts(train, min_mentions=min_mentions, min_positive_instances=min_positive_instances)
     parts = []
     for split, rows in (("train", train), ("test", test)):
         part = _label_rows(rows, concepts, min_mentions)
@@ -129,11 +121,15 @@ def build_labels(
     min_mentions: int = 2,
     min_positive_instances: int = 3,
 ) -> pd.DataFrame:
-    """"labels" rows of every fold named in `train_description_ids_by_fold`."""
+    """ "labels" rows of every fold named in `train_description_ids_by_fold`."""
     parts = [
         build_fold_labels(
-            tokens, folds, int(f), ids,
-            min_mentions=min_mentions, min_positive_instances=min_positive_instances,
+            tokens,
+            folds,
+            int(f),
+            ids,
+            min_mentions=min_mentions,
+            min_positive_instances=min_positive_instances,
         )
         for f, ids in sorted(train_description_ids_by_fold.items())
     ]
@@ -153,3 +149,10 @@ def empty_labels() -> pd.DataFrame:
             "n_mentions": pd.Series([], dtype="int32"),
         }
     )
+
+
+def test_labels(labels: pd.DataFrame) -> pd.DataFrame:
+    """The test side of a labels artifact, once: test labels come from the test
+    instances' own descriptions, so they are the same at every training fraction."""
+    test = labels[labels["split"] == "test"].drop(columns="fraction")
+    return test.drop_duplicates(["fold", "concept", "instance_id"]).reset_index(drop=True)

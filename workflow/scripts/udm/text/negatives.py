@@ -18,16 +18,17 @@ labels table; this module only covers the training side.
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
-from ..errors import InputError
-from ..seeds import derive_seed
-from ..subsets import fraction_label, training_descriptions
-from .labels import build_fold_labels
-from .pvdm import train_paragraph_vectors
+from udm.core.errors import InputError
+from udm.core.seeds import derive_seed
+from udm.core.vocab import fraction_label
+from udm.data.subsets import training_descriptions
+from udm.text.labels import build_fold_labels
+from udm.text.pvdm import train_paragraph_vectors
 
 STRATEGIES = ("all", "pvdm")
 NEGATIVE_COLUMNS = ["fold", "strategy", "concept", "instance_id", "similarity", "selected"]
@@ -54,7 +55,7 @@ def select_negatives(
     strategy: str,
     keep_fraction: float = 0.5,
 ) -> pd.DataFrame:
-    """"negatives" rows of one fold and strategy from that fold's labels rows."""
+    """ "negatives" rows of one fold and strategy from that fold's labels rows."""
     if strategy not in STRATEGIES:
         raise InputError(None, f"unknown negatives strategy {strategy!r}; allowed: {list(STRATEGIES)}")
     if not 0.0 < keep_fraction <= 1.0:
@@ -98,8 +99,13 @@ def _pvdm_negatives(train: pd.DataFrame, vectors: pd.DataFrame | None, keep_frac
         selected[order[: n_selected(len(cand_ids), keep_fraction)]] = True
         parts.append(
             pd.DataFrame(
-                {"fold": fold, "concept": concept, "instance_id": cand_ids,
-                 "similarity": sims.astype(np.float32), "selected": selected}
+                {
+                    "fold": fold,
+                    "concept": concept,
+                    "instance_id": cand_ids,
+                    "similarity": sims.astype(np.float32),
+                    "selected": selected,
+                }
             )
         )
     if not parts:
@@ -146,16 +152,15 @@ def labels_and_negatives(
         if "pvdm" in strategies:
             train_tokens = _kept_train_tokens(tokens, folds, fold, kept)
             vectors = train_paragraph_vectors(
-                train_tokens, sorted(train_tokens["instance_id"].astype(str).unique()),
+                train_tokens,
+                sorted(train_tokens["instance_id"].astype(str).unique()),
                 seed=derive_seed(seed, "pvdm", language, fold, fraction_label(fraction)),
                 **pvdm_params,
             )
             vectors.insert(0, "fold", np.int16(fold))
             vector_parts.append(vectors)
         for strategy in strategies:
-            negative_parts.append(
-                select_negatives(labels, vectors, strategy=strategy, keep_fraction=keep_fraction)
-            )
+            negative_parts.append(select_negatives(labels, vectors, strategy=strategy, keep_fraction=keep_fraction))
     labels = pd.concat(label_parts, ignore_index=True)
     negatives = pd.concat(negative_parts, ignore_index=True) if negative_parts else _empty_negatives()
     vectors = pd.concat(vector_parts, ignore_index=True) if vector_parts else _empty_vectors()
@@ -185,5 +190,10 @@ def _empty_negatives() -> pd.DataFrame:
 
 
 def _empty_vectors() -> pd.DataFrame:
-    return pd.DataFrame({"fold": pd.Series([], dtype="int16"), "instance_id": pd.Series([], dtype=str),
-                         "vector": pd.Series([], dtype=object)})
+    return pd.DataFrame(
+        {
+            "fold": pd.Series([], dtype="int16"),
+            "instance_id": pd.Series([], dtype=str),
+            "vector": pd.Series([], dtype=object),
+        }
+    )

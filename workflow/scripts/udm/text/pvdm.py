@@ -17,9 +17,7 @@ import zlib
 import numpy as np
 import pandas as pd
 
-from ..errors import InputError
-
-PV_COLUMNS = ["instance_id", "vector"]
+from udm.core.errors import InputError
 
 
 def stable_hash(text: str) -> int:
@@ -87,6 +85,4 @@ def train_paragraph_vectors(
         hashfxn=stable_hash,
     )
     vectors = [np.asarray(model.dv[instance], dtype=np.float32).copy() for instance, _ in docs]
-    return pd.DataFrame(
-        {"instance_id": [i for i, _ in docs], "vector": pd.Series(vectors, dtype=object).to_numpy()}
-    )
+    return pd.DataFrame({"instance_id": [i for i, _ in docs], "vector": pd.Series(vectors, dtype=object).to_numpy()})

@@ -22,14 +22,17 @@ Rules, in order:
 
 from __future__ import annotations
 
+import logging
 import unicodedata
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import pandas as pd
 import snowballstemmer
 import stopwordsiso
 
-from ..errors import InputError
+from udm.core.errors import InputError
+
+log = logging.getLogger(__name__)
 
 # Words the stopwordsiso lists drop but that describe colour, shape, size or an
 # object (part) in this domain.  Found by checking the en/es/hi lists against the
@@ -47,6 +50,7 @@ KEEP_WORDS_BY_LANGUAGE: dict[str, frozenset[str]] = {
 }
 DEFAULT_KEEP_WORDS: frozenset[str] = frozenset().union(*KEEP_WORDS_BY_LANGUAGE.values())
 
+
 def keep_words_with(extra_words=()) -> frozenset[str]:
     """`DEFAULT_KEEP_WORDS` plus user-given words (config), normalized like text."""
     return DEFAULT_KEEP_WORDS | frozenset(_normalize(str(w)) for w in extra_words)
@@ -57,9 +61,7 @@ SNOWBALL_ALGORITHMS: dict[str, str] = {"en": "english", "es": "spanish", "hi": "
 
 def _check_language(language: str) -> None:
     if language not in SNOWBALL_ALGORITHMS:
-        raise InputError(
-            None, f"unsupported language {language!r}; supported: {sorted(SNOWBALL_ALGORITHMS)}"
-        )
+        raise InputError(None, f"unsupported language {language!r}; supported: {sorted(SNOWBALL_ALGORITHMS)}")
 
 
 def _normalize(text: str) -> str:
@@ -68,7 +70,7 @@ def _normalize(text: str) -> str:
     return unicodedata.normalize("NFC", text)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _char_kind(ch: str) -> int:
     """2 = letter, 1 = combining mark, 0 = separator."""
     cat = unicodedata.category(ch)
@@ -95,14 +97,14 @@ def _words(text: str) -> list[str]:
     return words
 
 
-@lru_cache(maxsize=None)
+@cache
 def stop_words(language: str) -> frozenset[str]:
     """The language's stopwordsiso list, normalized like the text."""
     _check_language(language)
     return frozenset(_normalize(w) for w in stopwordsiso.stopwords(language))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _stemmer(language: str):
     _check_language(language)
     return snowballstemmer.stemmer(SNOWBALL_ALGORITHMS[language])
@@ -164,15 +166,11 @@ def tokenize_descriptions(
         other = descriptions[descriptions["language"] != language]
         if len(other):
             row = other.iloc[0]
-            raise InputError(
-                source, f"language {row['language']!r}, expected {language!r}", row["description_id"]
-            )
+            raise InputError(source, f"language {row['language']!r}, expected {language!r}", row["description_id"])
     missing = descriptions["text"].isna()
     if missing.any():
         raise InputError(source, "description text is missing", descriptions.loc[missing, "description_id"].iloc[0])
-    tokens = [
-        tokenize(str(t), language, stem=stem, keep_words=keep_words) for t in descriptions["text"]
-    ]
+    tokens = [tokenize(str(t), language, stem=stem, keep_words=keep_words) for t in descriptions["text"]]
     out = pd.DataFrame(
         {
             "description_id": descriptions["description_id"].astype(str).to_numpy(),
@@ -200,3 +198,20 @@ def mention_counts(tokens: pd.DataFrame) -> pd.DataFrame:
     out = counts.rename("n_descriptions").reset_index()
     out["n_descriptions"] = out["n_descriptions"].astype("int32")
     return out
+
+
+def normalize_categories(categories: pd.DataFrame, stem: bool) -> pd.DataFrame:
+    """Concept categories with their words tokenized like the descriptions, so
+    they match the concept tokens (e.g. when stemming is on)."""
+    if categories.empty:
+        return categories
+    normalized = [normalize_token(t, lang, stem) for t, lang in zip(categories["token"], categories["language"])]
+    unusable = categories[[t is None for t in normalized]]
+    if len(unusable):
+        log.warning(
+            "%d category words are not one token and are left out: %s",
+            len(unusable),
+            ", ".join(unusable["token"].head(5)),
+        )
+    categories = categories.assign(token=normalized).dropna(subset=["token"])
+    return categories.drop_duplicates(["language", "token"]).reset_index(drop=True)

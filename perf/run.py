@@ -1,0 +1,357 @@
+"""Measure the pipeline on this machine and print the figures (asserts nothing).
+
+    python perf/run.py                  # everything below
+    python perf/run.py --skip-scaling   # only the default run and the solvers
+    python perf/run.py --solvers-only . # only the solvers, on this checkout's results
+
+1. The cold default run (every experiment of config/config.yaml) in a fresh
+   working directory: wall time, the time of each stage summed over its jobs
+   (Snakemake `benchmark:` records), and how much of it is orchestration (job
+   start-up and imports, DAG building) rather than the library's work (the
+   "done in" line every job logs).
+2. The no-op rerun's wall time.
+3. Classifiers on one fold's real workload (from the cold run's artifacts): the
+   batched Newton solver against scikit-learn, in the same process.
+4. VAE: seconds per model from the cold run's jobs.
+5. Scaling: the synthetic dataset at 1x, 4x and 16x the default number of
+   instances (English, kernel features, full training data, lr and UDM-50):
+   time per stage and peak memory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "workflow" / "scripts"))
+
+
+def run_snakemake(workdir: Path, *args: str) -> float:
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakemake",
+        "--cores",
+        "2",
+        "--snakefile",
+        str(REPO / "Snakefile"),
+        "--directory",
+        str(workdir),
+        *args,
+    ]
+    start = time.perf_counter()
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if result.returncode != 0:
+        sys.exit(f"snakemake failed in {workdir}:\n{result.stderr[-3000:]}")
+    return wall
+
+
+def job_records(workdir: Path) -> pd.DataFrame:
+    """One row per job: rule, wall seconds and peak RSS (benchmark file), and the
+    seconds the library worked (its log's 'done in' line)."""
+    rows = []
+    # records: logs/<dataset>/benchmarks/<rule>[/<job>].tsv; logs: logs/<dataset>/<rule>[/<job>].log
+    for tsv in sorted((workdir / "logs").glob("*/benchmarks/**/*.tsv")):
+        rel = tsv.relative_to(workdir / "logs")
+        dataset, job = rel.parts[0], Path(*rel.parts[2:])
+        rule = job.parts[0].removesuffix(".tsv")
+        bench = pd.read_csv(tsv, sep="\t")
+        log = workdir / "logs" / dataset / job.with_suffix(".log")
+        work = None
+        if log.exists():
+            m = re.search(r"done in ([0-9.]+) s", log.read_text())
+            work = float(m.group(1)) if m else None
+        rows.append(
+            {
+                "rule": rule,
+                "job": str(rel),
+                "seconds": float(bench["s"].iloc[-1]),
+                "max_rss_mb": float(bench["max_rss"].iloc[-1]),
+                "work_seconds": work,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def print_stages(jobs: pd.DataFrame, wall: float) -> None:
+    stages = jobs.groupby("rule").agg(
+        jobs=("job", "count"),
+        seconds=("seconds", "sum"),
+        work=("work_seconds", "sum"),
+        peak_rss_mb=("max_rss_mb", "max"),
+    )
+    stages = stages.sort_values("seconds", ascending=False)
+    print(stages.round(1).to_string())
+    job_s, work_s = jobs["seconds"].sum(), jobs["work_seconds"].fillna(0).sum()
+    startup = job_s - work_s
+    print(
+        f"\njobs: {len(jobs)}; summed job time {job_s:.1f} s, library work {work_s:.1f} s, "
+        f"job start-up and imports {startup:.1f} s ({startup / job_s:.0%} of job time)"
+    )
+    # Two cores: a perfectly packed run would take job_s / 2. What is left of the
+    # wall time is Snakemake's own work (DAG, scheduling) and cores idling while
+    # the DAG's dependencies leave only one job runnable.
+    idle_or_snakemake = max(0.0, wall - job_s / 2)
+    print(f"wall {wall:.1f} s on 2 cores; packed job time {job_s / 2:.1f} s")
+    print(
+        f"orchestration (job start-up and imports, over 2 cores) {startup / 2:.1f} s = {startup / 2 / wall:.0%} of wall; "
+        f"Snakemake's own time and idle cores {idle_or_snakemake:.1f} s = {idle_or_snakemake / wall:.0%} of wall"
+    )
+
+
+def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> None:
+    """Both solvers on fold 0 of the default run, in this process, with the same
+    threads, on two workloads: table1 alone (full data, pvdm negatives, lr,
+    predefined, UDM-12/50/100), and everything the kernel classifier job trains
+    for that fold (every training fraction and negative strategy as well).
+
+    The machine's timing noise is +-15 %, so each solver runs `repeats` times
+    (alternating) and the fastest run counts.  "fits" is the time inside the
+    solver calls alone (same inputs for both); "stage" adds the data
+    preparation and prediction that train_and_predict does around them."""
+    import udm.models.classify as classify
+    from udm.core.artifacts import embedding_file, read_feature_tables, read_table
+    from udm.core.config import validated
+    from udm.core.plan import Plan
+    from udm.core.vocab import label_fraction
+    from udm.data.subsets import at_fraction, training_images
+    from udm.features.combine import combine_feature_tables
+
+    d = workdir / "results" / "synthetic"
+    features, groups = combine_feature_tables(read_feature_tables([d / "features" / "kernel.parquet"]))
+    images = read_table(d / "dataset" / "images.parquet", "images")
+    folds = read_table(d / "dataset" / "folds.parquet", "folds")
+    categories = read_table(d / "dataset" / "concept_categories.parquet", "concept_categories")
+    all_labels = read_table(d / "labels" / "en.parquet", "labels")
+    all_negatives = read_table(d / "negatives" / "en.parquet", "negatives")
+    config = validated(yaml.safe_load((REPO / "config" / "config.yaml").read_text()))
+    table1 = [
+        {
+            "pct": "p100",
+            "settings": [
+                {
+                    "language": "en",
+                    "negatives": "pvdm",
+                    "methods": ["lr", "predefined", "udm"],
+                    "latent_dims": [12, 50, 100],
+                }
+            ],
+        }
+    ]
+    job = [
+        {"pct": r["pct"], "settings": [s for s in r["settings"] if s["language"] == "en"]}
+        for r in Plan(config).classifier_runs("synthetic", "kernel")
+    ]
+    params = {**config["classifier"], "C": 1.0, "class_weight": "balanced"}
+
+    seconds = {"fits": 0.0}  # accumulated by the timed solver calls
+
+    def timed(function):
+        def run(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                seconds["fits"] += time.perf_counter() - start
+
+        return run
+
+    def inputs_of(runs):
+        """train_and_predict's arguments per run, read once (outside the timing)."""
+        out = []
+        for run in runs:
+            fraction = label_fraction(run["pct"])
+            latents = sorted({L for s in run["settings"] for L in s["latent_dims"]})
+            out.append(
+                dict(
+                    features=features,
+                    groups=groups,
+                    images=images,
+                    folds=folds,
+                    categories=categories,
+                    embeddings={
+                        L: read_table(embedding_file(d / "embeddings" / "kernel", run["pct"], L), "embeddings")
+                        for L in latents
+                    },
+                    labels={"en": at_fraction(all_labels, fraction)},
+                    negatives={"en": at_fraction(all_negatives, fraction)},
+                    train_image_ids={0: training_images(images, folds, 0, fraction, config["seed"])},
+                    settings=run["settings"],
+                    feature_set="kernel",
+                    fraction=fraction,
+                    threads=threads,
+                )
+            )
+        return out
+
+    def train(inputs, solver, **settings):
+        outputs = [
+            classify.train_and_predict(**kw, params={**params, "solver": solver, **settings})[0] for kw in inputs
+        ]
+        return pd.concat(outputs, ignore_index=True)
+
+    # instrument the two solver entry points train_and_predict calls (timing only)
+    originals = classify.fit_logistic_batched, classify.fit_logistic_sklearn
+    classify.fit_logistic_batched, classify.fit_logistic_sklearn = (timed(f) for f in originals)
+    try:
+        for name, runs in (("table1", table1), ("kernel job", job)):
+            inputs = inputs_of(runs)
+            best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
+            outputs = {}
+            for _ in range(repeats):
+                for solver in ("batched", "sklearn"):
+                    seconds["fits"] = 0.0
+                    start = time.perf_counter()
+                    outputs[solver] = train(inputs, solver)
+                    best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
+                    best[solver]["fits"] = min(best[solver]["fits"], seconds["fits"])
+            keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
+            n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
+            a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
+            b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
+            print(
+                f"fold 0, {name} ({len(runs)} training fraction(s)): {n_models} classifiers, {len(a)} test "
+                f"probabilities; fastest of {repeats} runs, {threads} thread(s)"
+            )
+            for part in ("fits", "stage"):
+                bt, st = best["batched"][part], best["sklearn"][part]
+                print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
+            print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
+            if name == "table1" and threads == 1:
+                reference_tolerances(inputs, train, seconds, a, keys)
+    finally:
+        classify.fit_logistic_batched, classify.fit_logistic_sklearn = originals
+
+
+def reference_tolerances(inputs, train, seconds, batched, keys, tolerances=(1e-4, 1e-6, 1e-7, 1e-8)) -> None:
+    """Is the reference as fast as it may be?  scikit-learn's lbfgs at looser
+    tolerances is faster, but the agreement the tests demand (1e-4) needs one
+    that gets close to the optimum; one run each (the time is indicative)."""
+    import warnings
+
+    print("  scikit-learn reference at other tolerances (one run each; the default is 1e-4):")
+    for tol in tolerances:
+        seconds["fits"] = 0.0
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # lbfgs warns where it stops at max_iter
+            probabilities = train(inputs, "sklearn", tol=tol).sort_values(keys)["probability"].to_numpy(float)
+        print(
+            f"    tol {tol:g}: fits {seconds['fits']:.2f} s, max |p_sklearn - p_batched| = "
+            f"{abs(probabilities - batched).max():.1e}"
+        )
+
+
+def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:
+    vae = jobs[jobs["rule"] == "pretrain_vae"]
+    n_models = 0
+    for loss in (workdir / "results").glob("*/embeddings/*/*/latent*_loss.parquet"):
+        n_models += pd.read_parquet(loss, columns=["fold"])["fold"].nunique()
+    print(
+        f"{n_models} VAEs in {len(vae)} jobs: {vae['work_seconds'].sum() / max(n_models, 1):.2f} s of training per VAE "
+        f"(job wall incl. start-up {vae['seconds'].sum() / max(n_models, 1):.2f} s per VAE)"
+    )
+
+
+def scaling_config(scale: int) -> dict:
+    name = f"scale{scale}"
+    return {
+        "seed": 20240521,
+        "datasets": {
+            name: {
+                "source": "synthetic",
+                "languages": ["en"],
+                "synthetic": {"preset": "default", "n_instances": 72 * scale},
+            }
+        },
+        "experiments": {
+            f"{name}_run": {
+                "dataset": name,
+                "languages": ["en"],
+                "features": ["kernel"],
+                "negatives": ["pvdm"],
+                "fractions": [1.0],
+                "latent_dims": [50],
+                "methods": ["lr", "udm"],
+            }
+        },
+        "run_experiments": [f"{name}_run"],
+    }
+
+
+def scaling(scales: list[int], base: Path) -> None:
+    print("\n== scaling (English, kernel, full data, lr + UDM-50) ==", flush=True)
+    rows = []
+    for scale in scales:
+        work = base / f"scale{scale}"
+        work.mkdir()
+        cfg = work / "config.yaml"
+        cfg.write_text(yaml.safe_dump(scaling_config(scale)))
+        wall = run_snakemake(work, "--configfile", str(cfg))
+        per = job_records(work).groupby("rule").agg(seconds=("seconds", "sum"), rss=("max_rss_mb", "max"))
+        for rule, r in per.iterrows():
+            rows.append(
+                {"scale": f"{scale}x", "stage": rule, "seconds": round(r["seconds"], 1), "peak_rss_mb": round(r["rss"])}
+            )
+        rows.append({"scale": f"{scale}x", "stage": "WALL", "seconds": round(wall, 1), "peak_rss_mb": None})
+        print(f"-- {scale}x ({72 * scale} instances): wall {wall:.1f} s", flush=True)
+    table = pd.DataFrame(rows).pivot_table(index="stage", columns="scale", values=["seconds", "peak_rss_mb"])
+    print(table.to_string())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--skip-scaling", action="store_true")
+    ap.add_argument("--scaling-only", action="store_true", help="only the scaling rows")
+    ap.add_argument("--scales", type=int, nargs="+", default=[1, 4, 16])
+    ap.add_argument("--keep", action="store_true", help="keep the working directories")
+    ap.add_argument(
+        "--solvers-only",
+        metavar="WORKDIR",
+        type=Path,
+        help="only the solver comparison, on the artifacts of a finished default run in WORKDIR",
+    )
+    args = ap.parse_args()
+    if args.solvers_only:
+        for threads in (1, 2):
+            classifier_figures(args.solvers_only, threads)
+        return
+    base = Path(tempfile.mkdtemp(prefix="udm-bench-"))
+
+    if not args.scaling_only:
+        cold = base / "cold"
+        cold.mkdir()
+        print("== cold default run (every experiment) ==", flush=True)
+        default = str(REPO / "config" / "config.yaml")
+        wall = run_snakemake(cold, "--configfile", default)
+        print(f"cold run wall time: {wall:.1f} s")
+        jobs = job_records(cold)
+        print_stages(jobs, wall)
+        noop = run_snakemake(cold, "--configfile", default)
+        print(f"\n== no-op rerun ==\nwall time: {noop:.1f} s")
+        print("\n== classifiers: batched solver vs scikit-learn, same process ==")
+        for threads in (1, 2):
+            classifier_figures(cold, threads)
+        print("\n== VAE ==")
+        vae_figures(jobs, cold)
+    if not args.skip_scaling:
+        scaling(args.scales, base)
+    if args.keep:
+        print(f"\nworking directories kept under {base}")
+    else:
+        import shutil
+
+        shutil.rmtree(base, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,32 @@
+# Embeddings stage: per feature set, one job trains a VAE per fold, training
+# fraction and latent size, each on that fold's (kept) training images only;
+# Z = [mu, sigma]. Files: <features>/<pct>/latent<L>.parquet (+ _loss.parquet).
+
+
+rule pretrain_vae:
+    input:
+        features=feature_inputs,
+        images=rules.prepare_dataset.output.images,
+        folds=rules.prepare_dataset.output.folds,
+    output:
+        embeddings=directory("results/{dataset}/embeddings/{fs}"),
+        models=directory("results/{dataset}/models/vae/{fs}"),
+    log:
+        "logs/{dataset}/pretrain_vae/{fs}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/pretrain_vae/{fs}.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=60,
+    params:
+        runs=lambda wc: PLAN.vae_runs(wc.dataset, wc.fs),
+        vae=config["vae"],
+        seed=config["seed"],
+    script:
+        "../scripts/pretrain_vae.py"
+
+
+rule embeddings:
+    input:
+        [expand(rules.pretrain_vae.output.embeddings, dataset=d, fs=PLAN.vae_feature_sets(d)) for d in DATASETS],

@@ -1,0 +1,32 @@
+# Predictions stage: per feature set, one job trains, for every training
+# fraction, language, negative strategy, fold and concept, the classifiers (udm
+# per latent size, lr, predefined) - all concepts of a fold solved together - and
+# scores every test image.
+
+
+rule train_classifiers:
+    input:
+        unpack(classifier_inputs),
+    output:
+        predictions="results/{dataset}/predictions/{fs}.parquet",
+        summary="results/{dataset}/predictions/{fs}_summary.parquet",
+    log:
+        "logs/{dataset}/train_classifiers/{fs}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/train_classifiers/{fs}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=60,
+    params:
+        runs=lambda wc: PLAN.classifier_runs(wc.dataset, wc.fs),
+        classifier=config["classifier"],
+        tokenize=config["tokenize"],
+        seed=config["seed"],
+    script:
+        "../scripts/train_classifiers.py"
+
+
+rule predictions:
+    input:
+        [prediction_files(d) for d in DATASETS],

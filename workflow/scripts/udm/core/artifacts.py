@@ -1,0 +1,272 @@
+"""Schemas of the pipeline's Parquet artifacts, and deterministic read/write.
+
+Every artifact's columns are written down once here.  `write_table` fixes the
+column order, sorts the rows, drops the index and writes atomically (a temporary
+file renamed into place), so a crashed job never leaves a half-written file that
+looks finished.  `read_table` checks the columns on the way in.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+# artifact name -> (columns in order, sort keys)
+SCHEMAS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "instances": (("instance_id", "class"), ("instance_id",)),
+    "images": (
+        ("image_id", "instance_id", "view", "rgb_path", "depth_path"),
+        ("image_id",),
+    ),
+    "descriptions": (
+        ("description_id", "instance_id", "language", "annotator", "text"),
+        ("language", "description_id"),
+    ),
+    "folds": (("instance_id", "class", "fold"), ("instance_id",)),
+    "ground_truth": (
+        ("instance_id", "language", "colour", "object", "shape"),
+        ("language", "instance_id"),
+    ),
+    "concept_categories": (("language", "token", "category"), ("language", "token")),
+    # external feature table, validated: image_id, instance_id, then float columns
+    "feature_table": (("image_id", "instance_id"), ("image_id",)),
+    "tokens": (("description_id", "instance_id", "tokens"), ("description_id",)),
+    "mentions": (("instance_id", "token", "n_descriptions"), ("instance_id", "token")),
+    # per (fold, concept, instance): role in the fold's training / test side
+    "labels": (
+        ("fold", "concept", "instance_id", "split", "label", "n_mentions"),
+        ("fold", "concept", "instance_id"),
+    ),
+    "negatives": (
+        ("fold", "strategy", "concept", "instance_id", "similarity", "selected"),
+        ("fold", "strategy", "concept", "instance_id"),
+    ),
+    "paragraph_vectors": (("fold", "instance_id", "vector"), ("fold", "instance_id")),
+    "embeddings": (("fold", "latent_dim", "image_id", "train"), ("fold", "latent_dim", "image_id")),
+    "vae_loss": (("fold", "latent_dim", "epoch", "loss"), ("fold", "latent_dim", "epoch")),
+    "predictions": (
+        (
+            "language",
+            "features",
+            "negatives",
+            "fraction",
+            "fold",
+            "concept",
+            "method",
+            "latent_dim",
+            "image_id",
+            "probability",
+        ),
+        (
+            "language",
+            "features",
+            "negatives",
+            "fraction",
+            "fold",
+            "concept",
+            "method",
+            "latent_dim",
+            "image_id",
+        ),
+    ),
+    "classifier_summary": (
+        (
+            "language",
+            "features",
+            "negatives",
+            "fraction",
+            "fold",
+            "concept",
+            "category",
+            "n_train_pos",
+            "n_train_neg",
+            "n_pos_instances",
+            "n_train_mentions",
+            "predefined_available",
+            "trained",
+        ),
+        ("language", "negatives", "fold", "concept"),
+    ),
+    "trials": (
+        (
+            "language",
+            "features",
+            "negatives",
+            "fraction",
+            "latent_dim",
+            "fold",
+            "concept",
+            "category",
+            "method",
+            "trial",
+            "n_pos",
+            "n_neg",
+            "tp",
+            "fp",
+            "fn",
+            "tn",
+            "precision",
+            "recall",
+            "f1",
+        ),
+        (
+            "language",
+            "features",
+            "negatives",
+            "fraction",
+            "method",
+            "latent_dim",
+            "fold",
+            "concept",
+            "trial",
+        ),
+    ),
+    "skipped": (("language", "fold", "concept", "reason"), ("language", "fold", "concept")),
+    "scores": (
+        (
+            "language",
+            "features",
+            "negatives",
+            "fraction",
+            "latent_dim",
+            "fold",
+            "concept",
+            "category",
+            "method",
+            "n_trials",
+            "n_train_pos",
+            "n_train_neg",
+            "tp",
+            "fp",
+            "fn",
+            "precision",
+            "recall",
+            "f1",
+        ),
+        (
+            "language",
+            "features",
+            "negatives",
+            "fraction",
+            "method",
+            "latent_dim",
+            "fold",
+            "concept",
+        ),
+    ),
+}
+
+
+class ArtifactError(ValueError):
+    """An artifact on disk does not have the columns its schema promises."""
+
+
+def order_table(df: pd.DataFrame, artifact: str) -> pd.DataFrame:
+    """Fixed column order (schema columns first, extra columns after, in the
+    order given) and rows sorted by the schema's keys."""
+    columns, keys = SCHEMAS[artifact]
+    missing = [c for c in columns if c not in df.columns]
+    if missing:
+        raise ArtifactError(f"{artifact}: missing columns {missing}")
+    extra = [c for c in df.columns if c not in columns]
+    out = df[list(columns) + extra]
+    out = out.sort_values(list(keys), kind="mergesort", na_position="first")
+    return out.reset_index(drop=True)
+
+
+def write_table(
+    df: pd.DataFrame,
+    path: str | os.PathLike,
+    artifact: str,
+    metadata: Mapping[str, object] | None = None,
+) -> None:
+    """Write `df` as the named artifact: ordered, sorted, atomic, deterministic.
+
+    `metadata` (JSON-serialisable) is stored in the Parquet schema under the key
+    ``udm`` and read back by `read_metadata`.
+    """
+    out = order_table(df, artifact)
+    table = pa.Table.from_pandas(out, preserve_index=False)
+    meta = dict(table.schema.metadata or {})
+    meta.pop(b"pandas", None)  # pandas metadata embeds library versions
+    meta[b"udm"] = json.dumps({"artifact": artifact, **(metadata or {})}, sort_keys=True).encode()
+    table = table.replace_schema_metadata(meta)
+    write_parquet_atomic(table, path)
+
+
+def write_parquet_atomic(table: pa.Table, path: str | os.PathLike) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        pq.write_table(table, tmp, compression="zstd")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_table(path: str | os.PathLike, artifact: str, columns: Sequence[str] | None = None) -> pd.DataFrame:
+    """Read an artifact and check that its schema columns are present."""
+    table = pq.read_table(path, columns=list(columns) if columns else None)
+    df = table.to_pandas()
+    # without pandas metadata, integer columns with nulls come back as float:
+    # restore them as nullable integers (e.g. latent_dim, null for baselines)
+    for field in table.schema:
+        if pa.types.is_integer(field.type) and table.column(field.name).null_count:
+            df[field.name] = df[field.name].astype(f"Int{field.type.bit_width}")
+    expected = SCHEMAS[artifact][0] if columns is None else columns
+    missing = [c for c in expected if c not in df.columns]
+    if missing:
+        raise ArtifactError(f"{path}: not a valid '{artifact}' artifact, missing columns {missing}")
+    return df
+
+
+def read_metadata(path: str | os.PathLike) -> dict:
+    meta = pq.read_schema(path).metadata or {}
+    raw = meta.get(b"udm")
+    return json.loads(raw) if raw else {}
+
+
+def atomic_path(path: str | os.PathLike) -> Path:
+    """A temporary sibling path for writers that are not Parquet (PNG, torch):
+    write there, then `os.replace` into `path`."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path.with_name(f".{path.name}.tmp")
+
+
+def as_paths(value) -> list[str]:
+    """A rule's input entry (one path or a list of them) as a list of strings."""
+    if value is None:
+        return []
+    if isinstance(value, (str, Path)):
+        return [str(value)]
+    return [str(v) for v in value]
+
+
+def embedding_file(directory: str | os.PathLike, pct: str, latent: int, suffix: str = "") -> Path:
+    """Where the pretraining job puts one embedding (suffix "_loss": its loss curve)."""
+    return Path(directory) / pct / f"latent{latent}{suffix}.parquet"
+
+
+def read_feature_tables(paths: Sequence[str | os.PathLike]) -> list[tuple[pd.DataFrame, dict[str, int]]]:
+    """Per-base-set feature tables (artifact ``feature_table``) with the feature
+    groups from their metadata, ready for `udm.features.combine.combine_feature_tables`."""
+    from udm.core.errors import InputError
+
+    tables = []
+    for path in paths:
+        groups = read_metadata(path).get("groups")
+        if not isinstance(groups, dict) or not groups:
+            raise InputError(path, "no feature 'groups' in the Parquet metadata (not written as a feature table?)")
+        tables.append((read_table(path, "feature_table"), {str(g): int(n) for g, n in groups.items()}))
+    return tables

@@ -1,0 +1,198 @@
+"""From the config's experiments to the jobs the workflow needs.
+
+An experiment is a named slice (dataset, languages, feature sets, negative
+strategies, training fractions, latent sizes, methods).  The DAG is the union of
+what the selected experiments need: a VAE or a classifier job shared by two
+experiments is planned once.  Cross-key checks that JSON Schema cannot express
+live here too, so a bad combination fails before any job runs, naming the key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from udm.core.errors import InputError
+from udm.core.vocab import BASE_FEATURE_SETS, feature_set_bases, fraction_label
+
+
+@dataclass(frozen=True)
+class Experiment:
+    name: str
+    dataset: str
+    languages: tuple[str, ...]
+    features: tuple[str, ...]
+    negatives: tuple[str, ...]
+    fractions: tuple[float, ...]
+    latent_dims: tuple[int, ...]
+    methods: tuple[str, ...]
+    figures: tuple[str, ...] = field(default=())
+
+    @property
+    def udm_latents(self) -> tuple[int, ...]:
+        return self.latent_dims if "udm" in self.methods else ()
+
+
+def _fail(key: str, problem: str) -> None:
+    raise InputError(None, f"config key '{key}': {problem}")
+
+
+def load_experiments(config: dict) -> dict[str, Experiment]:
+    """The experiments named in `run_experiments`, checked against the datasets."""
+    datasets = config["datasets"]
+    selected = {}
+    for name in config["run_experiments"]:
+        if name not in config["experiments"]:
+            _fail(
+                "run_experiments",
+                f"names experiment '{name}', which is not under 'experiments' "
+                f"(known: {', '.join(sorted(config['experiments']))})",
+            )
+        raw = config["experiments"][name]
+        key = f"experiments.{name}"
+        dataset = raw["dataset"]
+        if dataset not in datasets:
+            _fail(
+                f"{key}.dataset", f"dataset '{dataset}' is not under 'datasets' (known: {', '.join(sorted(datasets))})"
+            )
+        spec = datasets[dataset]
+        for lang in raw["languages"]:
+            if lang not in spec["languages"]:
+                _fail(
+                    f"{key}.languages",
+                    f"language '{lang}' is not one of dataset '{dataset}''s languages {spec['languages']}",
+                )
+        for fs in raw["features"]:
+            for base in feature_set_bases(fs):
+                if base not in BASE_FEATURE_SETS:
+                    _fail(
+                        f"{key}.features",
+                        f"'{fs}': unknown feature set '{base}' (known: {', '.join(BASE_FEATURE_SETS)})",
+                    )
+                if base == "external" and not spec.get("features") and spec["source"] != "synthetic":
+                    _fail(f"{key}.features", f"'{fs}' needs 'datasets.{dataset}.features' (an external feature table)")
+                if base == "external" and spec["source"] == "synthetic":
+                    _fail(
+                        f"{key}.features",
+                        f"the synthetic dataset '{dataset}' has no external feature table; use kernel or cnn",
+                    )
+                if base in ("kernel", "cnn") and spec["source"] == "files" and not spec.get("images"):
+                    _fail(
+                        f"{key}.features", f"'{base}' features need images, and 'datasets.{dataset}.images' is not set"
+                    )
+        latents = tuple(raw["latent_dims"])
+        if "udm" in raw["methods"] and not latents:
+            _fail(f"{key}.latent_dims", "method 'udm' needs at least one latent size")
+        selected[name] = Experiment(
+            name=name,
+            dataset=dataset,
+            languages=tuple(raw["languages"]),
+            features=tuple(raw["features"]),
+            negatives=tuple(raw["negatives"]),
+            fractions=tuple(float(f) for f in raw["fractions"]),
+            latent_dims=latents,
+            methods=tuple(raw["methods"]),
+            figures=tuple(raw["figures"]),
+        )
+    for which in ("positives", "negatives"):
+        lo, hi = config["evaluation"][which]
+        if lo > hi:
+            _fail(f"evaluation.{which}", f"range [{lo}, {hi}] has its minimum above its maximum")
+    return selected
+
+
+class Plan:
+    """What the selected experiments need, keyed the way the rules' wildcards are."""
+
+    def __init__(self, config: dict):
+        self.config = config
+        self.experiments = load_experiments(config)
+
+    def datasets(self) -> list[str]:
+        return sorted({e.dataset for e in self.experiments.values()})
+
+    def _of(self, dataset: str) -> list[Experiment]:
+        return [e for e in self.experiments.values() if e.dataset == dataset]
+
+    def experiment_names(self, dataset: str) -> list[str]:
+        return sorted(e.name for e in self._of(dataset))
+
+    def languages(self, dataset: str) -> list[str]:
+        """Languages whose descriptions are tokenized: all of the dataset's."""
+        return list(self.config["datasets"][dataset]["languages"])
+
+    def label_languages(self, dataset: str) -> list[str]:
+        return sorted({lang for e in self._of(dataset) for lang in e.languages})
+
+    def fractions(self, dataset: str, language: str | None = None) -> list[float]:
+        return sorted(
+            {f for e in self._of(dataset) if language is None or language in e.languages for f in e.fractions}
+        )
+
+    def strategies(self, dataset: str, language: str) -> list[str]:
+        return sorted({s for e in self._of(dataset) if language in e.languages for s in e.negatives})
+
+    def feature_sets(self, dataset: str) -> list[str]:
+        return sorted({fs for e in self._of(dataset) for fs in e.features})
+
+    def base_feature_sets(self, dataset: str) -> list[str]:
+        return sorted({b for fs in self.feature_sets(dataset) for b in feature_set_bases(fs)})
+
+    def classifier_jobs(self, dataset: str) -> list[tuple[str, str]]:
+        """(feature set, fraction label) pairs, one classifier job each."""
+        return sorted({(fs, fraction_label(f)) for e in self._of(dataset) for fs in e.features for f in e.fractions})
+
+    def vae_jobs(self, dataset: str) -> list[tuple[str, str, int]]:
+        """(feature set, fraction label, latent size) triples, one VAE job each."""
+        return sorted(
+            {
+                (fs, fraction_label(f), L)
+                for e in self._of(dataset)
+                for fs in e.features
+                for f in e.fractions
+                for L in e.udm_latents
+            }
+        )
+
+    def vae_feature_sets(self, dataset: str) -> list[str]:
+        """Feature sets with at least one VAE: one pretraining job each."""
+        return sorted({fs for (fs, _, _) in self.vae_jobs(dataset)})
+
+    def vae_runs(self, dataset: str, feature_set: str) -> list[dict]:
+        """What one pretraining job trains: per training fraction, the latent sizes."""
+        pcts = sorted({p for (fs, p, _) in self.vae_jobs(dataset) if fs == feature_set})
+        return [{"pct": p, "latent_dims": self.latents(dataset, feature_set, p)} for p in pcts]
+
+    def classifier_runs(self, dataset: str, feature_set: str) -> list[dict]:
+        """What one classifier job trains: per training fraction, its settings."""
+        pcts = sorted({p for (fs, p) in self.classifier_jobs(dataset) if fs == feature_set})
+        return [{"pct": p, "settings": self.settings(dataset, feature_set, p)} for p in pcts]
+
+    def classifier_languages(self, dataset: str, feature_set: str) -> list[str]:
+        return sorted({s["language"] for run in self.classifier_runs(dataset, feature_set) for s in run["settings"]})
+
+    def latents(self, dataset: str, feature_set: str, pct: str) -> list[int]:
+        return sorted({L for (fs, p, L) in self.vae_jobs(dataset) if fs == feature_set and p == pct})
+
+    def settings(self, dataset: str, feature_set: str, pct: str) -> list[dict]:
+        """What one classifier job trains: per (language, negatives), the methods and latent sizes."""
+        merged: dict[tuple[str, str], dict] = {}
+        for e in self._of(dataset):
+            if feature_set not in e.features or pct not in {fraction_label(f) for f in e.fractions}:
+                continue
+            for lang in e.languages:
+                for neg in e.negatives:
+                    entry = merged.setdefault((lang, neg), {"methods": set(), "latent_dims": set()})
+                    entry["methods"].update(e.methods)
+                    entry["latent_dims"].update(e.udm_latents)
+        return [
+            {
+                "language": lang,
+                "negatives": neg,
+                "methods": sorted(v["methods"]),
+                "latent_dims": sorted(v["latent_dims"]),
+            }
+            for (lang, neg), v in sorted(merged.items())
+        ]
+
+    def figures(self, dataset: str) -> list[tuple[str, str]]:
+        return sorted({(e.name, fig) for e in self._of(dataset) for fig in e.figures})

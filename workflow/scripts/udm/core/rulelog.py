@@ -1,0 +1,63 @@
+"""Glue between a rule's thin script and the library: logging to the rule's log
+file, threads, and errors that say what is wrong."""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+
+def setup_logging(log_path: str | None) -> None:
+    handlers: list[logging.Handler] = [logging.StreamHandler(sys.stderr)]
+    if log_path:
+        handlers.append(logging.FileHandler(log_path, mode="w", encoding="utf-8"))
+    logging.basicConfig(
+        level=logging.INFO,
+        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+        handlers=handlers,
+        force=True,
+    )
+    logging.captureWarnings(True)
+
+
+def run(smk: Any, main: Callable[..., Any], **kwargs: Any) -> Any:
+    """Call `main(**kwargs)` with logging routed to the rule's log.
+
+    A bad-input error is logged as one clear line (and printed to stderr, which
+    Snakemake shows) instead of a long traceback; other errors keep theirs.
+    """
+    log = smk.log[0] if len(smk.log) else None
+    setup_logging(log)
+    logger = logging.getLogger(smk.rule)
+    from udm.core.errors import InputError
+
+    start = time.perf_counter()
+    try:
+        result = main(**kwargs)
+    except InputError as err:
+        logger.error("bad input: %s", err)
+        print(f"\nERROR (rule {smk.rule}): {err}\n", file=sys.stderr)
+        sys.exit(1)
+    except Exception:
+        logger.error("failed:\n%s", traceback.format_exc())
+        raise
+    logger.info("done in %.2f s", time.perf_counter() - start)
+    return result
+
+
+def run_stage(smk: Any, stage: Callable[..., Any]) -> Any:
+    """Run a `udm.stages._old` entry point with the rule's inputs, outputs, params,
+    wildcards and threads (only named inputs/outputs are passed)."""
+    return run(
+        smk,
+        stage,
+        inputs=dict(smk.input.items()),
+        outputs=dict(smk.output.items()),
+        params=dict(smk.params.items()),
+        wildcards=dict(smk.wildcards.items()),
+        threads=smk.threads,
+    )

@@ -1,0 +1,58 @@
+"""Every name list that more than one part of the pipeline needs, in one place.
+
+The lists the config can name (methods, negative strategies, base feature sets,
+figures, concept categories) are read from the config schema, so the schema's
+enums and the code cannot drift apart; the rest are written here once.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+SCHEMA_PATH = Path(__file__).resolve().parents[3] / "schemas" / "config.schema.yaml"
+_SCHEMA = yaml.safe_load(SCHEMA_PATH.read_text(encoding="utf-8"))
+_EXPERIMENT = _SCHEMA["$defs"]["experiment"]["properties"]
+
+# the methods, in the order tables list them
+METHODS: tuple[str, ...] = tuple(_EXPERIMENT["methods"]["items"]["enum"])
+# the methods UDM is compared against
+BASELINES: tuple[str, ...] = tuple(m for m in METHODS if m != "udm")
+# feature sets are these names joined by "+" ("kernel+cnn")
+BASE_FEATURE_SETS: tuple[str, ...] = tuple(_SCHEMA["$defs"]["base_feature_set"]["enum"])
+FIGURES: tuple[str, ...] = tuple(_EXPERIMENT["figures"]["items"]["enum"])
+# concept categories, in reporting order
+CATEGORIES: tuple[str, ...] = tuple(_SCHEMA["properties"]["classifier"]["properties"]["category_groups"]["properties"])
+
+# the paper's headline latent size: figures and paired tables use it when an
+# experiment has it, else its first latent size
+REFERENCE_LATENT = 50
+
+# the table files of an experiment: suffix -> what it holds
+TABLE_KINDS: dict[str, str] = {
+    "": "the main table",
+    "_all_concepts": "over all concepts",
+    "_per_category": "per category",
+    "_paired": "paired comparison",
+}
+
+
+def reference_latent(latent_dims) -> int | None:
+    latents = list(latent_dims)
+    return REFERENCE_LATENT if REFERENCE_LATENT in latents else (latents[0] if latents else None)
+
+
+def feature_set_bases(feature_set: str) -> list[str]:
+    """``"kernel+cnn"`` -> ``["kernel", "cnn"]``."""
+    return feature_set.split("+")
+
+
+def fraction_label(fraction: float) -> str:
+    """Path label of a fraction: 1.0 -> 'p100', 0.1 -> 'p10'."""
+    return f"p{int(round(fraction * 100))}"
+
+
+def label_fraction(label: str) -> float:
+    """Inverse of `fraction_label`: 'p10' -> 0.1."""
+    return int(label[1:]) / 100.0

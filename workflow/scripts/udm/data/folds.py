@@ -1,0 +1,40 @@
+"""Cross-validation folds over instances, stratified by class."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from udm.core.errors import InputError
+from udm.core.seeds import rng
+
+
+def assign_folds(instances: pd.DataFrame, n_folds: int, seed: int) -> pd.DataFrame:
+    """Give every instance a fold in ``0..n_folds-1``.
+
+    Within each class the instances are shuffled (seeded) and dealt round-robin,
+    starting at a class-specific offset so that fold sizes stay balanced when
+    classes have more instances than folds.  All images and descriptions of an
+    instance follow it into its fold.  A class with fewer instances than folds
+    cannot be stratified and is an error.
+    """
+    if n_folds < 2:
+        raise InputError(None, f"cv.n_folds must be at least 2, got {n_folds}")
+    sizes = instances.groupby("class", sort=True)["instance_id"].count()
+    too_small = sizes[sizes < n_folds]
+    if len(too_small):
+        listed = ", ".join(f"{c} ({n})" for c, n in too_small.items())
+        raise InputError(
+            None,
+            f"cv.n_folds={n_folds} needs at least {n_folds} instances per class; these classes have fewer: {listed}",
+        )
+    rows = []
+    offset = 0
+    for cls, group in instances.sort_values("instance_id").groupby("class", sort=True):
+        ids = group["instance_id"].to_numpy()
+        order = rng(seed, "folds", cls).permutation(len(ids))
+        for rank, idx in enumerate(order):
+            rows.append((ids[idx], cls, int((rank + offset) % n_folds)))
+        offset += len(ids)
+    out = pd.DataFrame(rows, columns=["instance_id", "class", "fold"])
+    out["fold"] = out["fold"].astype("int16")
+    return out.sort_values("instance_id").reset_index(drop=True)

@@ -1,0 +1,134 @@
+"""Concept categories (colour / shape / object) and per-instance ground truth.
+
+Two sources, per language: a table ``token,category``, or an annotation file with
+one line per instance ``<class>/<instance>,<colour> <object> <shape>``.  An
+annotation gives the ground truth and, from its words, the categories.  A word
+annotated in several categories (e.g. "orange" as colour and as object) takes the
+category it has for most instances; ties go to the first of colour, shape, object.
+Such words are returned as conflicts so they can be logged.  Tokens not in any
+source get no category (reported as such downstream, never guessed).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+
+import pandas as pd
+
+from udm.core.errors import InputError
+from udm.core.vocab import CATEGORIES
+from udm.data.ingest.descriptions import split_item
+from udm.data.ingest.ids import InstanceIndex
+from udm.data.ingest.textio import read_lines, read_table_rows
+
+ALIASES = {"color": "colour"}
+GT_COLUMNS = ["instance_id", "language", "colour", "object", "shape"]
+CATEGORY_COLUMNS = ["language", "token", "category"]
+
+
+def read_category_table(
+    path: str | os.PathLike,
+    language: str,
+    delimiter: str | None = None,
+    token_column: str = "token",
+    category_column: str = "category",
+) -> pd.DataFrame:
+    """(language, token, category) from a CSV/TSV table; tokens lower-cased."""
+    _, rows = read_table_rows(path, [token_column, category_column], delimiter)
+    seen: dict[str, tuple[str, int]] = {}
+    for line, row in rows:
+        token = row[token_column].strip().lower()
+        if not token or any(ch.isspace() for ch in token):
+            raise InputError(path, f"token {row[token_column]!r} is empty or has whitespace", line)
+        raw = row[category_column].strip().lower()
+        category = ALIASES.get(raw, raw)
+        if category not in CATEGORIES:
+            raise InputError(
+                path,
+                f"category {row[category_column]!r} of token {token!r} is not one of {list(CATEGORIES)}",
+                line,
+            )
+        if token in seen and seen[token][0] != category:
+            raise InputError(
+                path,
+                f"token {token!r} is {category!r} here but {seen[token][0]!r} on line {seen[token][1]}",
+                line,
+            )
+        seen.setdefault(token, (category, line))
+    return pd.DataFrame([(language, t, c) for t, (c, _) in sorted(seen.items())], columns=CATEGORY_COLUMNS).astype(
+        "str"
+    )
+
+
+def read_annotation(path: str | os.PathLike, language: str, index: InstanceIndex) -> pd.DataFrame:
+    """Ground truth rows (GT_COLUMNS plus item_class, line) from an annotation file."""
+    rows, first_line = [], {}
+    for line, content in read_lines(path):
+        if not content.strip():
+            continue
+        head, comma, words = content.partition(",")
+        if not comma:
+            raise InputError(path, "no comma: expected '<class>/<instance>,<colour> <object> <shape>'", line)
+        cls, item = split_item(head, path, line, require_class=False)
+        parts = words.lower().split()
+        if len(parts) != 3:
+            raise InputError(
+                path, f"expected three words '<colour> <object> <shape>' after the comma, got {len(parts)}", line
+            )
+        instance = index.resolve(item)
+        if instance is None:
+            raise InputError(path, f"id {item!r} names no known instance", line)
+        if instance in first_line:
+            problem = f"instance {instance!r} is annotated twice (first on line {first_line[instance]})"
+            raise InputError(path, problem, line)
+        first_line[instance] = line
+        rows.append((instance, language, *parts, cls, line))
+    df = pd.DataFrame(rows, columns=GT_COLUMNS + ["item_class", "line"])
+    return df.astype({c: "str" for c in GT_COLUMNS})
+
+
+def categories_from_ground_truth(ground_truth: pd.DataFrame) -> tuple[pd.DataFrame, dict[str, list[str]]]:
+    """Categories implied by the annotation words, and per language the words
+    annotated in more than one category."""
+    long = ground_truth.melt(
+        id_vars=["language", "instance_id"], value_vars=list(CATEGORIES), var_name="category", value_name="token"
+    )
+    counts = long.groupby(["language", "token", "category"]).size().rename("n").reset_index()
+    counts["rank"] = counts["category"].map({c: i for i, c in enumerate(CATEGORIES)})
+    counts = counts.sort_values(["language", "token", "n", "rank"], ascending=[True, True, False, True])
+    multi = counts.groupby(["language", "token"])["category"].transform("size") > 1
+    conflicts: dict[str, list[str]] = {}
+    for (lang, token), _ in counts[multi].groupby(["language", "token"]):
+        conflicts.setdefault(str(lang), []).append(str(token))
+    best = counts.drop_duplicates(["language", "token"], keep="first")
+    out = best[CATEGORY_COLUMNS].reset_index(drop=True).astype("str")
+    return out, conflicts
+
+
+def merge_categories(tables: list[pd.DataFrame]) -> pd.DataFrame:
+    """One table from several languages' sources; empty (typed) when none."""
+    if not tables:
+        return pd.DataFrame({c: pd.Series(dtype="str") for c in CATEGORY_COLUMNS})
+    return pd.concat(tables, ignore_index=True)[CATEGORY_COLUMNS]
+
+
+def load_categories(
+    entry: Mapping, path: os.PathLike, language: str, index: InstanceIndex
+) -> tuple[pd.DataFrame, pd.DataFrame | None, dict[str, list[str]]]:
+    """(categories, ground truth or None, conflicts) for one language's config entry."""
+    fmt = entry.get("format", "table")
+    if fmt == "table":
+        table = read_category_table(
+            path,
+            language,
+            entry.get("delimiter"),
+            entry.get("token_column", "token"),
+            entry.get("category_column", "category"),
+        )
+        return table, None, {}
+    if fmt == "annotation":
+        gt = read_annotation(path, language, index)
+        cats, conflicts = categories_from_ground_truth(gt)
+        return cats, gt, conflicts
+    raise InputError(None, f"categories.{language}: unknown format {fmt!r} (table or annotation)")

@@ -1,0 +1,151 @@
+"""Image files found by file-name patterns, e.g. the UW RGB-D layout.
+
+A pattern is a path relative to the image root with the placeholders ``{class}``,
+``{instance}`` and ``{image}`` (``{image}`` required), e.g.
+``{class}/{instance}/{image}_crop.png``.  RGB files are found by globbing the RGB
+pattern; the depth file of each is the depth pattern filled with the same values
+and must exist.  Readability is checked by decoding every file with OpenCV
+(about 0.1 ms per small crop), so a truncated PNG fails here, not hours later.
+"""
+
+from __future__ import annotations
+
+import glob as globlib
+import re
+import string
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pandas as pd
+
+from udm.core.errors import InputError
+from udm.data.ingest.ids import captured, check_class_name, check_item_id
+
+PLACEHOLDERS = ("class", "instance", "image")
+IMAGE_COLUMNS = ["image_id", "instance_id", "image_class", "rgb_path", "depth_path"]
+
+
+def compile_pattern(pattern: str, key: str) -> tuple[str, re.Pattern]:
+    """(glob, regex) for a file-name pattern; the regex captures the placeholders."""
+    if pattern.startswith("/") or "\\" in pattern:
+        raise InputError(None, f"{key}: pattern {pattern!r} must be a relative path using '/'")
+    glob_parts, rx_parts, seen = [], [], set()
+    try:
+        pieces = list(string.Formatter().parse(pattern))
+    except ValueError as exc:
+        raise InputError(None, f"{key}: bad pattern {pattern!r}: {exc}") from None
+    for literal, name, spec, conv in pieces:
+        glob_parts.append(globlib.escape(literal))
+        rx_parts.append(re.escape(literal))
+        if name is None:
+            continue
+        if name not in PLACEHOLDERS or spec or conv:
+            raise InputError(
+                None,
+                f"{key}: unknown placeholder {{{name}}} in {pattern!r} (use {{class}}, {{instance}}, {{image}})",
+            )
+        glob_parts.append("*")
+        rx_parts.append(f"(?P={name})" if name in seen else f"(?P<{name}>[^/]+)")
+        seen.add(name)
+    if "image" not in seen:
+        raise InputError(None, f"{key}: pattern {pattern!r} needs the {{image}} placeholder")
+    return "".join(glob_parts), re.compile("".join(rx_parts))
+
+
+def _match_files(root: Path, pattern: str, key: str) -> dict[str, tuple[dict[str, str], str]]:
+    """image id -> (placeholder values, relative path) for files matching `pattern`."""
+    glob, rx = compile_pattern(pattern, key)
+    found: dict[str, tuple[dict[str, str], str]] = {}
+    for p in sorted(root.glob(glob)):
+        rel = p.relative_to(root).as_posix()
+        if any(part.startswith(".") for part in rel.split("/")):
+            continue  # hidden files, e.g. macOS "._x.png" resource forks
+        m = rx.fullmatch(rel)
+        if m is None or not p.is_file():
+            continue
+        values = m.groupdict()
+        image = values["image"]
+        if image in found:
+            raise InputError(
+                root / rel, f"image id {image!r} also names {root / found[image][1]}; image ids must be unique"
+            )
+        found[image] = (values, rel)
+    return found
+
+
+def discover_images(
+    root: str | Path,
+    rgb_pattern: str,
+    depth_pattern: str | None,
+    instance_regex: re.Pattern,
+) -> pd.DataFrame:
+    """One row per RGB file: image_id, instance_id, image_class (None without
+    ``{class}``), rgb_path, depth_path (None without a depth pattern).
+
+    Paths are ``root/<relative path>`` as given (not resolved), so with a relative
+    root they stay relative to the working directory.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise InputError(root, "image root folder does not exist")
+    rgb = _match_files(root, rgb_pattern, "images.rgb_pattern")
+    if not rgb:
+        raise InputError(root, f"no file under this folder matches images.rgb_pattern {rgb_pattern!r}")
+    rows = []
+    for image, (values, rel) in rgb.items():
+        check_item_id(image, root / rel, None, "image id")
+        cls = values.get("class")
+        if cls is not None:
+            check_class_name(cls, root / rel, None)
+        instance = values.get("instance") or captured(instance_regex, image, "instance")
+        if instance is None:
+            raise InputError(
+                root / rel,
+                f"cannot get an instance id from image id {image!r} with instance_regex {instance_regex.pattern!r}",
+            )
+        check_item_id(instance, root / rel, None, "instance id")
+        depth = (root / depth_pattern.format(**values)).as_posix() if depth_pattern else None
+        rows.append((image, instance, cls, (root / rel).as_posix(), depth))
+    out = pd.DataFrame(rows, columns=IMAGE_COLUMNS)
+    if depth_pattern:
+        _check_depth_pairs(root, out, depth_pattern)
+    return out
+
+
+def _check_depth_pairs(root: Path, images: pd.DataFrame, depth_pattern: str) -> None:
+    """Every RGB file has its depth file, and every depth file its RGB file."""
+    missing = [(i, d) for i, d in zip(images["image_id"], images["depth_path"]) if not Path(d).is_file()]
+    if missing:
+        image, depth = missing[0]
+        raise InputError(
+            depth,
+            f"depth file of image {image!r} is missing ({len(missing)} of {len(images)} images "
+            f"have no depth file, e.g. {', '.join(i for i, _ in missing[:5])})",
+        )
+    depth_only = sorted(set(_match_files(root, depth_pattern, "images.depth_pattern")) - set(images["image_id"]))
+    if depth_only:
+        raise InputError(
+            root,
+            f"{len(depth_only)} depth file(s) have no RGB file matching images.rgb_pattern, "
+            f"e.g. {', '.join(depth_only[:5])}",
+        )
+
+
+def verify_readable(images: pd.DataFrame) -> None:
+    """Decode every RGB and depth file; the first one OpenCV cannot read is an error."""
+    for col in ("rgb_path", "depth_path"):
+        for path in images[col].dropna():
+            try:
+                img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+            except cv2.error:
+                img = None
+            if img is None or not isinstance(img, np.ndarray) or img.size == 0:
+                raise InputError(path, "image file cannot be read (not a valid image, or truncated)")
+
+
+def assign_views(images: pd.DataFrame) -> pd.DataFrame:
+    """view = 0.. within each instance, in sorted image_id order."""
+    out = images.sort_values("image_id", kind="mergesort").reset_index(drop=True)
+    out["view"] = out.groupby("instance_id", sort=False).cumcount().astype("int64")
+    return out

@@ -1,0 +1,103 @@
+"""Reading user text files strictly: UTF-8 with line numbers, CSV/TSV with quoting.
+
+Every problem becomes one `InputError` naming the file and the line, so a user
+can open the file at the right place.  A UTF-8 byte-order mark at the start of a
+file is stripped (spreadsheet exports add it), not an error.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from pathlib import Path
+
+from udm.core.errors import InputError
+
+BOM = b"\xef\xbb\xbf"
+
+
+def read_text(path: str | os.PathLike) -> str:
+    """The whole file as text; invalid UTF-8 is an error naming its line."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise InputError(path, f"cannot read file ({exc.strerror or exc})") from None
+    if data.startswith(BOM):
+        data = data[len(BOM) :]
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        bad = data[exc.start : exc.start + 4]
+        raise InputError(
+            path, f"invalid UTF-8 at byte {column} of the line ({bad!r}); save the file as UTF-8", line
+        ) from None
+
+
+def read_lines(path: str | os.PathLike) -> list[tuple[int, str]]:
+    """(line number from 1, line without its line ending) for every line."""
+    lines = read_text(path).split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    return [(i, s[:-1] if s.endswith("\r") else s) for i, s in enumerate(lines, start=1)]
+
+
+def parse_delimiter(delimiter: str | None, path: str | os.PathLike) -> str:
+    """The configured delimiter, or one guessed from the extension (.tsv/.tab: tab)."""
+    if delimiter is None:
+        return "\t" if Path(path).suffix.lower() in (".tsv", ".tab") else ","
+    if delimiter in ("\\t", "tab", "TAB"):
+        return "\t"
+    if len(delimiter) != 1:
+        raise InputError(path, f"delimiter must be one character (or 'tab'), got {delimiter!r}")
+    return delimiter
+
+
+def read_table_rows(
+    path: str | os.PathLike,
+    required: list[str],
+    delimiter: str | None = None,
+) -> tuple[list[str], list[tuple[int, dict[str, str]]]]:
+    """A delimited text table with a header row.
+
+    Returns the header and, per data row, (line number where the row starts, row
+    as {column: value}).  Quoted fields may hold delimiters, quotes ("") and line
+    breaks.  Missing required columns, rows with the wrong number of fields and
+    broken quoting are errors.
+    """
+    delim = parse_delimiter(delimiter, path)
+    text = read_text(path)
+    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delim, strict=True)
+    rows: list[tuple[int, dict[str, str]]] = []
+    header: list[str] | None = None
+    start = 1
+    try:
+        for fields in reader:
+            line, start = start, reader.line_num + 1
+            if not fields or fields == [""]:
+                continue  # blank line
+            if header is None:
+                header = [f.strip() for f in fields]
+                dupes = sorted({h for h in header if header.count(h) > 1})
+                if dupes:
+                    raise InputError(path, f"duplicate column names in header: {dupes}", line)
+                missing = [c for c in required if c not in header]
+                if missing:
+                    name = "delimiter tab" if delim == "\t" else f"delimiter {delim!r}"
+                    raise InputError(
+                        path,
+                        f"column {missing[0]!r} named in config is not in the header "
+                        f"(header has {header}; read with {name})",
+                        line,
+                    )
+                continue
+            if len(fields) != len(header):
+                raise InputError(path, f"row has {len(fields)} fields, the header has {len(header)}", line)
+            rows.append((line, dict(zip(header, fields))))
+    except csv.Error as exc:
+        raise InputError(path, f"cannot parse row: {exc}", start) from None
+    if header is None:
+        raise InputError(path, "file is empty (no header row)")
+    return header, rows

@@ -1,0 +1,60 @@
+"""Training-fraction subsets for the low-resource experiments.
+
+For a fold and a fraction f, the fold's *training* images and *training*
+descriptions are each subsampled at rate f, stratified by class: every class keeps
+round(f * n) of its items and at least one where it has any.  Images do not depend
+on the language; descriptions are drawn per language.  The test fold is never
+touched.  Concepts and negatives are then recomputed from what is kept.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from udm.core.seeds import rng
+from udm.core.vocab import fraction_label
+
+
+def _stratified_keep(items: pd.DataFrame, id_column: str, fraction: float, *seed_parts: object) -> np.ndarray:
+    if fraction >= 1.0:
+        return np.sort(items[id_column].to_numpy())
+    kept = []
+    for cls, group in items.sort_values(id_column).groupby("class", sort=True):
+        ids = group[id_column].to_numpy()
+        n_keep = min(len(ids), max(1, int(round(fraction * len(ids)))))
+        pick = rng(*seed_parts, cls).choice(len(ids), size=n_keep, replace=False)
+        kept.append(ids[np.sort(pick)])
+    return np.sort(np.concatenate(kept)) if kept else np.array([], dtype=object)
+
+
+def training_images(images: pd.DataFrame, folds: pd.DataFrame, fold: int, fraction: float, seed: int) -> np.ndarray:
+    """Image ids used for training in `fold` at `fraction` (sorted)."""
+    train = images.merge(folds[["instance_id", "class", "fold"]], on="instance_id")
+    train = train[train["fold"] != fold]
+    return _stratified_keep(train, "image_id", fraction, seed, "subset-images", fold, fraction_label(fraction))
+
+
+def training_descriptions(
+    descriptions: pd.DataFrame, folds: pd.DataFrame, fold: int, fraction: float, seed: int
+) -> np.ndarray:
+    """Description ids (of one language's table) used for training in `fold` at `fraction`."""
+    train = descriptions.merge(folds[["instance_id", "class", "fold"]], on="instance_id")
+    train = train[train["fold"] != fold]
+    language = str(train["language"].iloc[0]) if "language" in train and len(train) else ""
+    return _stratified_keep(
+        train, "description_id", fraction, seed, "subset-descriptions", language, fold, fraction_label(fraction)
+    )
+
+
+def fold_training_images(
+    images: pd.DataFrame, folds: pd.DataFrame, fraction: float, seed: int
+) -> dict[int, np.ndarray]:
+    """Per fold, the training image ids kept at `fraction`."""
+    return {int(k): training_images(images, folds, int(k), fraction, seed) for k in sorted(folds["fold"].unique())}
+
+
+def at_fraction(df: pd.DataFrame, fraction: float) -> pd.DataFrame:
+    """The rows of a labels or negatives artifact at one training fraction,
+    without the fraction column."""
+    return df[np.isclose(df["fraction"].astype(float), fraction)].drop(columns="fraction").reset_index(drop=True)

@@ -1,0 +1,429 @@
+"""Per-concept classifiers for one job (dataset, feature set, training fraction).
+
+For every setting (language, negative strategy, methods), fold and concept of the
+fold's training side, one binary logistic regression per method is trained on the
+fold's kept training images and scores every test-fold image:
+
+* ``lr``         - category-free LR on all feature columns;
+* ``predefined`` - LR on the feature group of the concept's category only;
+* ``udm``        - LR on the VAE embedding [mu, sigma] of one latent size.
+
+Inputs are standardized with the statistics of the fold's kept training images
+(never the test fold).  All concepts that share an input matrix are solved in one
+batched call (`udm.models.logistic`).  Nothing of the test fold enters training: the test
+side of the labels is not even read here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from threadpoolctl import threadpool_limits
+
+from udm.core.artifacts import order_table
+from udm.core.errors import InputError
+from udm.core.vocab import METHODS
+from udm.models.logistic import class_weights, fit_logistic_batched, fit_logistic_sklearn, predict_proba
+from udm.models.standardize import Standardizer
+
+SOLVERS = ("batched", "sklearn")
+SUMMARY_COLUMNS = (
+    "language",
+    "features",
+    "negatives",
+    "fraction",
+    "fold",
+    "concept",
+    "category",
+    "n_train_pos",
+    "n_train_neg",
+    "n_pos_instances",
+    "n_train_mentions",
+    "predefined_available",
+    "trained",
+)
+SUMMARY_KEYS = ("language", "negatives", "fold", "concept")
+
+
+@dataclass
+class _Batch:
+    """Concepts that share one input matrix (a method and its view of the data)."""
+
+    rows: list[tuple] = field(default_factory=list)  # (language, negatives, concept)
+    pos: list[np.ndarray] = field(default_factory=list)  # boolean masks over training rows
+    neg: list[np.ndarray] = field(default_factory=list)
+
+
+def _src(sources: Mapping[str, str] | None, name: str) -> str:
+    return (sources or {}).get(name, name)
+
+
+def check_params(params: Mapping) -> dict:
+    """The classifier settings of the validated config (config schema,
+    `classifier`), checked; bad values raise InputError. `tol` is optional and
+    not a config key: the solver benchmark sets it for the reference solver."""
+    missing = [k for k in ("solver", "C", "class_weight", "max_iter", "category_groups") if k not in params]
+    if missing:
+        raise InputError(None, f"classifier settings lack {missing} (pass the validated config's classifier section)")
+    out = {
+        "solver": params["solver"],
+        "C": params["C"],
+        "class_weight": params["class_weight"],
+        "max_iter": params["max_iter"],
+        "tol": params.get("tol"),
+        "category_groups": dict(params["category_groups"]),
+    }
+    if out["solver"] not in SOLVERS:
+        raise InputError(None, f"classifiers.solver must be one of {SOLVERS}, got {out['solver']!r}")
+    if not isinstance(out["C"], (int, float)) or not out["C"] > 0:
+        raise InputError(None, f"classifiers.C must be a number > 0, got {out['C']!r}")
+    if out["class_weight"] not in ("balanced", None):
+        raise InputError(None, f"classifiers.class_weight must be 'balanced' or null, got {out['class_weight']!r}")
+    if out["max_iter"] is not None and (not isinstance(out["max_iter"], int) or out["max_iter"] < 1):
+        raise InputError(None, f"classifiers.max_iter must be a positive integer or null, got {out['max_iter']!r}")
+    if out["tol"] is not None and (not isinstance(out["tol"], (int, float)) or not out["tol"] > 0):
+        raise InputError(None, f"classifiers.tol must be a number > 0 or null, got {out['tol']!r}")
+    return out
+
+
+def check_settings(settings: Sequence[Mapping]) -> list[dict]:
+    out = []
+    for i, s in enumerate(settings):
+        methods = list(s.get("methods", METHODS))
+        bad = [m for m in methods if m not in METHODS]
+        if bad:
+            raise InputError(None, f"unknown methods {bad}; allowed: {METHODS}", where=f"settings[{i}]")
+        dims = [int(x) for x in s.get("latent_dims", [])] if "udm" in methods else []
+        if "udm" in methods and not dims:
+            raise InputError(None, "method 'udm' needs at least one latent_dims entry", where=f"settings[{i}]")
+        out.append(
+            {"language": str(s["language"]), "negatives": str(s["negatives"]), "methods": methods, "latent_dims": dims}
+        )
+    return out
+
+
+def feature_columns(
+    features: pd.DataFrame, groups: Mapping[str, int], source: str = "features"
+) -> dict[str, list[str]]:
+    """Columns ``<group>__<i>`` of every group, in table order; sizes must match."""
+    out = {}
+    for group, size in groups.items():
+        cols = [c for c in features.columns if c.startswith(f"{group}__")]
+        if len(cols) != int(size):
+            raise InputError(source, f"feature group '{group}' should have {size} columns, found {len(cols)}")
+        out[group] = cols
+    if not any(out.values()):
+        raise InputError(source, "no feature columns")
+    return out
+
+
+def _rows(table: pd.DataFrame, ids: np.ndarray, what: str, source: str) -> np.ndarray:
+    """Positions of `ids` in `table.image_id`; every id must be there exactly once."""
+    index = pd.Index(table["image_id"].astype(str))
+    if not index.is_unique:
+        dup = index[index.duplicated()][0]
+        raise InputError(source, f"image_id '{dup}' appears more than once")
+    pos = index.get_indexer(ids)
+    if (pos < 0).any():
+        missing = ids[pos < 0]
+        raise InputError(source, f"{len(missing)} {what} image(s) missing, e.g. '{missing[0]}'")
+    return pos
+
+
+def _standardized(train: np.ndarray, test: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    scaler = Standardizer().fit(train)
+    return scaler.transform(train).astype(np.float64), scaler.transform(test).astype(np.float64)
+
+
+def _embedding_view(
+    emb: pd.DataFrame, fold: int, latent_dim: int, train_ids: np.ndarray, test_ids: np.ndarray, source: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """Standardized [mu, sigma] of one fold's embedding for the training and test images."""
+    rows = emb[emb["fold"].astype(int) == fold]
+    if "latent_dim" in rows:
+        rows = rows[rows["latent_dim"].astype(int) == latent_dim]
+    mu = [c for c in rows.columns if c.startswith("mu__")]
+    sigma = [c for c in rows.columns if c.startswith("sigma__")]
+    if len(mu) != latent_dim or len(sigma) != latent_dim:
+        raise InputError(
+            source, f"latent_dim {latent_dim}: expected {latent_dim} mu__/sigma__ columns, found {len(mu)}/{len(sigma)}"
+        )
+    te = _rows(rows, test_ids, f"fold {fold} test", source)
+    if "train" in rows and rows["train"].to_numpy(dtype=bool)[te].any():
+        bad = test_ids[rows["train"].to_numpy(dtype=bool)[te]][0]
+        raise InputError(source, f"fold {fold}: test image '{bad}' is marked as a VAE training image")
+    tr = _rows(rows, train_ids, f"fold {fold} training", source)
+    Z = rows[mu + sigma].to_numpy(dtype=np.float64)
+    return _standardized(Z[tr], Z[te])
+
+
+def _category_lookup(categories: pd.DataFrame, source: str) -> dict[tuple[str, str], str]:
+    cats = categories.dropna(subset=["category"])
+    keys = list(zip(cats["language"].astype(str), cats["token"].astype(str)))
+    if len(set(keys)) != len(keys):
+        dup = pd.Series(keys)[pd.Series(keys).duplicated()].iloc[0]
+        raise InputError(source, f"token '{dup[1]}' ({dup[0]}) has more than one category")
+    return dict(zip(keys, cats["category"].astype(str)))
+
+
+def _fit_predict(Xtr: np.ndarray, Xte: np.ndarray, batch: _Batch, params: dict) -> np.ndarray:
+    """Probabilities (K x n_test) of one batch of concepts sharing Xtr/Xte."""
+    pos = np.stack(batch.pos)
+    included = pos | np.stack(batch.neg)
+    Y = pos.astype(np.float64)
+    S = class_weights(Y, included, params["class_weight"])
+    extra = {k: params[k] for k in ("max_iter", "tol") if params[k] is not None}
+    if params["solver"] == "batched":
+        coef, intercept = fit_logistic_batched(Xtr, Y, S, C=float(params["C"]), **extra)
+    else:
+        coef, intercept = fit_logistic_sklearn(Xtr, Y, S, C=float(params["C"]), **extra)
+    return predict_proba(Xte, coef, intercept)
+
+
+def _fold_tasks(
+    fold: int,
+    settings: list[dict],
+    labels: Mapping[str, pd.DataFrame],
+    negatives: Mapping[str, pd.DataFrame],
+    train_instances: np.ndarray,
+    cats: dict,
+    groups: Mapping[str, list[str]],
+    params: dict,
+    sources: Mapping[str, str] | None,
+) -> tuple[dict[tuple, _Batch], list[dict]]:
+    """Training sets of every (setting, concept) of one fold, grouped by input view.
+
+    Concepts are those with training labels in this fold (in sorted order); a
+    concept's positives are its label-1 training instances, its negatives the
+    selected ones of the setting's strategy.  Masks over the training rows come
+    from one (concept x instance) table per setting."""
+    batches: dict[tuple, _Batch] = {}
+    summary: list[dict] = []
+    row_instances, row_code = np.unique(train_instances.astype(str), return_inverse=True)
+    for s in settings:
+        lang, strategy = s["language"], s["negatives"]
+        if lang not in labels or lang not in negatives:
+            raise InputError(None, f"no labels/negatives given for language '{lang}'")
+        lab = labels[lang]
+        lab = lab[(lab["fold"].astype(int) == fold) & (lab["split"].astype(str) == "train")]
+        neg = negatives[lang]
+        neg = neg[
+            (neg["fold"].astype(int) == fold) & (neg["strategy"].astype(str) == strategy) & neg["selected"].astype(bool)
+        ]
+        concepts, lab_concept = np.unique(lab["concept"].astype(str).to_numpy(), return_inverse=True)
+        if len(concepts) == 0:
+            continue
+        # instances: those with training rows first (codes 0..R-1), then any others
+        lab_inst = lab["instance_id"].astype(str).to_numpy()
+        neg_inst = neg["instance_id"].astype(str).to_numpy()
+        instances = np.concatenate([row_instances, np.setdiff1d(np.union1d(lab_inst, neg_inst), row_instances)])
+        code = {inst: i for i, inst in enumerate(instances)}
+        positive = np.zeros((len(concepts), len(instances)), dtype=bool)
+        is_pos = lab["label"].astype(int).to_numpy() == 1
+        positive[lab_concept[is_pos], [code[i] for i in lab_inst[is_pos]]] = True
+        negative = np.zeros_like(positive)
+        concept_code = {c: k for k, c in enumerate(concepts.tolist())}
+        neg_concept = np.array([concept_code.get(c, -1) for c in neg["concept"].astype(str)], dtype=int)
+        known = neg_concept >= 0  # negatives of concepts without training labels play no part
+        negative[neg_concept[known], [code[i] for i in neg_inst[known]]] = True
+        both = positive & negative
+        if both.any():
+            c, i = np.argwhere(both)[0]
+            raise InputError(
+                _src(sources, f"negatives[{lang}]"),
+                f"instance '{instances[i]}' is both a positive and a selected negative",
+                where=f"fold {fold}, strategy {strategy}, concept '{concepts[c]}'",
+            )
+        pos_masks, neg_masks = positive[:, row_code], negative[:, row_code]
+        n_pos_instances = positive[:, : len(row_instances)].sum(axis=1)
+        mentions = np.bincount(
+            lab_concept, weights=lab["n_mentions"].fillna(0).astype(int).to_numpy(), minlength=len(concepts)
+        )
+        for k, concept in enumerate(concepts.tolist()):
+            pos_mask, neg_mask = pos_masks[k], neg_masks[k]
+            category = cats.get((lang, concept))
+            group = params["category_groups"].get(category) if category else None
+            available = bool(group and groups.get(group))
+            trained = bool(pos_mask.any() and neg_mask.any())
+            summary.append(
+                {
+                    "language": lang,
+                    "negatives": strategy,
+                    "fold": fold,
+                    "concept": concept,
+                    "category": category,
+                    "n_train_pos": int(pos_mask.sum()),
+                    "n_train_neg": int(neg_mask.sum()),
+                    "n_pos_instances": int(n_pos_instances[k]),
+                    "n_train_mentions": int(mentions[k]),
+                    "predefined_available": available,
+                    "trained": trained,
+                }
+            )
+            if not trained:
+                continue
+            keys = []
+            for method in s["methods"]:
+                if method == "lr":
+                    keys.append(("lr", None))
+                elif method == "predefined" and available:
+                    keys.append(("predefined", group))
+                elif method == "udm":
+                    keys.extend(("udm", dim) for dim in s["latent_dims"])
+            for key in keys:
+                b = batches.setdefault(key, _Batch())
+                b.rows.append((lang, strategy, concept))
+                b.pos.append(pos_mask)
+                b.neg.append(neg_mask)
+    return batches, summary
+
+
+def train_and_predict(
+    *,
+    features: pd.DataFrame,
+    groups: Mapping[str, int],
+    embeddings: Mapping[int, pd.DataFrame],
+    images: pd.DataFrame,
+    folds: pd.DataFrame,
+    labels: Mapping[str, pd.DataFrame],
+    negatives: Mapping[str, pd.DataFrame],
+    categories: pd.DataFrame,
+    train_image_ids: Mapping[int, np.ndarray],
+    settings: Sequence[Mapping],
+    params: Mapping,
+    feature_set: str,
+    fraction: float,
+    threads: int = 1,
+    sources: Mapping[str, str] | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Train every (setting, fold, concept, method) classifier and score the test fold.
+
+    Returns (predictions, summary): the ``predictions`` artifact (one probability
+    per method, concept and test-fold image) and one summary row per (language,
+    negatives, fold, concept) with the training-set sizes, the category and whether
+    the predefined baseline was available and the concept trained at all.
+    `sources` maps input names (``features``, ``embeddings[50]``,
+    ``negatives[en]``, ...) to file paths for error messages.
+    """
+    params = check_params(params)
+    settings = check_settings(settings)
+    columns = feature_columns(features, groups, _src(sources, "features"))
+    all_columns = [c for cols in columns.values() for c in cols]
+    cats = _category_lookup(categories, _src(sources, "concept_categories"))
+    inst_of = dict(zip(images["image_id"].astype(str), images["instance_id"].astype(str)))
+    fold_of = dict(zip(folds["instance_id"].astype(str), folds["fold"].astype(int)))
+    feat = features.reset_index(drop=True)
+    Xall = feat[all_columns].to_numpy(dtype=np.float64)
+    col_pos = {c: i for i, c in enumerate(all_columns)}
+
+    predictions, summaries = [], []
+    # both solvers' products and factorizations are BLAS / LAPACK: the job's threads
+    limits = threadpool_limits(max(1, int(threads)))
+    try:
+        for fold in sorted(int(f) for f in train_image_ids):
+            train_ids = np.sort(np.asarray(train_image_ids[fold], dtype=str))
+            unknown = [i for i in train_ids if i not in inst_of]
+            if unknown:
+                raise InputError(
+                    _src(sources, "images"), f"fold {fold}: training image '{unknown[0]}' is not in the images table"
+                )
+            train_inst = np.array([inst_of[i] for i in train_ids], dtype=object)
+            leaked = [i for i, inst in zip(train_ids, train_inst) if fold_of.get(inst) == fold]
+            if leaked:
+                raise InputError(None, f"fold {fold}: training image '{leaked[0]}' belongs to the test fold")
+            test_ids = np.sort(np.array([i for i, inst in inst_of.items() if fold_of.get(inst) == fold], dtype=str))
+            if len(train_ids) == 0 or len(test_ids) == 0:
+                raise InputError(None, f"fold {fold}: {len(train_ids)} training and {len(test_ids)} test images")
+
+            batches, summary = _fold_tasks(
+                fold, settings, labels, negatives, train_inst, cats, columns, params, sources
+            )
+            summaries.extend(summary)
+            if not batches:
+                continue
+            tr = _rows(feat, train_ids, f"fold {fold} training", _src(sources, "features"))
+            te = _rows(feat, test_ids, f"fold {fold} test", _src(sources, "features"))
+            Xtr_all, Xte_all = _standardized(Xall[tr], Xall[te])
+            for method, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
+                batch = batches[(method, view)]
+                if method == "lr":
+                    Xtr, Xte = Xtr_all, Xte_all
+                elif method == "predefined":
+                    idx = [col_pos[c] for c in columns[view]]
+                    Xtr, Xte = Xtr_all[:, idx], Xte_all[:, idx]
+                else:
+                    if view not in embeddings:
+                        raise InputError(None, f"no embeddings given for latent_dim {view}")
+                    Xtr, Xte = _embedding_view(
+                        embeddings[view], fold, view, train_ids, test_ids, _src(sources, f"embeddings[{view}]")
+                    )
+                probs = _fit_predict(Xtr, Xte, batch, params)
+                predictions.append(_long_predictions(batch, probs, test_ids, method, view, fold))
+    finally:
+        limits.restore_original_limits()
+
+    return _predictions_frame(predictions, feature_set, fraction), _summary_frame(summaries, feature_set, fraction)
+
+
+def _long_predictions(
+    batch: _Batch, probs: np.ndarray, test_ids: np.ndarray, method: str, view, fold: int
+) -> pd.DataFrame:
+    K, n = probs.shape
+    rows = np.array(batch.rows, dtype=object).reshape(K, 3)
+    return pd.DataFrame(
+        {
+            "language": np.repeat(rows[:, 0], n),
+            "negatives": np.repeat(rows[:, 1], n),
+            "fold": fold,
+            "concept": np.repeat(rows[:, 2], n),
+            "method": method,
+            "latent_dim": view if method == "udm" else None,
+            "image_id": np.tile(test_ids, K),
+            "probability": probs.reshape(-1),
+        }
+    )
+
+
+def _predictions_frame(parts: list[pd.DataFrame], feature_set: str, fraction: float) -> pd.DataFrame:
+    columns = ["language", "negatives", "fold", "concept", "method", "latent_dim", "image_id", "probability"]
+    df = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame({c: [] for c in columns})
+    out = pd.DataFrame(
+        {
+            "language": df["language"].astype("str"),
+            "features": pd.Series([feature_set] * len(df), dtype="str"),
+            "negatives": df["negatives"].astype("str"),
+            "fraction": np.full(len(df), float(fraction)),
+            "fold": df["fold"].astype("int16"),
+            "concept": df["concept"].astype("str"),
+            "method": df["method"].astype("str"),
+            "latent_dim": pd.array(df["latent_dim"], dtype="Int16"),
+            "image_id": df["image_id"].astype("str"),
+            "probability": df["probability"].astype("float32"),
+        }
+    )
+    return order_table(out, "predictions")
+
+
+def _summary_frame(rows: list[dict], feature_set: str, fraction: float) -> pd.DataFrame:
+    df = pd.DataFrame(rows, columns=[c for c in SUMMARY_COLUMNS if c not in ("features", "fraction")])
+    df["features"] = pd.Series([feature_set] * len(df), dtype="str")
+    df["fraction"] = np.full(len(df), float(fraction))
+    df = df.astype(
+        {
+            "language": "str",
+            "negatives": "str",
+            "concept": "str",
+            "category": "str",
+            "fold": "int16",
+            "n_train_pos": "int32",
+            "n_train_neg": "int32",
+            "n_pos_instances": "int32",
+            "n_train_mentions": "int32",
+            "predefined_available": "bool",
+            "trained": "bool",
+        }
+    )
+    return df[list(SUMMARY_COLUMNS)].sort_values(list(SUMMARY_KEYS), kind="mergesort").reset_index(drop=True)

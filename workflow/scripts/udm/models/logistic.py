@@ -1,0 +1,198 @@
+"""Many binary logistic regressions on one shared design matrix.
+
+Every concept c minimizes scikit-learn's L2 objective (intercept not penalized)
+
+    f_c(w, b) = 0.5 * ||w||^2 + C * sum_i s_ci * logloss(y_ci, x_i . w + b)
+
+where ``s_ci`` is the sample weight of row i for concept c (0 = the row is not in
+the concept's training set).  `fit_logistic_batched` solves all concepts with
+Newton's method, one concept after another in compiled code (`udm.models.newton`),
+each in whichever space is smaller:
+
+* dual (n rows <= d columns): the optimum and every Newton iterate started at
+  w = 0 lie in the row space of the concept's rows, so w = X^T alpha.  The
+  Newton system is the concept's n x n Gram block plus a diagonal; the
+  unpenalized intercept is handled by a Schur complement.
+* primal (n > d): the exact (d+1) x (d+1) Hessian from the concept's rows.
+
+Newton systems are factored in float32 (in float64 where that does not solve
+the system to a relative residual of 1e-3) while gradients, objectives and the
+line search stay in float64.  Every step is Chebyshev's third-order step, which
+reuses the Newton step's factorization.  The step size along it comes from a
+few 1-D Newton steps on f (far from the optimum the best step is 2-3 times
+Newton's), guarded by Armijo backtracking, so every step decreases f and the
+solver converges from any start.  `fit_logistic_sklearn` is the reference (one
+scikit-learn lbfgs fit per concept) used by the tests and selectable in config.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Literal
+
+import numpy as np
+
+# imported here, not on first use: it loads scipy's BLAS, which the callers'
+# threadpoolctl limits only cover if it is loaded before they are set
+from udm.models import newton
+
+# third-order (Chebyshev) steps; off only to compare with plain Newton in tests
+_THIRD_ORDER = True
+# G = X X^T serves the dual concepts' Gram blocks up to this many entries
+# (256 MB); beyond it each block is formed from the concept's rows
+MAX_GRAM_ENTRIES = 2**25
+
+
+def class_weights(Y: np.ndarray, included: np.ndarray, mode: Literal["balanced"] | None) -> np.ndarray:
+    """Sample weights S (K x N) for labels Y (K x N, 0/1) and an inclusion mask.
+
+    ``"balanced"`` follows scikit-learn's ``compute_class_weight``: a row of class
+    k gets n_included / (2 * n_included_of_class_k); ``None`` gives 1.  Excluded
+    rows get 0.
+    """
+    Y = np.asarray(Y)
+    inc = np.asarray(included, dtype=bool)
+    if Y.shape != inc.shape:
+        raise ValueError(f"Y {Y.shape} and included {inc.shape} differ in shape")
+    S = inc.astype(np.float64)
+    if mode is None:
+        return S
+    if mode != "balanced":
+        raise ValueError(f"class_weight must be 'balanced' or None, got {mode!r}")
+    pos = (Y == 1) & inc
+    neg = (Y != 1) & inc
+    n = inc.sum(axis=1, keepdims=True).astype(np.float64)
+    n_pos = pos.sum(axis=1, keepdims=True)
+    n_neg = neg.sum(axis=1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w_pos = np.where(n_pos > 0, n / (2.0 * n_pos), 0.0)
+        w_neg = np.where(n_neg > 0, n / (2.0 * n_neg), 0.0)
+    return np.where(pos, w_pos, 0.0) + np.where(neg, w_neg, 0.0)
+
+
+def _check(X: np.ndarray, Y: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    X = np.asarray(X, dtype=np.float64)
+    Y = np.atleast_2d(np.asarray(Y, dtype=np.float64))
+    S = np.atleast_2d(np.asarray(S, dtype=np.float64))
+    if X.ndim != 2:
+        raise ValueError(f"X must be 2-D, got shape {X.shape}")
+    if Y.shape != S.shape or Y.shape[1] != X.shape[0]:
+        raise ValueError(f"shapes disagree: X {X.shape}, Y {Y.shape}, S {S.shape}")
+    if not np.isfinite(X).all():
+        raise ValueError("X contains NaN or infinite values")
+    if (S < 0).any() or not np.isfinite(S).all():
+        raise ValueError("sample weights must be finite and >= 0")
+    if not np.isin(Y, (0.0, 1.0)).all():
+        raise ValueError("labels must be 0 or 1")
+    pos = (S * Y).sum(axis=1)
+    neg = (S * (1 - Y)).sum(axis=1)
+    bad = np.flatnonzero((pos <= 0) | (neg <= 0))
+    if len(bad):
+        raise ValueError(
+            f"concepts {bad[:10].tolist()} lack a positive or a negative row with weight > 0: "
+            "the unpenalized intercept would diverge"
+        )
+    return X, Y, S
+
+
+def objective(
+    X: np.ndarray, Y: np.ndarray, S: np.ndarray, coef: np.ndarray, intercept: np.ndarray, *, C: float
+) -> np.ndarray:
+    """f_c(w_c, b_c) for every concept (K values), the quantity both solvers minimize."""
+    X, Y, S = _check(X, Y, S)
+    m = np.asarray(coef, dtype=np.float64) @ X.T + np.asarray(intercept, dtype=np.float64)[:, None]
+    loss = np.logaddexp(0.0, m) - Y * m
+    return 0.5 * (np.asarray(coef, dtype=np.float64) ** 2).sum(axis=1) + C * (S * loss).sum(axis=1)
+
+
+def predict_proba(X: np.ndarray, coef: np.ndarray, intercept: np.ndarray) -> np.ndarray:
+    """P(y = 1) for every concept and row: K x N."""
+    m = np.asarray(coef, dtype=np.float64) @ np.asarray(X, dtype=np.float64).T
+    m += np.asarray(intercept, dtype=np.float64)[:, None]
+    # exp overflows to inf for very negative margins, which correctly gives 0
+    with np.errstate(over="ignore"):
+        return 1.0 / (1.0 + np.exp(-m))
+
+
+def fit_logistic_batched(
+    X: np.ndarray,
+    Y: np.ndarray,
+    S: np.ndarray,
+    *,
+    C: float,
+    max_iter: int = 100,
+    tol: float = 1e-6,
+    space: Literal["auto", "dual", "primal"] = "auto",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fit K logistic regressions on the shared X (N x d): returns coef (K x d)
+    and intercept (K,), float64.
+
+    Y (K x N) holds 0/1 labels, S (K x N) sample weights (0 = row not used by that
+    concept).  Each concept needs a positive and a negative row of weight > 0.
+    Rows of weight 0 do not enter the objective.  ``space="auto"`` solves a
+    concept in the dual when it has at most d rows, else in the primal.
+    ``tol`` bounds half the Newton decrement (an estimate of f - f*) relative
+    to max(1, |f|); a concept below it takes one last full (third-order) step,
+    which cubes that error.  Threads: BLAS's (threadpoolctl in the caller).
+    """
+    X, Y, S = _check(X, Y, S)
+    if C <= 0:
+        raise ValueError(f"C must be > 0, got {C}")
+    if space not in ("auto", "dual", "primal"):
+        raise ValueError(f"space must be 'auto', 'dual' or 'primal', got {space!r}")
+    if not (isinstance(max_iter, (int, np.integer)) and max_iter >= 1):
+        raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
+    N, d = X.shape
+    K = Y.shape[0]
+    n_rows = (S > 0).sum(axis=1)
+    dual = (n_rows <= d) if space == "auto" else np.full(K, space == "dual")
+    G = X @ X.T if dual.any() and N * N <= MAX_GRAM_ENTRIES else np.empty((0, 0))
+    coef, intercept, converged, errors = newton.fit_concepts(
+        np.ascontiguousarray(X),
+        G,
+        np.ascontiguousarray(Y),
+        np.ascontiguousarray(S),
+        dual,
+        float(C),
+        float(tol),
+        int(max_iter),
+        bool(_THIRD_ORDER),
+    )
+    if errors.any():
+        raise FloatingPointError(
+            f"the Newton systems of concepts {np.flatnonzero(errors)[:10].tolist()} are not positive definite "
+            "(NaN or inf in the data?)"
+        )
+    if not converged.all():
+        warnings.warn(
+            f"{int((~converged).sum())} of {K} logistic regressions did not converge in {max_iter} Newton steps "
+            f"(concepts {np.flatnonzero(~converged)[:10].tolist()})",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    return coef, intercept
+
+
+def fit_logistic_sklearn(
+    X: np.ndarray,
+    Y: np.ndarray,
+    S: np.ndarray,
+    *,
+    C: float,
+    max_iter: int = 1000,
+    tol: float = 1e-8,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Reference: one scikit-learn ``LogisticRegression`` (L2, lbfgs) per concept,
+    with ``sample_weight = S`` on the rows where S > 0."""
+    from sklearn.linear_model import LogisticRegression
+
+    X, Y, S = _check(X, Y, S)
+    coef = np.zeros((Y.shape[0], X.shape[1]))
+    intercept = np.zeros(Y.shape[0])
+    for k in range(Y.shape[0]):
+        rows = S[k] > 0
+        model = LogisticRegression(C=C, solver="lbfgs", max_iter=max_iter, tol=tol)
+        model.fit(X[rows], Y[k, rows].astype(int), sample_weight=S[k, rows])
+        coef[k] = model.coef_[0]
+        intercept[k] = model.intercept_[0]
+    return coef, intercept

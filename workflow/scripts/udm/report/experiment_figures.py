@@ -1,0 +1,83 @@
+"""One figure of one experiment: pick the experiment's slice and draw it."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from udm.core.vocab import BASELINES, reference_latent
+from udm.report import figures
+
+
+def experiment_figure(
+    figure: str,
+    scores: pd.DataFrame,
+    experiment: dict,
+    png: str,
+    pdf: str,
+    *,
+    predictions: pd.DataFrame | None = None,
+    test_labels: pd.DataFrame | None = None,
+    images: pd.DataFrame | None = None,
+    losses: pd.DataFrame | None = None,
+) -> None:
+    """Draw `figure` for `experiment`; the probability matrix also needs the
+    predictions, test labels and images, the VAE loss figure the losses."""
+    first = {
+        "language": experiment["languages"][0],
+        "features": experiment["features"][0],
+        "negatives": experiment["negatives"][0],
+    }
+    latent = reference_latent(experiment["latent_dims"])
+    baselines = [m for m in BASELINES if m in experiment["methods"]]
+    if figure == "f1_vs_labelled_examples":
+        figures.plot_f1_vs_labelled_examples(
+            scores, png, pdf, **first, fraction=experiment["fractions"][0], latent_dim=latent
+        )
+    elif figure == "f1_by_category":
+        figures.plot_f1_by_category(
+            scores,
+            png,
+            pdf,
+            **first,
+            fraction=experiment["fractions"][0],
+            latent_dims=list(experiment["latent_dims"]),
+            baselines=baselines,
+        )
+    elif figure == "low_resource_curves":
+        sliced = scores[
+            scores["features"].isin(experiment["features"]) & scores["negatives"].isin(experiment["negatives"])
+        ]
+        figures.plot_low_resource_curves(sliced, png, pdf, languages=list(experiment["languages"]), latent_dim=latent)
+    elif figure == "f1_vs_annotation_frequency":
+        fractions = [f for f in (0.1, 0.2) if any(abs(f - g) < 1e-9 for g in experiment["fractions"])]
+        features = "cnn" if "cnn" in experiment["features"] else experiment["features"][0]
+        figures.plot_f1_vs_annotation_frequency(
+            scores,
+            png,
+            pdf,
+            language=first["language"],
+            negatives=first["negatives"],
+            fractions=fractions or experiment["fractions"][:2],
+            features=features,
+            latent_dim=latent,
+        )
+    elif figure == "probability_matrix":
+        categories = (
+            scores.dropna(subset=["category"]).drop_duplicates("concept").set_index("concept")["category"].to_dict()
+        )
+        figures.plot_probability_matrix(
+            predictions,
+            images,
+            test_labels,
+            png,
+            pdf,
+            **first,
+            fraction=experiment["fractions"][0],
+            method="udm",
+            latent_dim=latent,
+            categories=categories,
+        )
+    elif figure == "vae_loss":
+        figures.plot_vae_loss(losses, png, pdf)
+    else:
+        raise ValueError(f"unknown figure {figure!r}")

@@ -1,0 +1,283 @@
+"""The paper's tables, computed from the "scores" artifact.
+
+A concept's F1 is the mean of its per-fold F1 over the folds where it was evaluated;
+min / mean / max are over concepts; micro-F1 pools TP / FP / FN over concepts, folds
+and trials.  Every function takes its slice (language, features, ...) explicitly and
+returns a DataFrame; `write_csv_md` writes it as CSV and as a Markdown pipe table.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from udm.core.artifacts import atomic_path
+from udm.core.vocab import BASELINES, CATEGORIES, METHODS
+from udm.evaluation.protocol import micro_f1
+
+METHOD_ORDER = {m: i for i, m in enumerate(METHODS)}
+
+
+# ---------------------------------------------------------------- helpers
+
+
+def method_label(method: str, latent_dim) -> str:
+    """'udm-50' for UDM, the method name for the baselines."""
+    return f"{method}-{int(latent_dim)}" if method == "udm" and not pd.isna(latent_dim) else str(method)
+
+
+def select(scores: pd.DataFrame, **filters) -> pd.DataFrame:
+    """Rows whose column equals the value, or is in the list; None matches NA;
+    float columns compare at 6 decimals."""
+    mask = np.ones(len(scores), dtype=bool)
+    for column, value in filters.items():
+        if value is None:
+            mask &= scores[column].isna().to_numpy()
+            continue
+        values = list(value) if isinstance(value, (list, tuple, set, np.ndarray)) else [value]
+        want_na = any(v is None for v in values)
+        values = [v for v in values if v is not None]
+        col = scores[column]
+        if pd.api.types.is_float_dtype(col):  # fractions: 0.1 from YAML vs 0.1 from Parquet
+            col, values = col.round(6), [round(float(v), 6) for v in values]
+        hit = col.isin(values).fillna(False).to_numpy(dtype=bool)
+        if want_na:
+            hit |= scores[column].isna().to_numpy()
+        mask &= hit
+    return scores[mask]
+
+
+def concept_scores(scores: pd.DataFrame, by: Sequence[str] = ()) -> pd.DataFrame:
+    """One row per (by..., method, latent_dim, concept): F1 averaged over folds,
+    counts summed, training-side facts averaged over folds."""
+    keys = list(by) + ["method", "latent_dim", "concept"]
+    agg = {
+        "f1": ("f1", "mean"),
+        "n_folds": ("fold", "nunique"),
+        "tp": ("tp", "sum"),
+        "fp": ("fp", "sum"),
+        "fn": ("fn", "sum"),
+    }
+    if "category" not in keys:
+        agg["category"] = ("category", "first")
+    for extra in ("n_train_pos", "n_train_neg", "n_train_mentions", "n_pos_instances"):
+        if extra in scores.columns:
+            agg[extra] = (extra, "mean")
+    if scores.empty:
+        return pd.DataFrame(columns=keys + list(agg))
+    return scores.groupby(keys, dropna=False, sort=True).agg(**agg).reset_index()
+
+
+def _method_key(method: str, latent_dim) -> tuple:
+    return (METHOD_ORDER.get(method, 9), method, -1 if pd.isna(latent_dim) else int(latent_dim))
+
+
+def _summary_row(sub: pd.DataFrame) -> dict:
+    """n_concepts, min / mean / max concept F1 and micro-F1 of one method's rows."""
+    per = concept_scores(sub)
+    if per.empty:
+        return {"n_concepts": 0, "min_f1": np.nan, "mean_f1": np.nan, "max_f1": np.nan, "micro_f1": np.nan}
+    return {
+        "n_concepts": int(len(per)),
+        "min_f1": float(per["f1"].min()),
+        "mean_f1": float(per["f1"].mean()),
+        "max_f1": float(per["f1"].max()),
+        "micro_f1": micro_f1(sub["tp"], sub["fp"], sub["fn"]),
+    }
+
+
+def _methods(latent_dims: Iterable[int], baselines: Sequence[str]) -> list[tuple[str, object]]:
+    return [(m, pd.NA) for m in baselines] + [("udm", int(d)) for d in latent_dims]
+
+
+# ---------------------------------------------------------------- tables
+
+
+def table1(
+    scores: pd.DataFrame,
+    *,
+    language: str,
+    features: str,
+    negatives: str,
+    fraction: float,
+    latent_dims: Sequence[int],
+    with_category_only: bool,
+    baselines: Sequence[str] = BASELINES,
+) -> pd.DataFrame:
+    """Table 1: one row per method (predefined, lr, udm-<L>) with n_concepts,
+    min / mean / max concept F1, micro-F1 and a notes column.
+
+    With `with_category_only` every method is summarised over the concepts that have
+    a category (the paper's "meaningful" concepts); otherwise over all concepts,
+    where the predefined baseline can only cover the categorised ones (noted).
+    """
+    sub = select(scores, language=language, features=features, negatives=negatives, fraction=fraction)
+    n_all = sub["concept"].nunique()
+    n_cat = sub.loc[sub["category"].notna(), "concept"].nunique()
+    rows = []
+    for method, dim in _methods(latent_dims, baselines):
+        part = select(sub, method=method, latent_dim=None if pd.isna(dim) else dim)
+        note = ""
+        if with_category_only:
+            part = part[part["category"].notna()]
+            note = "concepts with a category only"
+            if n_cat == 0:
+                note = "not available: no concept has a category"
+        elif method == "predefined":
+            note = (
+                f"covers only the {n_cat} of {n_all} concepts that have a category"
+                if n_cat
+                else "not available: no concept has a category"
+            )
+        if part.empty and not note.startswith("not available"):
+            note = "not run for this slice"
+        rows.append({"method": method_label(method, dim), "latent_dim": dim, **_summary_row(part), "notes": note})
+    out = pd.DataFrame(rows)
+    out["latent_dim"] = out["latent_dim"].astype("Int16")
+    return out
+
+
+def per_category_table(
+    scores: pd.DataFrame,
+    *,
+    language: str,
+    features: str,
+    negatives: str,
+    fraction: float,
+    latent_dims: Sequence[int],
+    baselines: Sequence[str] = BASELINES,
+) -> pd.DataFrame:
+    """Mean concept F1 per method (rows) and category (columns ``<category>_f1``),
+    with the number of concepts of each category (``<category>_n``).  Concepts
+    without a category are left out."""
+    sub = select(scores, language=language, features=features, negatives=negatives, fraction=fraction)
+    sub = sub[sub["category"].notna()]
+    present = set(sub["category"].astype(str))
+    categories = [c for c in CATEGORIES if c in present] + sorted(present - set(CATEGORIES))
+    if not categories:
+        categories = list(CATEGORIES)
+    rows = []
+    for method, dim in _methods(latent_dims, baselines):
+        per = concept_scores(select(sub, method=method, latent_dim=None if pd.isna(dim) else dim))
+        row = {"method": method_label(method, dim), "latent_dim": dim}
+        for cat in categories:
+            f1 = per.loc[per["category"] == cat, "f1"] if len(per) else pd.Series(dtype=float)
+            row[f"{cat}_f1"] = float(f1.mean()) if len(f1) else np.nan
+            row[f"{cat}_n"] = int(len(f1))
+        rows.append(row)
+    out = pd.DataFrame(rows)
+    out["latent_dim"] = out["latent_dim"].astype("Int16")
+    return out
+
+
+def fraction_label_pct(fraction: float) -> str:
+    return f"{int(round(float(fraction) * 100))}%"
+
+
+def fraction_table(
+    scores: pd.DataFrame,
+    *,
+    rows: Sequence[str],
+    fractions: Sequence[float] | None = None,
+    with_category_only: bool = False,
+    **filters,
+) -> pd.DataFrame:
+    """Mean concept F1 with `rows` (columns of scores, e.g. ["language", "method",
+    "latent_dim"]) as rows and training fractions as columns ("10%", ...), plus the
+    smallest and largest number of concepts behind a cell (n_concepts_min/max).
+
+    `filters` select the slice (see `select`), e.g. ``latent_dim=[50, None]`` keeps
+    UDM-50 and the baselines.  If "method" is a row key it is shown as its label
+    ("udm-50").  `with_category_only` keeps the concepts that have a category.
+    """
+    sub = select(scores, **filters)
+    if with_category_only:
+        sub = sub[sub["category"].notna()]
+    if fractions is not None:
+        sub = select(sub, fraction=list(fractions))
+    group = [c for c in rows if c not in ("method", "latent_dim", "concept")]
+    per = concept_scores(sub, by=group + ["fraction"])
+    keys = list(rows)
+    if per.empty:
+        return pd.DataFrame(columns=list(rows) + ["n_concepts_min", "n_concepts_max"])
+    cells = (
+        per.groupby(keys + ["fraction"], dropna=False, sort=True)
+        .agg(f1=("f1", "mean"), n=("concept", "nunique"))
+        .reset_index()
+    )
+    levels = sorted(cells["fraction"].unique())
+    out_rows = []
+    for key, g in cells.groupby(keys, dropna=False, sort=True):
+        row = dict(zip(keys, key))
+        by_fraction = dict(zip(g["fraction"], g["f1"]))
+        for f in levels:
+            row[fraction_label_pct(f)] = by_fraction.get(f, np.nan)
+        row["n_concepts_min"], row["n_concepts_max"] = int(g["n"].min()), int(g["n"].max())
+        out_rows.append(row)
+    out = pd.DataFrame(out_rows)
+    if "method" in rows:
+        dims = out["latent_dim"] if "latent_dim" in rows else pd.Series(pd.NA, index=out.index)
+        out["_m"] = [_method_key(m, d) for m, d in zip(out["method"], dims)]
+        other = [c for c in rows if c not in ("method", "latent_dim")]
+        out = out.sort_values(other + ["_m"], kind="mergesort").drop(columns="_m")
+        out["method"] = [method_label(m, d) for m, d in zip(out["method"], dims.loc[out.index])]
+    out = out[[c for c in rows] + [fraction_label_pct(f) for f in levels] + ["n_concepts_min", "n_concepts_max"]]
+    if "latent_dim" in out.columns:
+        out["latent_dim"] = out["latent_dim"].astype("Int16")
+    return out.reset_index(drop=True)
+
+
+# ---------------------------------------------------------------- writing
+
+
+def _fmt(value) -> str:
+    """Markdown cell: 4 decimals for floats, 'n/a' for missing values."""
+    if value is None or value is pd.NA or (isinstance(value, (float, np.floating)) and math.isnan(value)):
+        return "n/a"
+    if isinstance(value, (float, np.floating)):
+        return f"{float(value):.4f}"
+    return str(value)
+
+
+def write_csv_md(
+    df: pd.DataFrame,
+    csv_path: str | os.PathLike,
+    md_path: str | os.PathLike,
+    title: str,
+    notes: str | Sequence[str] = (),
+) -> None:
+    """Write `df` as CSV (floats rounded to 4 decimals, '\\n' line ends, empty cell
+    for missing) and as a Markdown document: '# title', a pipe table ('n/a' for
+    missing) and the notes as a list.  Both written atomically."""
+    rounded = df.copy()
+    for column in rounded.columns:
+        if pd.api.types.is_float_dtype(rounded[column]):
+            rounded[column] = rounded[column].round(4)
+    csv_text = rounded.to_csv(index=False, lineterminator="\n", float_format="%.4f", na_rep="")
+    _write_text(csv_path, csv_text)
+
+    header = [str(c) for c in df.columns]
+    lines = [
+        f"# {title}",
+        "",
+        "| " + " | ".join(header) + " |",
+        "| " + " | ".join("---:" if pd.api.types.is_numeric_dtype(df[c]) else "---" for c in df.columns) + " |",
+    ]
+    for record in df.itertuples(index=False):
+        cells = [_fmt(v).replace("|", "\\|") for v in record]
+        lines.append("| " + " | ".join(cells) + " |")
+    notes = [notes] if isinstance(notes, str) else list(notes)
+    if notes:
+        lines += [""] + [f"- {n}" for n in notes]
+    _write_text(md_path, "\n".join(lines) + "\n")
+
+
+def _write_text(path: str | os.PathLike, text: str) -> None:
+    tmp = atomic_path(path)
+    Path(tmp).write_text(text, encoding="utf-8")
+    os.replace(tmp, path)

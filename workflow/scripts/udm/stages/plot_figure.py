@@ -1,0 +1,33 @@
+"""Rule plot_figure: one figure of one experiment (PNG and PDF), from the
+metrics (and the predictions or the VAE losses for two of the figures)."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from udm.core.artifacts import as_paths, embedding_file, read_table
+from udm.core.vocab import fraction_label
+from udm.text.labels import test_labels
+
+
+def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    from udm.report.experiment_figures import experiment_figure
+
+    experiment = params["experiment"]
+    extra = {}
+    if "predictions" in inputs:
+        extra["predictions"] = pd.concat(
+            [read_table(p, "predictions") for p in as_paths(inputs["predictions"])], ignore_index=True
+        )
+        extra["test_labels"] = test_labels(read_table(as_paths(inputs["labels"])[0], "labels"))
+        extra["images"] = read_table(inputs["images"], "images")
+    if "losses" in inputs:
+        files = [
+            embedding_file(directory, fraction_label(f), L, "_loss")
+            for directory in as_paths(inputs["losses"])
+            for f in experiment["fractions"]
+            for L in experiment["latent_dims"]
+        ]
+        extra["losses"] = pd.concat([read_table(p, "vae_loss") for p in files], ignore_index=True)
+    scores = read_table(inputs["scores"], "scores")
+    experiment_figure(wildcards["figure"], scores, experiment, outputs["png"], outputs["pdf"], **extra)

@@ -1,0 +1,50 @@
+"""Rule pretrain_vae: every VAE of one feature set (per training fraction, fold
+and latent size), each fit on its fold's training images only; Z = [mu, sigma]."""
+
+from __future__ import annotations
+
+import logging
+import os
+from pathlib import Path
+
+from udm.core.artifacts import as_paths, atomic_path, embedding_file, read_feature_tables, read_table, write_table
+from udm.core.vocab import label_fraction
+from udm.data.subsets import fold_training_images
+
+log = logging.getLogger(__name__)
+
+
+def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    import torch
+
+    from udm.features.combine import combine_feature_tables
+    from udm.models.pretraining import pretrain_fold_vaes
+
+    paths = as_paths(inputs["features"])
+    features, _ = combine_feature_tables(read_feature_tables(paths), names=paths)
+    images = read_table(inputs["images"], "images")
+    images = images[images["image_id"].isin(features["image_id"])]
+    folds = read_table(inputs["folds"], "folds")
+    for run in params["runs"]:
+        pct, latents = run["pct"], run["latent_dims"]
+        train_ids = fold_training_images(images, folds, label_fraction(pct), params["seed"])
+        embeddings, losses, states = pretrain_fold_vaes(
+            features, train_ids, latent_dims=latents, params=params["vae"], seed=params["seed"], threads=threads
+        )
+        for latent in latents:
+            write_table(
+                embeddings[latent],
+                embedding_file(outputs["embeddings"], pct, latent),
+                "embeddings",
+                metadata={"latent_dim": latent},
+            )
+            write_table(
+                losses[losses["latent_dim"] == latent],
+                embedding_file(outputs["embeddings"], pct, latent, "_loss"),
+                "vae_loss",
+            )
+            model = Path(outputs["models"]) / pct / f"latent{latent}.pt"
+            tmp = atomic_path(model)
+            torch.save({k: v for k, v in states.items() if k[1] == latent}, tmp)
+            os.replace(tmp, model)
+        log.info("%s: %d VAEs (%d folds x latent %s)", pct, len(states), len(train_ids), latents)

@@ -1,0 +1,60 @@
+"""Rule train_classifiers: every classifier of one feature set (per training
+fraction, setting, fold and concept) and its probabilities on the test images."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import pandas as pd
+
+from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
+from udm.core.vocab import label_fraction
+from udm.data.subsets import at_fraction, fold_training_images
+
+log = logging.getLogger(__name__)
+
+
+def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    from udm.features.combine import combine_feature_tables
+    from udm.models.classify import train_and_predict
+    from udm.text.tokenize import normalize_categories
+
+    paths = as_paths(inputs["features"])
+    features, groups = combine_feature_tables(read_feature_tables(paths), names=paths)
+    images = read_table(inputs["images"], "images")
+    folds = read_table(inputs["folds"], "folds")
+    categories = normalize_categories(
+        read_table(inputs["categories"], "concept_categories"), params["tokenize"]["stem"]
+    )
+    all_labels = {Path(p).stem: read_table(p, "labels") for p in as_paths(inputs["labels"])}
+    all_negatives = {Path(p).stem: read_table(p, "negatives") for p in as_paths(inputs["negatives"])}
+    with_features = images[images["image_id"].isin(features["image_id"])]
+    predictions, summaries = [], []
+    for run in params["runs"]:
+        pct, settings = run["pct"], run["settings"]
+        fraction = label_fraction(pct)
+        languages = sorted({s["language"] for s in settings})
+        latents = sorted({L for s in settings for L in s["latent_dims"]})
+        embeddings = {L: read_table(embedding_file(inputs["embeddings"], pct, L), "embeddings") for L in latents}
+        pred, summary = train_and_predict(
+            features=features,
+            groups=groups,
+            embeddings=embeddings,
+            images=images,
+            folds=folds,
+            labels={lang: at_fraction(all_labels[lang], fraction) for lang in languages},
+            negatives={lang: at_fraction(all_negatives[lang], fraction) for lang in languages},
+            categories=categories,
+            train_image_ids=fold_training_images(with_features, folds, fraction, params["seed"]),
+            settings=settings,
+            params=params["classifier"],
+            feature_set=wildcards["fs"],
+            fraction=fraction,
+            threads=threads,
+        )
+        log.info("%s: %d predictions, %d (setting, fold, concept) rows", pct, len(pred), len(summary))
+        predictions.append(pred)
+        summaries.append(summary)
+    write_table(pd.concat(predictions, ignore_index=True), outputs["predictions"], "predictions")
+    write_table(pd.concat(summaries, ignore_index=True), outputs["summary"], "classifier_summary")
