@@ -52,6 +52,7 @@ def make_inputs(seed=0):
             )
             df.insert(0, "train", [fold_of[i] != f for i in images["instance_id"]])
             df.insert(0, "image_id", images["image_id"].to_numpy())
+            df.insert(0, "vae_seed", np.int16(0))
             df.insert(0, "latent_dim", np.int16(dim))
             df.insert(0, "fold", np.int16(f))
             parts.append(df)

@@ -73,8 +73,10 @@ def test_plan_shares_jobs_between_experiments():
     plan = Plan(config)
     vae_jobs = plan.vae_jobs("synthetic")
     # table1 and low_resource both need the kernel VAE at full data, latent 50: once
-    assert vae_jobs.count(("kernel", "p100", 50)) == 1
-    assert ("kernel", "p100", 12) in vae_jobs and ("cnn", "p10", 50) in vae_jobs
+    # the paper's protocol: one set of VAEs (all training images) serves every fraction
+    assert vae_jobs.count(("kernel", "all", 50)) == 1
+    assert ("kernel", "all", 12) in vae_jobs and ("cnn", "all", 50) in vae_jobs
+    assert all(subset == "all" for _, subset, _ in vae_jobs)
     settings = plan.settings("synthetic", "kernel", "p100")
     en_pvdm = [s for s in settings if s["language"] == "en" and s["negatives"] == "pvdm"][0]
     assert en_pvdm["methods"] == ["lr", "predefined", "udm"]

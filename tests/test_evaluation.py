@@ -36,6 +36,7 @@ def make_predictions(probabilities, concept="red", fold=0, method="lr", latent_d
             "concept": concept,
             "method": method,
             "latent_dim": pd.array([latent_dim] * n, dtype="Int16"),
+            "vae_seed": pd.array([None if latent_dim is None else 0] * n, dtype="Int16"),
             "image_id": list(probabilities),
             "probability": np.array(list(probabilities.values()), dtype="float32"),
         }

@@ -37,6 +37,7 @@ def synthetic_scores():
                                     "negatives": negatives,
                                     "fraction": fraction,
                                     "latent_dim": dim,
+                                    "vae_seed": None if dim is None else 0,
                                     "fold": fold,
                                     "concept": concept,
                                     "category": category,
@@ -164,8 +165,14 @@ def test_probability_matrix(tmp_path):
 
 def test_vae_loss(tmp_path):
     losses = pd.DataFrame(
-        [(f, d, e, 100.0 / (e + 1) + f) for f in range(4) for d in (12, 50) for e in range(20)],
-        columns=["fold", "latent_dim", "epoch", "loss"],
+        [
+            (f, d, k, e, 100.0 / (e + 1) + f + k)
+            for f in range(4)
+            for d in (12, 50)
+            for k in range(3)
+            for e in range(20)
+        ],
+        columns=["fold", "latent_dim", "vae_seed", "epoch", "loss"],
     )
     figures.plot_vae_loss(losses, *paths(tmp_path, "g"))
     check(tmp_path, "g")

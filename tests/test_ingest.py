@@ -473,9 +473,9 @@ def test_category_table_bad_category(uw):
 
 
 def test_annotation_bad_line(uw):
-    path = write_gls(uw / "ann.txt", ["apple/apple_1,red apple round", "apple/apple_2,red apple"])
+    path = write_gls(uw / "ann.txt", ["apple/apple_1,red apple round", "apple/apple_2,apple"])
     spec = uw_spec(categories={"en": {"path": "ann.txt", "format": "annotation"}})
-    expect_error(uw, spec, f"{path}:2:", "three words")
+    expect_error(uw, spec, f"{path}:2:", "at least two words")
     path = write_gls(uw / "ann.txt", ["apple/apple_7,red apple round"])
     expect_error(uw, spec, f"{path}:1:", "'apple_7'")
 
@@ -507,3 +507,31 @@ def test_example_trilingual72_config(tmp_path):
     out = ingest_dataset(spec, spec["languages"], base_dir=tmp_path)
     assert sorted(out["descriptions"]["language"].unique()) == ["en", "es", "hi"]
     assert len(out["ground_truth"]) == 4 and set(out["concept_categories"]["category"]) == {"colour", "object", "shape"}
+
+
+def test_annotation_lines_as_published(uw, caplog):
+    """The 72-object set's annotation file: 2-4 words, the shape last, the class
+    name the object word wherever it stands, every other word a colour, and the
+    object word also the colour when nothing else is left."""
+    lines = [
+        "apple/apple_1,orange ellipsoid",  # no class name: fallback, logged
+        "apple/apple_2,yellow red apple ellipsoid",  # two colours
+        "coffee_mug/coffee_mug_1,coffee_mug white long-cone",  # object first
+        "coffee_mug/coffee_mug_2,coffee_mug block",  # two words: the object is the colour too
+    ]
+    write_gls(uw / "ann.txt", lines)
+    spec = uw_spec(categories={"en": {"path": "ann.txt", "format": "annotation"}})
+    with caplog.at_level("WARNING"):
+        out = ingest_dataset(spec, ["en"], base_dir=uw)
+    gt = out["ground_truth"].set_index("instance_id")[["colour", "object", "shape"]]
+    assert gt.loc["apple_1"].tolist() == ["orange", "orange", "ellipsoid"]
+    assert gt.loc["apple_2"].tolist() == ["yellow red", "apple", "ellipsoid"]
+    assert gt.loc["coffee_mug_1"].tolist() == ["white", "coffee_mug", "long-cone"]
+    assert gt.loc["coffee_mug_2"].tolist() == ["coffee_mug", "coffee_mug", "block"]
+    assert any("do not name the class 'apple'" in r.getMessage() for r in caplog.records)
+    cats = dict(zip(out["concept_categories"]["token"], out["concept_categories"]["category"]))
+    assert cats["yellow"] == cats["red"] == cats["white"] == "colour"
+    assert cats["long-cone"] == cats["ellipsoid"] == "shape" and cats["apple"] == "object"
+    # "orange" is a colour once and an object once: the tie goes to colour (CATEGORIES order);
+    # "coffee_mug" is an object twice and a colour once
+    assert cats["orange"] == "colour" and cats["coffee_mug"] == "object"

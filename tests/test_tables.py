@@ -42,6 +42,7 @@ def make_scores(hand=HAND, category=CATEGORY, **setting):
                     {
                         **s,
                         "latent_dim": dim,
+                        "vae_seed": None if dim is None else 0,
                         "fold": fold,
                         "concept": concept,
                         "category": category[concept],
@@ -74,7 +75,17 @@ def all_scores():
 def test_table1_categorised_concepts():
     t = table1(all_scores(), **SLICE, latent_dims=[12, 50], with_category_only=True)
     assert list(t["method"]) == ["predefined", "lr", "udm-12", "udm-50"]
-    assert list(t.columns) == ["method", "latent_dim", "n_concepts", "min_f1", "mean_f1", "max_f1", "micro_f1", "notes"]
+    assert list(t.columns) == [
+        "method",
+        "latent_dim",
+        "n_concepts",
+        "min_f1",
+        "mean_f1",
+        "max_f1",
+        "micro_f1",
+        "seed_sd",
+        "notes",
+    ]
     lr = t.set_index("method").loc["lr"]
     assert lr["n_concepts"] == 3
     assert (lr["min_f1"], lr["mean_f1"], lr["max_f1"]) == pytest.approx((0.3, 0.65, 0.95))
@@ -123,7 +134,16 @@ def test_fraction_table_rows_and_percent_columns():
         latent_dim=[50, None],
         method=["lr", "udm"],
     )
-    assert list(t.columns) == ["language", "method", "latent_dim", "10%", "100%", "n_concepts_min", "n_concepts_max"]
+    assert list(t.columns) == [
+        "language",
+        "method",
+        "latent_dim",
+        "10%",
+        "100%",
+        "n_concepts_min",
+        "n_concepts_max",
+        "seed_sd_max",
+    ]
     assert list(zip(t["language"], t["method"])) == [("en", "lr"), ("en", "udm-50"), ("es", "lr"), ("es", "udm-50")]
     en_lr = t.iloc[0]
     assert en_lr["10%"] == pytest.approx((0.7 + 0.3 + 0.95 + 0.1) / 4) and en_lr["100%"] == en_lr["10%"]
@@ -160,7 +180,7 @@ def test_write_csv_md(tmp_path):
     csv, md = tmp_path / "table1.csv", tmp_path / "table1.md"
     write_csv_md(t, csv, md, "Table 1", ["F1 over 10 trials", "n = 3 concepts"])
     lines = csv.read_text().splitlines()
-    assert lines[0] == "method,latent_dim,n_concepts,min_f1,mean_f1,max_f1,micro_f1,notes"
+    assert lines[0] == "method,latent_dim,n_concepts,min_f1,mean_f1,max_f1,micro_f1,seed_sd,notes"
     assert lines[2].startswith("lr,,3,0.3000,0.6500,0.9500,0.6726,")
     text = md.read_text()
     assert text.startswith("# Table 1\n\n| method | latent_dim |")

@@ -190,3 +190,20 @@ def test_extra_keep_words_from_config_are_normalized():
     assert tokenize("both cubes", "en", keep_words=keep) == ["both", "cubes"]
     assert tokenize("both cubes", "en") == ["cubes"]
     assert tokenize("más rojo", "es", keep_words=keep) == ["más", "rojo"]
+
+
+def test_category_words_are_tokenized_like_descriptions():
+    """A hyphenated annotation word gives each of its tokens the category."""
+    import pandas as pd
+
+    from udm.text.tokenize import normalize_categories
+
+    cats = pd.DataFrame(
+        {
+            "language": ["en", "en", "en"],
+            "token": ["long-cone", "Red", "the"],
+            "category": ["shape", "colour", "object"],
+        }
+    )
+    out = normalize_categories(cats, stem=False)
+    assert dict(zip(out["token"], out["category"])) == {"long": "shape", "cone": "shape", "red": "colour"}

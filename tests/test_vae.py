@@ -143,17 +143,17 @@ def test_driver_outputs_follow_the_artifact_schemas(tmp_path):
     embeddings, losses, states = pretrain_fold_vaes(table, folds, latent_dims=[2, 3], params=FAST, seed=11, threads=1)
     assert sorted(embeddings) == [2, 3]
     Z = embeddings[3]
-    assert list(Z.columns[:4]) == ["fold", "latent_dim", "image_id", "train"]
+    assert list(Z.columns[:5]) == ["fold", "latent_dim", "vae_seed", "image_id", "train"]
     assert [c for c in Z.columns if c.startswith("mu__")] == ["mu__0", "mu__1", "mu__2"]
     assert [c for c in Z.columns if c.startswith("sigma__")] == ["sigma__0", "sigma__1", "sigma__2"]
     assert Z["fold"].dtype == np.int16 and Z["latent_dim"].dtype == np.int16 and Z["train"].dtype == bool
-    assert all(Z[c].dtype == np.float32 for c in Z.columns[4:])
+    assert all(Z[c].dtype == np.float32 for c in Z.columns[5:])
     assert len(Z) == 2 * len(table)  # every image embedded in every fold
     for fold, ids in folds.items():
         rows = Z[Z["fold"] == fold]
         assert set(rows.loc[rows["train"], "image_id"]) == set(ids)
     assert (Z[[c for c in Z.columns if c.startswith("sigma__")]].to_numpy() > 0).all()
-    assert set(states) == {(0, 2), (0, 3), (1, 2), (1, 3)}
+    assert set(states) == {(0, 2, 0), (0, 3, 0), (1, 2, 0), (1, 3, 0)}
     assert len(losses) == 4 * FAST["epochs"] and losses["epoch"].min() == 1
     write_table(Z, tmp_path / "z.parquet", "embeddings")
     write_table(losses, tmp_path / "loss.parquet", "vae_loss")
@@ -167,7 +167,7 @@ def test_saved_state_rebuilds_the_embedding(tmp_path):
     table = feature_table()
     embeddings, _, states = pretrain_fold_vaes(table, two_folds(table), latent_dims=[2], params=FAST, seed=3, threads=1)
     torch.save(states, tmp_path / "vae.pt")
-    model, scaler = load_fold_vae(torch.load(tmp_path / "vae.pt")[(1, 2)])
+    model, scaler = load_fold_vae(torch.load(tmp_path / "vae.pt")[(1, 2, 0)])
     X = table.sort_values("image_id")[[c for c in table.columns if "__" in c]].to_numpy()
     Z = embed(model, scaler.transform(X))
     rows = embeddings[2][embeddings[2]["fold"] == 1]
@@ -178,7 +178,7 @@ def test_driver_uses_the_documented_seed():
     table = feature_table()
     folds = two_folds(table)
     _, _, states = pretrain_fold_vaes(table, folds, latent_dims=[2], params=FAST, seed=9, threads=1)
-    assert states[(1, 2)]["seed"] == derive_seed(9, "vae", 1, 2)
+    assert states[(1, 2, 0)]["seed"] == derive_seed(9, "vae", 1, 2)
 
 
 def test_no_leakage_from_the_test_fold():
@@ -194,7 +194,7 @@ def test_no_leakage_from_the_test_fold():
     emb_b, loss_b, states_b = pretrain_fold_vaes(
         changed, {0: folds[0]}, latent_dims=[2], params=FAST, seed=1, threads=1
     )
-    a, b = states_a[(0, 2)], states_b[(0, 2)]
+    a, b = states_a[(0, 2, 0)], states_b[(0, 2, 0)]
     assert torch.equal(a["mean"], b["mean"]) and torch.equal(a["scale"], b["scale"])
     assert a["model"].keys() == b["model"].keys()
     for key in a["model"]:
@@ -214,7 +214,7 @@ def test_constant_and_zero_columns_give_no_nan():
         table, two_folds(table), latent_dims=[2], params=FAST, seed=0, threads=1
     )
     Z = embeddings[2]
-    assert np.isfinite(Z.iloc[:, 4:].to_numpy()).all()
+    assert np.isfinite(Z.iloc[:, 5:].to_numpy()).all()
     assert np.isfinite(losses["loss"]).all()
     for state in states.values():
         assert all(torch.isfinite(v).all() for v in state["model"].values())
@@ -236,3 +236,21 @@ def test_driver_rejects_bad_input():
     broken.loc[3, "shape__1"] = np.inf
     with pytest.raises(InputError, match="obj_0_1_3"):
         pretrain_fold_vaes(broken, folds, latent_dims=[2], params=FAST, seed=0, threads=1, source="x.parquet")
+
+
+def test_several_seeds_give_independent_vaes_on_the_same_images():
+    table = feature_table()
+    folds = two_folds(table)
+    one, _, _ = pretrain_fold_vaes(table, folds, latent_dims=[2], params=FAST, seed=4, threads=1)
+    three, losses, states = pretrain_fold_vaes(table, folds, latent_dims=[2], params=FAST, seed=4, threads=1, n_seeds=3)
+    Z = three[2]
+    assert sorted(Z["vae_seed"].unique()) == [0, 1, 2] and sorted(losses["vae_seed"].unique()) == [0, 1, 2]
+    assert len(states) == 2 * 3
+    # seed 0 is the single-seed run; the others differ from it
+    first = Z[Z["vae_seed"] == 0].drop(columns="vae_seed").reset_index(drop=True)
+    assert np.allclose(first.filter(like="mu__"), one[2].drop(columns="vae_seed").filter(like="mu__"))
+    other = Z[Z["vae_seed"] == 1].filter(like="mu__").to_numpy()
+    assert not np.allclose(first.filter(like="mu__").to_numpy(), other)
+    for k in range(3):  # every seed is trained on the same training images
+        part = Z[Z["vae_seed"] == k]
+        assert part["train"].sum() == Z[Z["vae_seed"] == 0]["train"].sum()

@@ -17,48 +17,9 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 SNAKEFILE = REPO / "Snakefile"
 
-TINY = {
-    "seed": 3,
-    "datasets": {
-        "tiny": {
-            "source": "synthetic",
-            "languages": ["en"],
-            "synthetic": {
-                "preset": "default",
-                "classes": ["cube", "cylinder", "banana", "lemon", "tomato", "plum"],
-                "n_instances": 24,
-                "views": {"min": 2, "mean": 3, "max": 4},
-                "image_size": 64,
-                "descriptions_per_instance": {"en": [20, 25, 30]},
-            },
-        }
-    },
-    "vae": {"epochs": 20},
-    "negatives": {"pvdm": {"epochs": 10}},
-    "experiments": {
-        "tiny_table": {
-            "dataset": "tiny",
-            "languages": ["en"],
-            "features": ["kernel"],
-            "negatives": ["pvdm"],
-            "fractions": [1.0],
-            "latent_dims": [4, 8],
-            "methods": ["predefined", "lr", "udm"],
-            "figures": ["f1_by_category", "vae_loss", "probability_matrix"],
-        },
-        "tiny_low": {
-            "dataset": "tiny",
-            "languages": ["en"],
-            "features": ["kernel"],
-            "negatives": ["all", "pvdm"],
-            "fractions": [0.5, 1.0],
-            "latent_dims": [8],
-            "methods": ["lr", "udm"],
-            "figures": ["low_resource_curves"],
-        },
-    },
-    "run_experiments": ["tiny_table", "tiny_low"],
-}
+# the tiny config the tests run, which a user can run too (catalog convention)
+TINY_CONFIG = REPO / ".test" / "config" / "config.yaml"
+TINY = yaml.safe_load(TINY_CONFIG.read_text())
 
 
 def snakemake(
@@ -103,10 +64,8 @@ def planned_jobs(result: subprocess.CompletedProcess) -> dict[str, int]:
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     workdir = tmp_path_factory.mktemp("tiny")
-    config = workdir / "tiny.yaml"
-    config.write_text(yaml.safe_dump(TINY))
-    snakemake(workdir, configfile=config)
-    return workdir, config
+    snakemake(workdir, configfile=TINY_CONFIG)
+    return workdir, TINY_CONFIG
 
 
 def test_default_config_dry_run_plans_every_stage():
@@ -143,8 +102,8 @@ def test_tiny_run_produces_every_artifact(tiny_run):
         "labels/en.parquet",
         "negatives/en.parquet",
         "features/kernel.parquet",
-        "embeddings/kernel/p100/latent4.parquet",
-        "embeddings/kernel/p50/latent8_loss.parquet",
+        "embeddings/kernel/all/latent4.parquet",
+        "embeddings/kernel/all/latent8_loss.parquet",
         "predictions/kernel.parquet",
         "metrics/scores.parquet",
         "metrics/trials.parquet",
@@ -348,7 +307,7 @@ def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
     features, groups = combine_feature_tables(read_feature_tables([d / "features" / "kernel.parquet"]))
     images = read_table(d / "dataset" / "images.parquet", "images")
     folds = read_table(d / "dataset" / "folds.parquet", "folds")
-    embeddings = {L: read_table(embedding_file(d / "embeddings" / "kernel", "p100", L), "embeddings") for L in (4, 8)}
+    embeddings = {L: read_table(embedding_file(d / "embeddings" / "kernel", "all", L), "embeddings") for L in (4, 8)}
     categories = normalize_categories(
         read_table(d / "dataset" / "concept_categories.parquet", "concept_categories"), stem=False
     )
@@ -371,7 +330,7 @@ def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
             feature_set="kernel",
             fraction=1.0,
         )
-    keys = ["fold", "concept", "method", "latent_dim", "image_id"]
+    keys = ["fold", "concept", "method", "latent_dim", "vae_seed", "image_id"]
     a = out["batched"].sort_values(keys).reset_index(drop=True)
     b = out["sklearn"].sort_values(keys).reset_index(drop=True)
     assert a[keys].astype(str).equals(b[keys].astype(str))

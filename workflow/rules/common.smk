@@ -13,7 +13,8 @@ validate(config, schema="../schemas/config.schema.yaml")
 sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 
 from udm.core.plan import Plan  # noqa: E402
-from udm.core.vocab import FIGURES, TABLE_KINDS, feature_set_bases  # noqa: E402
+from udm.core.vocab import FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
+from udm.data.ingest.manifest import image_manifest_digest, source_files  # noqa: E402
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
 
 PLAN = Plan(config)
@@ -32,6 +33,17 @@ wildcard_constraints:
     # and "table1_all_concepts.csv" split into experiment and file unambiguously
     experiment="|".join(sorted(config["experiments"], key=len, reverse=True)),
     figure="|".join(FIGURES),
+
+
+def stage_params(value):
+    """A config section as a job parameter, keys sorted at every level: Snakemake
+    reruns a job when its params change, and the order keys were written in
+    (two config files, a reformatted YAML) is not a change."""
+    if isinstance(value, dict):
+        return {k: stage_params(value[k]) for k in sorted(value)}
+    if isinstance(value, list):
+        return [stage_params(v) for v in value]
+    return value
 
 
 def dataset_file(dataset, name):
@@ -106,7 +118,10 @@ def table_params(wc):
 def figure_params(wc):
     """What plot_figure reads of an experiment."""
     exp = PLAN.experiments[wc.experiment].__dict__
-    return {k: v for k, v in exp.items() if k not in ("figures", "name", "dataset")}
+    params = {k: v for k, v in exp.items() if k not in ("figures", "name", "dataset")}
+    if wc.figure == "vae_loss":  # the folders of the VAEs behind the experiment's fractions
+        params["vae_subsets"] = sorted({PLAN.vae_subset(fraction_label(f)) for f in exp["fractions"]})
+    return params
 
 
 def figure_inputs(wc):

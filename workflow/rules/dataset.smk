@@ -3,6 +3,9 @@
 
 
 rule prepare_dataset:
+    input:
+        # a real dataset's description, feature and category files
+        sources=lambda wc: source_files(config["datasets"][wc.dataset]),
     output:
         instances="results/{dataset}/dataset/instances.parquet",
         images="results/{dataset}/dataset/images.parquet",
@@ -20,10 +23,12 @@ rule prepare_dataset:
         mem_mb=2000,
         runtime=10,
     params:
-        spec=lambda wc: config["datasets"][wc.dataset],
+        spec=lambda wc: stage_params(config["datasets"][wc.dataset]),
         n_folds=config["cv"]["n_folds"],
         seed=config["seed"],
         image_dir=lambda wc: f"results/{wc.dataset}/dataset/images",
+        # changes when an image file is edited, added or removed (a params change reruns the job)
+        image_manifest=lambda wc: image_manifest_digest(config["datasets"][wc.dataset]),
     script:
         "../scripts/prepare_dataset.py"
 

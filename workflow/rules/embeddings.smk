@@ -21,7 +21,7 @@ rule pretrain_vae:
         runtime=60,
     params:
         runs=lambda wc: PLAN.vae_runs(wc.dataset, wc.fs),
-        vae=config["vae"],
+        vae=stage_params(config["vae"]),
         seed=config["seed"],
     script:
         "../scripts/pretrain_vae.py"

@@ -21,7 +21,7 @@ rule extract_features:
         mem_mb=4000,
         runtime=30,
     params:
-        options=lambda wc: config["features"].get(wc.base, {}),
+        options=lambda wc: stage_params(config["features"].get(wc.base, {})),
     script:
         "../scripts/extract_features.py"
 

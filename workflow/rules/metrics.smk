@@ -24,7 +24,7 @@ rule evaluate_predictions:
         mem_mb=4000,
         runtime=15,
     params:
-        evaluation=config["evaluation"],
+        evaluation=stage_params(config["evaluation"]),
         seed=config["seed"],
     script:
         "../scripts/evaluate_predictions.py"

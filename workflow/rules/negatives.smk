@@ -23,8 +23,8 @@ rule select_negatives:
     params:
         fractions=lambda wc: PLAN.fractions(wc.dataset, wc.lang),
         strategies=lambda wc: PLAN.strategies(wc.dataset, wc.lang),
-        labels=config["labels"],
-        negatives=config["negatives"],
+        labels=stage_params(config["labels"]),
+        negatives=stage_params(config["negatives"]),
         seed=config["seed"],
     script:
         "../scripts/select_negatives.py"

@@ -20,8 +20,8 @@ rule train_classifiers:
         runtime=60,
     params:
         runs=lambda wc: PLAN.classifier_runs(wc.dataset, wc.fs),
-        classifier=config["classifier"],
-        tokenize=config["tokenize"],
+        classifier=stage_params(config["classifier"]),
+        tokenize=stage_params(config["tokenize"]),
         seed=config["seed"],
     script:
         "../scripts/train_classifiers.py"

@@ -17,7 +17,7 @@ rule tokenize_descriptions:
         mem_mb=1000,
         runtime=5,
     params:
-        tokenize=config["tokenize"],
+        tokenize=stage_params(config["tokenize"]),
     script:
         "../scripts/tokenize_descriptions.py"
 

@@ -226,6 +226,14 @@ properties:
       batch_size: {type: integer, minimum: 1, maximum: 100000, default: 64}
       learning_rate: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.001}
       weight_decay: {type: number, minimum: 0, default: 0.0}
+      pretrain_on:
+        description: >
+          all_training (the paper: every training-fold image, whatever the training
+          fraction) or labelled (only the images of the labelled fraction)
+        type: string
+        enum: [all_training, labelled]
+        default: all_training
+      n_seeds: {type: integer, minimum: 1, maximum: 100, default: 3}
   classifier:
     type: object
     additionalProperties: false

@@ -100,6 +100,10 @@ def load_experiments(config: dict) -> dict[str, Experiment]:
     return selected
 
 
+# the VAE subset label of the paper's protocol: every training-fold image
+ALL_TRAINING = "all"
+
+
 class Plan:
     """What the selected experiments need, keyed the way the rules' wildcards are."""
 
@@ -141,11 +145,19 @@ class Plan:
         """(feature set, fraction label) pairs, one classifier job each."""
         return sorted({(fs, fraction_label(f)) for e in self._of(dataset) for fs in e.features for f in e.fractions})
 
+    def vae_subset(self, pct: str) -> str:
+        """The images a VAE is pretrained on, as the label of its embeddings'
+        folder: "all" (every training-fold image, the paper's protocol,
+        `vae.pretrain_on: all_training`) or the fraction's label ("p10": the
+        labelled images only, `vae.pretrain_on: labelled`)."""
+        return ALL_TRAINING if self.config["vae"]["pretrain_on"] == "all_training" else pct
+
     def vae_jobs(self, dataset: str) -> list[tuple[str, str, int]]:
-        """(feature set, fraction label, latent size) triples, one VAE job each."""
+        """(feature set, VAE subset, latent size): one set of VAEs (a VAE per fold
+        and seed) each. With the paper's protocol one serves every fraction."""
         return sorted(
             {
-                (fs, fraction_label(f), L)
+                (fs, self.vae_subset(fraction_label(f)), L)
                 for e in self._of(dataset)
                 for fs in e.features
                 for f in e.fractions
@@ -158,20 +170,24 @@ class Plan:
         return sorted({fs for (fs, _, _) in self.vae_jobs(dataset)})
 
     def vae_runs(self, dataset: str, feature_set: str) -> list[dict]:
-        """What one pretraining job trains: per training fraction, the latent sizes."""
-        pcts = sorted({p for (fs, p, _) in self.vae_jobs(dataset) if fs == feature_set})
-        return [{"pct": p, "latent_dims": self.latents(dataset, feature_set, p)} for p in pcts]
+        """What one pretraining job trains: per VAE subset, the latent sizes."""
+        subsets = sorted({p for (fs, p, _) in self.vae_jobs(dataset) if fs == feature_set})
+        return [{"subset": p, "latent_dims": self.latents(dataset, feature_set, p)} for p in subsets]
 
     def classifier_runs(self, dataset: str, feature_set: str) -> list[dict]:
-        """What one classifier job trains: per training fraction, its settings."""
+        """What one classifier job trains: per training fraction, its settings and
+        the VAE subset whose embeddings its UDM classifiers read."""
         pcts = sorted({p for (fs, p) in self.classifier_jobs(dataset) if fs == feature_set})
-        return [{"pct": p, "settings": self.settings(dataset, feature_set, p)} for p in pcts]
+        return [
+            {"pct": p, "vae_subset": self.vae_subset(p), "settings": self.settings(dataset, feature_set, p)}
+            for p in pcts
+        ]
 
     def classifier_languages(self, dataset: str, feature_set: str) -> list[str]:
         return sorted({s["language"] for run in self.classifier_runs(dataset, feature_set) for s in run["settings"]})
 
-    def latents(self, dataset: str, feature_set: str, pct: str) -> list[int]:
-        return sorted({L for (fs, p, L) in self.vae_jobs(dataset) if fs == feature_set and p == pct})
+    def latents(self, dataset: str, feature_set: str, subset: str) -> list[int]:
+        return sorted({L for (fs, p, L) in self.vae_jobs(dataset) if fs == feature_set and p == subset})
 
     def settings(self, dataset: str, feature_set: str, pct: str) -> list[dict]:
         """What one classifier job trains: per (language, negatives), the methods and latent sizes."""

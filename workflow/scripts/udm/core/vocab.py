@@ -32,6 +32,7 @@ REFERENCE_LATENT = 50
 # the table files of an experiment: suffix -> what it holds
 TABLE_KINDS: dict[str, str] = {
     "": "the main table",
+    "_each_fraction": "each training fraction's own concepts",
     "_all_concepts": "over all concepts",
     "_per_category": "per category",
     "_paired": "paired comparison",

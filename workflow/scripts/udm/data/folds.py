@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import logging
+
 import pandas as pd
 
 from udm.core.errors import InputError
 from udm.core.seeds import rng
+
+log = logging.getLogger(__name__)
 
 
 def assign_folds(instances: pd.DataFrame, n_folds: int, seed: int) -> pd.DataFrame:
@@ -15,7 +19,10 @@ def assign_folds(instances: pd.DataFrame, n_folds: int, seed: int) -> pd.DataFra
     starting at a class-specific offset so that fold sizes stay balanced when
     classes have more instances than folds.  All images and descriptions of an
     instance follow it into its fold.  A class with fewer instances than folds
-    cannot be stratified and is an error.
+    (the public 300-object set has classes of 3 for 4 folds) still has its
+    instances in distinct folds; it has no test instance in some folds, and a
+    warning lists such classes.  Only a split that leaves a fold without any
+    instance is an error.
     """
     if n_folds < 2:
         raise InputError(None, f"cv.n_folds must be at least 2, got {n_folds}")
@@ -23,9 +30,11 @@ def assign_folds(instances: pd.DataFrame, n_folds: int, seed: int) -> pd.DataFra
     too_small = sizes[sizes < n_folds]
     if len(too_small):
         listed = ", ".join(f"{c} ({n})" for c, n in too_small.items())
-        raise InputError(
-            None,
-            f"cv.n_folds={n_folds} needs at least {n_folds} instances per class; these classes have fewer: {listed}",
+        log.warning(
+            "cv.n_folds=%d: %d class(es) have fewer instances than folds and no test instance in some folds: %s",
+            n_folds,
+            len(too_small),
+            listed,
         )
     rows = []
     offset = 0
@@ -36,5 +45,12 @@ def assign_folds(instances: pd.DataFrame, n_folds: int, seed: int) -> pd.DataFra
             rows.append((ids[idx], cls, int((rank + offset) % n_folds)))
         offset += len(ids)
     out = pd.DataFrame(rows, columns=["instance_id", "class", "fold"])
+    empty = sorted(set(range(n_folds)) - set(out["fold"]))
+    if empty:
+        raise InputError(
+            None,
+            f"cv.n_folds={n_folds} leaves fold(s) {empty} without any instance ({len(out)} instances in all); "
+            "lower cv.n_folds",
+        )
     out["fold"] = out["fold"].astype("int16")
     return out.sort_values("instance_id").reset_index(drop=True)

@@ -23,7 +23,8 @@ from udm.core.seeds import rng
 from udm.core.vocab import METHODS
 
 POOL_KEYS = ["language", "fold", "concept"]
-SETTING_KEYS = ["language", "features", "negatives", "fraction", "method", "latent_dim"]
+# vae_seed: UDM has one classifier per VAE seed (null for the baselines)
+SETTING_KEYS = ["language", "features", "negatives", "fraction", "method", "latent_dim", "vae_seed"]
 GROUP_KEYS = SETTING_KEYS + ["fold", "concept"]
 SUMMARY_KEYS = ["language", "features", "negatives", "fraction", "fold", "concept"]
 
@@ -314,6 +315,7 @@ def evaluate(
             "negatives",
             "fraction",
             "latent_dim",
+            "vae_seed",
             "fold",
             "concept",
             "category",
@@ -339,6 +341,7 @@ def evaluate(
             "negatives",
             "fraction",
             "latent_dim",
+            "vae_seed",
             "fold",
             "concept",
             "category",
@@ -355,7 +358,7 @@ def evaluate(
             "f1",
         ]
     ]
-    sort = ["language", "features", "negatives", "fraction", "method", "latent_dim", "fold", "concept"]
+    sort = ["language", "features", "negatives", "fraction", "method", "latent_dim", "vae_seed", "fold", "concept"]
     trials = trials.sort_values(sort + ["trial"], kind="mergesort", na_position="first").reset_index(drop=True)
     scores = scores.sort_values(sort, kind="mergesort", na_position="first").reset_index(drop=True)
     return trials, scores, skipped
@@ -398,14 +401,14 @@ def _check_predictions(predictions: pd.DataFrame) -> None:
             f"unknown method {predictions['method'].iloc[i]!r}; expected one of {list(METHODS)}",
             where=f"row {i}",
         )
-    has_dim = predictions["latent_dim"].notna().to_numpy()
     is_udm = (predictions["method"] == "udm").to_numpy()
-    wrong = has_dim != is_udm
-    if wrong.any():
-        i = int(np.flatnonzero(wrong)[0])
-        raise InputError(
-            "predictions", "latent_dim must be set for method 'udm' and null for the baselines", where=f"row {i}"
-        )
+    for column in ("latent_dim", "vae_seed"):
+        wrong = predictions[column].notna().to_numpy() != is_udm
+        if wrong.any():
+            i = int(np.flatnonzero(wrong)[0])
+            raise InputError(
+                "predictions", f"{column} must be set for method 'udm' and null for the baselines", where=f"row {i}"
+            )
 
 
 def _check_unique_images(predictions: pd.DataFrame, gid: np.ndarray, img: np.ndarray, n_images: int) -> None:

@@ -139,10 +139,17 @@ def _standardized(train: np.ndarray, test: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def _embedding_view(
-    emb: pd.DataFrame, fold: int, latent_dim: int, train_ids: np.ndarray, test_ids: np.ndarray, source: str
+    emb: pd.DataFrame,
+    fold: int,
+    latent_dim: int,
+    vae_seed: int,
+    train_ids: np.ndarray,
+    test_ids: np.ndarray,
+    source: str,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Standardized [mu, sigma] of one fold's embedding for the training and test images."""
-    rows = emb[emb["fold"].astype(int) == fold]
+    """Standardized [mu, sigma] of one fold's embedding (one VAE seed) for the
+    training and test images."""
+    rows = emb[(emb["fold"].astype(int) == fold) & (emb["vae_seed"].astype(int) == vae_seed)]
     if "latent_dim" in rows:
         rows = rows[rows["latent_dim"].astype(int) == latent_dim]
     mu = [c for c in rows.columns if c.startswith("mu__")]
@@ -350,18 +357,22 @@ def train_and_predict(
             for method, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
                 batch = batches[(method, view)]
                 if method == "lr":
-                    Xtr, Xte = Xtr_all, Xte_all
+                    inputs = {None: (Xtr_all, Xte_all)}
                 elif method == "predefined":
                     idx = [col_pos[c] for c in columns[view]]
-                    Xtr, Xte = Xtr_all[:, idx], Xte_all[:, idx]
+                    inputs = {None: (Xtr_all[:, idx], Xte_all[:, idx])}
                 else:
                     if view not in embeddings:
                         raise InputError(None, f"no embeddings given for latent_dim {view}")
-                    Xtr, Xte = _embedding_view(
-                        embeddings[view], fold, view, train_ids, test_ids, _src(sources, f"embeddings[{view}]")
-                    )
-                probs = _fit_predict(Xtr, Xte, batch, params)
-                predictions.append(_long_predictions(batch, probs, test_ids, method, view, fold))
+                    emb, where = embeddings[view], _src(sources, f"embeddings[{view}]")
+                    # one UDM classifier per VAE seed, each scored on the same test images
+                    inputs = {
+                        int(k): _embedding_view(emb, fold, view, int(k), train_ids, test_ids, where)
+                        for k in sorted(emb["vae_seed"].unique())
+                    }
+                for vae_seed, (Xtr, Xte) in inputs.items():
+                    probs = _fit_predict(Xtr, Xte, batch, params)
+                    predictions.append(_long_predictions(batch, probs, test_ids, method, view, vae_seed, fold))
     finally:
         limits.restore_original_limits()
 
@@ -369,7 +380,7 @@ def train_and_predict(
 
 
 def _long_predictions(
-    batch: _Batch, probs: np.ndarray, test_ids: np.ndarray, method: str, view, fold: int
+    batch: _Batch, probs: np.ndarray, test_ids: np.ndarray, method: str, view, vae_seed: int | None, fold: int
 ) -> pd.DataFrame:
     K, n = probs.shape
     rows = np.array(batch.rows, dtype=object).reshape(K, 3)
@@ -381,6 +392,7 @@ def _long_predictions(
             "concept": np.repeat(rows[:, 2], n),
             "method": method,
             "latent_dim": view if method == "udm" else None,
+            "vae_seed": vae_seed,
             "image_id": np.tile(test_ids, K),
             "probability": probs.reshape(-1),
         }
@@ -388,7 +400,17 @@ def _long_predictions(
 
 
 def _predictions_frame(parts: list[pd.DataFrame], feature_set: str, fraction: float) -> pd.DataFrame:
-    columns = ["language", "negatives", "fold", "concept", "method", "latent_dim", "image_id", "probability"]
+    columns = [
+        "language",
+        "negatives",
+        "fold",
+        "concept",
+        "method",
+        "latent_dim",
+        "vae_seed",
+        "image_id",
+        "probability",
+    ]
     df = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame({c: [] for c in columns})
     out = pd.DataFrame(
         {
@@ -400,6 +422,7 @@ def _predictions_frame(parts: list[pd.DataFrame], feature_set: str, fraction: fl
             "concept": df["concept"].astype("str"),
             "method": df["method"].astype("str"),
             "latent_dim": pd.array(df["latent_dim"], dtype="Int16"),
+            "vae_seed": pd.array(df["vae_seed"], dtype="Int16"),
             "image_id": df["image_id"].astype("str"),
             "probability": df["probability"].astype("float32"),
         }

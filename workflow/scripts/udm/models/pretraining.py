@@ -23,11 +23,14 @@ ID_COLUMNS = ("image_id", "instance_id")
 
 # the VAE's settings (defaults and ranges: config schema, vae)
 PARAM_KEYS = ("hidden_units", "epochs", "batch_size", "learning_rate", "weight_decay")
+# config keys of the vae section that say which VAEs to train, not how
+PLAN_KEYS = ("pretrain_on", "n_seeds")
 
 
 def vae_params(params: Mapping[str, object]) -> dict[str, object]:
     """The VAE settings of the validated config, checked: exactly `PARAM_KEYS`
     (a missing or misspelt key would otherwise train with something unintended)."""
+    params = {k: v for k, v in params.items() if k not in PLAN_KEYS}
     if sorted(params) != sorted(PARAM_KEYS):
         raise InputError(None, f"vae parameters {sorted(params)}; expected exactly {sorted(PARAM_KEYS)}")
     out = dict(params)
@@ -82,13 +85,14 @@ def _training_mask(image_ids: np.ndarray, train_ids: np.ndarray, fold: int, sour
 
 
 def embedding_frame(
-    fold: int, latent_dim: int, image_ids: np.ndarray, train: np.ndarray, Z: np.ndarray
+    fold: int, latent_dim: int, vae_seed: int, image_ids: np.ndarray, train: np.ndarray, Z: np.ndarray
 ) -> pd.DataFrame:
-    """Rows of the 'embeddings' artifact for one (fold, latent size)."""
+    """Rows of the 'embeddings' artifact for one (fold, latent size, VAE seed)."""
     n = len(image_ids)
     data: dict[str, object] = {
         "fold": np.full(n, fold, dtype=np.int16),
         "latent_dim": np.full(n, latent_dim, dtype=np.int16),
+        "vae_seed": np.full(n, vae_seed, dtype=np.int16),
         "image_id": pd.array(image_ids, dtype="str"),
         "train": np.asarray(train, dtype=bool),
     }
@@ -99,13 +103,14 @@ def embedding_frame(
     return pd.DataFrame(data)
 
 
-def loss_frame(fold: int, latent_dim: int, losses: list[float]) -> pd.DataFrame:
+def loss_frame(fold: int, latent_dim: int, vae_seed: int, losses: list[float]) -> pd.DataFrame:
     """Rows of the 'vae_loss' artifact: mean per-example loss of each epoch (from 1)."""
     n = len(losses)
     return pd.DataFrame(
         {
             "fold": np.full(n, fold, dtype=np.int16),
             "latent_dim": np.full(n, latent_dim, dtype=np.int16),
+            "vae_seed": np.full(n, vae_seed, dtype=np.int16),
             "epoch": np.arange(1, n + 1, dtype=np.int32),
             "loss": np.asarray(losses, dtype=np.float64),
         }
@@ -120,13 +125,15 @@ def pretrain_fold_vaes(
     params: Mapping[str, object],
     seed: int,
     threads: int,
+    n_seeds: int = 1,
     source: str = "features",
 ) -> tuple[dict[int, pd.DataFrame], pd.DataFrame, dict]:
-    """Fit one VAE per (fold, latent size) and embed every image with it.
+    """Fit `n_seeds` independently seeded VAEs per (fold, latent size) and embed
+    every image with each (VAE training is noisy: the seeds show how much).
 
-    Returns ({latent_dim: embeddings table over all folds}, per-epoch losses,
-    {(fold, latent_dim): {"model": state_dict, "mean", "scale", ...}} for torch.save).
-    `source` names the feature table in error messages.
+    Returns ({latent_dim: embeddings table over all folds and seeds}, per-epoch
+    losses, {(fold, latent_dim, vae_seed): {"model": state_dict, "mean", "scale",
+    ...}} for torch.save). `source` names the feature table in error messages.
     """
     settings = vae_params(params)
     if not latent_dims:
@@ -145,20 +152,26 @@ def pretrain_fold_vaes(
         Xs = scaler.transform(X)
         for latent in latent_dims:
             latent = int(latent)
-            vae_seed = derive_seed(seed, "vae", fold, latent)
-            model, epoch_losses = fit_vae(Xs[train], latent_dim=latent, seed=vae_seed, threads=threads, **settings)
-            embeddings[latent].append(embedding_frame(fold, latent, image_ids, train, embed(model, Xs)))
-            losses.append(loss_frame(fold, latent, epoch_losses))
-            states[(fold, latent)] = {
-                "model": {k: v.detach().clone() for k, v in model.state_dict().items()},
-                "mean": torch.from_numpy(scaler.mean_.copy()),
-                "scale": torch.from_numpy(scaler.scale_.copy()),
-                "feature_columns": list(columns),
-                "n_features": len(columns),
-                "latent_dim": latent,
-                "hidden_units": int(settings["hidden_units"]),
-                "seed": vae_seed,
-            }
+            for k in range(n_seeds):
+                # seed 0 keeps the single-VAE derivation, so n_seeds=1 is the old run
+                torch_seed = (
+                    derive_seed(seed, "vae", fold, latent) if k == 0 else derive_seed(seed, "vae", fold, latent, k)
+                )
+                model, epoch_losses = fit_vae(
+                    Xs[train], latent_dim=latent, seed=torch_seed, threads=threads, **settings
+                )
+                embeddings[latent].append(embedding_frame(fold, latent, k, image_ids, train, embed(model, Xs)))
+                losses.append(loss_frame(fold, latent, k, epoch_losses))
+                states[(fold, latent, k)] = {
+                    "model": {name: v.detach().clone() for name, v in model.state_dict().items()},
+                    "mean": torch.from_numpy(scaler.mean_.copy()),
+                    "scale": torch.from_numpy(scaler.scale_.copy()),
+                    "feature_columns": list(columns),
+                    "n_features": len(columns),
+                    "latent_dim": latent,
+                    "hidden_units": int(settings["hidden_units"]),
+                    "seed": torch_seed,
+                }
     tables = {L: pd.concat(frames, ignore_index=True) for L, frames in embeddings.items()}
     return tables, pd.concat(losses, ignore_index=True), states
 

@@ -6,6 +6,7 @@ import pandas as pd
 
 from udm.core.vocab import BASELINES, reference_latent
 from udm.report import figures
+from udm.report.experiment_tables import experiment_slice, like_with_like
 
 
 def experiment_figure(
@@ -44,9 +45,8 @@ def experiment_figure(
             baselines=baselines,
         )
     elif figure == "low_resource_curves":
-        sliced = scores[
-            scores["features"].isin(experiment["features"]) & scores["negatives"].isin(experiment["negatives"])
-        ]
+        # the same concepts at every fraction, as in the experiment's main table
+        sliced, _ = like_with_like(experiment_slice(scores, experiment), experiment)
         figures.plot_low_resource_curves(sliced, png, pdf, languages=list(experiment["languages"]), latent_dim=latent)
     elif figure == "f1_vs_annotation_frequency":
         fractions = [f for f in (0.1, 0.2) if any(abs(f - g) < 1e-9 for g in experiment["fractions"])]
@@ -65,8 +65,11 @@ def experiment_figure(
         categories = (
             scores.dropna(subset=["category"]).drop_duplicates("concept").set_index("concept")["category"].to_dict()
         )
+        # UDM: the mean probability over the VAE seeds' classifiers
+        keys = [c for c in predictions.columns if c not in ("vae_seed", "probability")]
+        mean_predictions = predictions.groupby(keys, dropna=False, sort=False)["probability"].mean().reset_index()
         figures.plot_probability_matrix(
-            predictions,
+            mean_predictions,
             images,
             test_labels,
             png,

@@ -56,13 +56,36 @@ def _per_setting(builder, scores: pd.DataFrame, experiment: dict, fraction: floa
     return pd.concat(frames, ignore_index=True)
 
 
+def like_with_like(scores: pd.DataFrame, experiment: dict) -> tuple[pd.DataFrame, dict[str, int]]:
+    """The rows of the concepts that have a classifier and test data at every
+    training fraction of the experiment, for every setting and method of their
+    language (so a learning curve compares the same concepts at each fraction),
+    and the number of such concepts per language."""
+    combo = ["features", "negatives", "method", "latent_dim"]
+    kept, counts = [], {}
+    for language, rows in scores.groupby("language", sort=True):
+        need = rows[combo].drop_duplicates().shape[0] * len(experiment["fractions"])
+        have = rows.drop_duplicates(["concept", "fraction", *combo]).groupby("concept").size()
+        concepts = set(have[have == need].index)
+        counts[str(language)] = len(concepts)
+        kept.append(rows[rows["concept"].isin(concepts)])
+    if not kept:
+        return scores.iloc[:0], counts
+    return pd.concat(kept).sort_index(), counts
+
+
 def summary_tables(scores: pd.DataFrame, experiment: dict, seed: int) -> dict[str, pd.DataFrame]:
     (fraction,) = experiment["fractions"]
     latents = list(experiment["latent_dims"]) if "udm" in experiment["methods"] else []
     baselines = [m for m in BASELINES if m in experiment["methods"]]
     common = dict(latent_dims=latents, baselines=baselines)
+    headline_categories = bool(scores["category"].notna().any())
+    headline = _per_setting(
+        tables.table1, scores, experiment, fraction, with_category_only=headline_categories, **common
+    )
     out = {
-        "table": _per_setting(tables.table1, scores, experiment, fraction, with_category_only=True, **common),
+        "table": headline,
+        "table_each_fraction": headline,
         "table_all_concepts": _per_setting(
             tables.table1, scores, experiment, fraction, with_category_only=False, **common
         ),
@@ -94,28 +117,55 @@ def _paired(scores: pd.DataFrame, experiment: dict, fractions: list[float], seed
 
 def fraction_tables(scores: pd.DataFrame, experiment: dict, seed: int) -> dict[str, pd.DataFrame]:
     rows = _varying(experiment) + ["method", "latent_dim"]
+    same, _ = like_with_like(scores, experiment)
+    headline_categories = bool(scores["category"].notna().any())
     return {
-        "table": tables.fraction_table(scores, rows=rows, with_category_only=True),
-        "table_all_concepts": tables.fraction_table(scores, rows=rows, with_category_only=False),
-        "table_per_category": tables.fraction_table(scores, rows=["category"] + rows, with_category_only=True),
-        "table_paired": _paired(scores, experiment, list(experiment["fractions"]), seed),
+        "table": tables.fraction_table(same, rows=rows, with_category_only=headline_categories),
+        "table_each_fraction": tables.fraction_table(scores, rows=rows, with_category_only=headline_categories),
+        "table_all_concepts": tables.fraction_table(same, rows=rows, with_category_only=False),
+        "table_per_category": tables.fraction_table(same, rows=["category"] + rows, with_category_only=True),
+        "table_paired": _paired(same, experiment, list(experiment["fractions"]), seed),
     }
 
 
 def experiment_tables(scores: pd.DataFrame, experiment: dict, outputs: dict[str, str], seed: int) -> None:
     sliced = experiment_slice(scores, experiment)
-    if len(experiment["fractions"]) == 1:
-        built = summary_tables(sliced, experiment, seed)
-    else:
-        built = fraction_tables(sliced, experiment, seed)
+    several = len(experiment["fractions"]) > 1
+    built = fraction_tables(sliced, experiment, seed) if several else summary_tables(sliced, experiment, seed)
+    name = experiment["name"]
+    has_categories = bool(sliced["category"].notna().any())
+    headline = "concepts with a category" if has_categories else "all concepts (no concept has a category)"
     titles = {
-        "table": f"{experiment['name']}: concepts with a category",
-        "table_all_concepts": f"{experiment['name']}: all concepts",
-        "table_per_category": f"{experiment['name']}: mean F1 per category",
-        "table_paired": f"{experiment['name']}: UDM against each baseline (paired over concepts)",
+        "table": f"{name}: {headline}",
+        "table_each_fraction": f"{name}: {headline}, each fraction's own concepts",
+        "table_all_concepts": f"{name}: all concepts",
+        "table_per_category": f"{name}: mean F1 per category",
+        "table_paired": f"{name}: UDM against each baseline (paired over concepts)",
     }
+    notes = [describe(experiment)]
+    if not has_categories:
+        notes.append(
+            "no concept of this slice has a category, so the headline table covers all concepts "
+            "(the same as the _all_concepts table)"
+        )
+    if several:
+        _, counts = like_with_like(sliced, experiment)
+        same = ", ".join(f"{lang} {n}" for lang, n in counts.items())
+        notes.append(
+            f"like with like: every table but _each_fraction covers the concepts that have a classifier "
+            f"and test data at every fraction ({same} concepts); _each_fraction covers whatever concepts "
+            "each fraction has"
+        )
+    else:
+        notes.append("one training fraction: _each_fraction is the same as the main table")
+    if "udm" in experiment["methods"]:
+        notes.append(
+            "UDM: each concept's F1 is the mean over the VAE seeds' classifiers, all scored on the same test "
+            "images; seed_sd (seed_sd_max: its largest value over the fractions) is the standard deviation "
+            "over seeds of the mean concept F1"
+        )
     for key, df in built.items():
-        tables.write_csv_md(df, outputs[f"{key}_csv"], outputs[f"{key}_md"], titles[key], notes=describe(experiment))
+        tables.write_csv_md(df, outputs[f"{key}_csv"], outputs[f"{key}_md"], titles[key], notes=notes)
 
 
 def describe(experiment: dict) -> str:

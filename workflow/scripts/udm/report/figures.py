@@ -207,7 +207,7 @@ def plot_low_resource_curves(
         ax.set_xlabel("training data (% of the training folds)")
         ax.set_ylabel("mean F1 over concepts")
         ax.set_ylim(0, 1)
-        ax.set_title(f"{language} (n = {_n_range(n_concepts)} concepts)")
+        ax.set_title(f"{language} (n = {_n_range(n_concepts)} concepts at each fraction)")
     handles, labels = axes[0][-1].get_legend_handles_labels()
     axes[0][-1].legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.suptitle("Low-resource learning curves: mean F1 vs training fraction")
@@ -461,16 +461,19 @@ def plot_vae_loss(
     png_path: str | os.PathLike,
     pdf_path: str | os.PathLike,
 ) -> None:
-    """VAE training loss per epoch: one panel per latent size, one line per fold."""
-    _need(losses, ["fold", "latent_dim", "epoch", "loss"], "vae_loss")
+    """VAE training loss per epoch: one panel per latent size, one colour per
+    fold, one line per VAE seed."""
+    _need(losses, ["fold", "latent_dim", "vae_seed", "epoch", "loss"], "vae_loss")
     dims = sorted(int(d) for d in losses["latent_dim"].unique())
     fig, axes = plt.subplots(1, max(len(dims), 1), figsize=(3.8 * max(len(dims), 1), 3.4), squeeze=False)
     for ax, dim in zip(axes[0], dims):
         part = losses[losses["latent_dim"] == dim]
-        for fold, g in part.groupby("fold", sort=True):
-            g = g.sort_values("epoch")
-            ax.plot(g["epoch"], g["loss"], label=f"fold {fold}")
-        ax.set_title(f"latent size {dim} ({part['fold'].nunique()} folds)")
+        for i, (fold, g) in enumerate(part.groupby("fold", sort=True)):
+            for j, (_, s) in enumerate(g.groupby("vae_seed", sort=True)):
+                s = s.sort_values("epoch")
+                ax.plot(s["epoch"], s["loss"], color=f"C{i}", lw=1, label=f"fold {fold}" if j == 0 else None)
+        n_seeds = part["vae_seed"].nunique()
+        ax.set_title(f"latent size {dim} ({part['fold'].nunique()} folds x {n_seeds} seeds)")
         ax.set_xlabel("epoch")
         ax.legend(fontsize=7)
     axes[0][0].set_ylabel("training loss (negative ELBO per image)")

@@ -77,17 +77,35 @@ def _method_key(method: str, latent_dim) -> tuple:
     return (METHOD_ORDER.get(method, 9), method, -1 if pd.isna(latent_dim) else int(latent_dim))
 
 
+def seed_spread(sub: pd.DataFrame) -> float:
+    """Standard deviation over VAE seeds of the mean concept F1 (each seed's UDM
+    classifiers on their own); NaN for the baselines or a single seed."""
+    if "vae_seed" not in sub.columns or sub["vae_seed"].dropna().nunique() < 2:
+        return np.nan
+    per_seed = [concept_scores(g)["f1"].mean() for _, g in sub.groupby("vae_seed", sort=True)]
+    return float(np.std(per_seed, ddof=1))
+
+
 def _summary_row(sub: pd.DataFrame) -> dict:
-    """n_concepts, min / mean / max concept F1 and micro-F1 of one method's rows."""
+    """n_concepts, min / mean / max concept F1 and micro-F1 of one method's rows
+    (UDM: each concept's F1 averaged over the VAE seeds too), and the seed spread."""
     per = concept_scores(sub)
     if per.empty:
-        return {"n_concepts": 0, "min_f1": np.nan, "mean_f1": np.nan, "max_f1": np.nan, "micro_f1": np.nan}
+        return {
+            "n_concepts": 0,
+            "min_f1": np.nan,
+            "mean_f1": np.nan,
+            "max_f1": np.nan,
+            "micro_f1": np.nan,
+            "seed_sd": np.nan,
+        }
     return {
         "n_concepts": int(len(per)),
         "min_f1": float(per["f1"].min()),
         "mean_f1": float(per["f1"].mean()),
         "max_f1": float(per["f1"].max()),
         "micro_f1": micro_f1(sub["tp"], sub["fp"], sub["fn"]),
+        "seed_sd": seed_spread(sub),
     }
 
 
@@ -204,13 +222,14 @@ def fraction_table(
     per = concept_scores(sub, by=group + ["fraction"])
     keys = list(rows)
     if per.empty:
-        return pd.DataFrame(columns=list(rows) + ["n_concepts_min", "n_concepts_max"])
+        return pd.DataFrame(columns=list(rows) + ["n_concepts_min", "n_concepts_max", "seed_sd_max"])
     cells = (
         per.groupby(keys + ["fraction"], dropna=False, sort=True)
         .agg(f1=("f1", "mean"), n=("concept", "nunique"))
         .reset_index()
     )
     levels = sorted(cells["fraction"].unique())
+    spread = _fraction_seed_spread(sub, group, keys)
     out_rows = []
     for key, g in cells.groupby(keys, dropna=False, sort=True):
         row = dict(zip(keys, key))
@@ -218,6 +237,7 @@ def fraction_table(
         for f in levels:
             row[fraction_label_pct(f)] = by_fraction.get(f, np.nan)
         row["n_concepts_min"], row["n_concepts_max"] = int(g["n"].min()), int(g["n"].max())
+        row["seed_sd_max"] = spread.get(tuple(key), np.nan)
         out_rows.append(row)
     out = pd.DataFrame(out_rows)
     if "method" in rows:
@@ -226,10 +246,28 @@ def fraction_table(
         other = [c for c in rows if c not in ("method", "latent_dim")]
         out = out.sort_values(other + ["_m"], kind="mergesort").drop(columns="_m")
         out["method"] = [method_label(m, d) for m, d in zip(out["method"], dims.loc[out.index])]
-    out = out[[c for c in rows] + [fraction_label_pct(f) for f in levels] + ["n_concepts_min", "n_concepts_max"]]
+    out = out[
+        [c for c in rows]
+        + [fraction_label_pct(f) for f in levels]
+        + ["n_concepts_min", "n_concepts_max", "seed_sd_max"]
+    ]
     if "latent_dim" in out.columns:
         out["latent_dim"] = out["latent_dim"].astype("Int16")
     return out.reset_index(drop=True)
+
+
+def _fraction_seed_spread(sub: pd.DataFrame, group: list[str], keys: list[str]) -> dict[tuple, float]:
+    """Per row key of a fraction table, the largest (over fractions) standard
+    deviation across VAE seeds of the mean concept F1; UDM rows only."""
+    if "vae_seed" not in sub.columns:
+        return {}
+    udm = sub[sub["vae_seed"].notna()]
+    if udm["vae_seed"].nunique() < 2:
+        return {}
+    per = concept_scores(udm, by=group + ["fraction", "vae_seed"])
+    means = per.groupby(keys + ["fraction", "vae_seed"], dropna=False, sort=True)["f1"].mean().reset_index()
+    sds = means.groupby(keys + ["fraction"], dropna=False, sort=True)["f1"].std(ddof=1).reset_index()
+    return {tuple(k): float(g["f1"].max()) for k, g in sds.groupby(keys, dropna=False, sort=True)}
 
 
 # ---------------------------------------------------------------- writing

@@ -6,7 +6,6 @@ from __future__ import annotations
 import pandas as pd
 
 from udm.core.artifacts import as_paths, embedding_file, read_table
-from udm.core.vocab import fraction_label
 from udm.text.labels import test_labels
 
 
@@ -23,9 +22,9 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         extra["images"] = read_table(inputs["images"], "images")
     if "losses" in inputs:
         files = [
-            embedding_file(directory, fraction_label(f), L, "_loss")
+            embedding_file(directory, subset, L, "_loss")
             for directory in as_paths(inputs["losses"])
-            for f in experiment["fractions"]
+            for subset in experiment["vae_subsets"]
             for L in experiment["latent_dims"]
         ]
         extra["losses"] = pd.concat([read_table(p, "vae_loss") for p in files], ignore_index=True)

@@ -8,6 +8,7 @@ import os
 from pathlib import Path
 
 from udm.core.artifacts import as_paths, atomic_path, embedding_file, read_feature_tables, read_table, write_table
+from udm.core.plan import ALL_TRAINING
 from udm.core.vocab import label_fraction
 from udm.data.subsets import fold_training_images
 
@@ -25,26 +26,35 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     images = read_table(inputs["images"], "images")
     images = images[images["image_id"].isin(features["image_id"])]
     folds = read_table(inputs["folds"], "folds")
+    n_seeds = params["vae"]["n_seeds"]
     for run in params["runs"]:
-        pct, latents = run["pct"], run["latent_dims"]
-        train_ids = fold_training_images(images, folds, label_fraction(pct), params["seed"])
+        subset, latents = run["subset"], run["latent_dims"]
+        # "all": every training-fold image (the paper); else the labelled fraction's images
+        fraction = 1.0 if subset == ALL_TRAINING else label_fraction(subset)
+        train_ids = fold_training_images(images, folds, fraction, params["seed"])
         embeddings, losses, states = pretrain_fold_vaes(
-            features, train_ids, latent_dims=latents, params=params["vae"], seed=params["seed"], threads=threads
+            features,
+            train_ids,
+            latent_dims=latents,
+            params=params["vae"],
+            seed=params["seed"],
+            threads=threads,
+            n_seeds=n_seeds,
         )
         for latent in latents:
             write_table(
                 embeddings[latent],
-                embedding_file(outputs["embeddings"], pct, latent),
+                embedding_file(outputs["embeddings"], subset, latent),
                 "embeddings",
                 metadata={"latent_dim": latent},
             )
             write_table(
                 losses[losses["latent_dim"] == latent],
-                embedding_file(outputs["embeddings"], pct, latent, "_loss"),
+                embedding_file(outputs["embeddings"], subset, latent, "_loss"),
                 "vae_loss",
             )
-            model = Path(outputs["models"]) / pct / f"latent{latent}.pt"
+            model = Path(outputs["models"]) / subset / f"latent{latent}.pt"
             tmp = atomic_path(model)
             torch.save({k: v for k, v in states.items() if k[1] == latent}, tmp)
             os.replace(tmp, model)
-        log.info("%s: %d VAEs (%d folds x latent %s)", pct, len(states), len(train_ids), latents)
+        log.info("%s: %d VAEs (%d folds x latent %s x %d seeds)", subset, len(states), len(train_ids), latents, n_seeds)

@@ -36,7 +36,9 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         fraction = label_fraction(pct)
         languages = sorted({s["language"] for s in settings})
         latents = sorted({L for s in settings for L in s["latent_dims"]})
-        embeddings = {L: read_table(embedding_file(inputs["embeddings"], pct, L), "embeddings") for L in latents}
+        embeddings = {
+            L: read_table(embedding_file(inputs["embeddings"], run["vae_subset"], L), "embeddings") for L in latents
+        }
         pred, summary = train_and_predict(
             features=features,
             groups=groups,

@@ -202,16 +202,19 @@ def mention_counts(tokens: pd.DataFrame) -> pd.DataFrame:
 
 def normalize_categories(categories: pd.DataFrame, stem: bool) -> pd.DataFrame:
     """Concept categories with their words tokenized like the descriptions, so
-    they match the concept tokens (e.g. when stemming is on)."""
+    they match the concept tokens (e.g. when stemming is on). A word of several
+    tokens gives each of them its category ("long-cone": "long" and "cone" are
+    shapes); a token that two words give different categories keeps the first
+    row's (categories come sorted by language and word)."""
     if categories.empty:
         return categories
-    normalized = [normalize_token(t, lang, stem) for t, lang in zip(categories["token"], categories["language"])]
-    unusable = categories[[t is None for t in normalized]]
+    tokens = [tokenize(t, lang, stem=stem) for t, lang in zip(categories["token"], categories["language"])]
+    unusable = categories[[not t for t in tokens]]
     if len(unusable):
         log.warning(
-            "%d category words are not one token and are left out: %s",
+            "%d category words give no token (stop words?) and are left out: %s",
             len(unusable),
             ", ".join(unusable["token"].head(5)),
         )
-    categories = categories.assign(token=normalized).dropna(subset=["token"])
+    categories = categories.assign(token=tokens).explode("token").dropna(subset=["token"])
     return categories.drop_duplicates(["language", "token"]).reset_index(drop=True)

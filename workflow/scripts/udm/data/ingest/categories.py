@@ -1,16 +1,31 @@
 """Concept categories (colour / shape / object) and per-instance ground truth.
 
 Two sources, per language: a table ``token,category``, or an annotation file with
-one line per instance ``<class>/<instance>,<colour> <object> <shape>``.  An
-annotation gives the ground truth and, from its words, the categories.  A word
+one line per instance ``<class>/<instance>,<words>``, as the 72-object set
+publishes it (two or more words, not always in one order):
+
+- the last word is the shape (``block``, ``ellipsoid``, ``long-cone``);
+- the class name of the id is the object word, wherever it stands
+  (``carrot/carrot_1,carrot orange long-cone``);
+- every other word is a colour (``tomato/tomato_4,yellow red tomato ellipsoid``:
+  two colours), and when no other word is left the object word is also the colour
+  (``orange/orange_1,orange ellipsoid``);
+- a line whose words do not contain its class name is read as
+  ``<colour>... <object> <shape>`` and logged as a warning.
+
+An annotation gives the ground truth and, from its words, the categories.  A word
 annotated in several categories (e.g. "orange" as colour and as object) takes the
-category it has for most instances; ties go to the first of colour, shape, object.
-Such words are returned as conflicts so they can be logged.  Tokens not in any
-source get no category (reported as such downstream, never guessed).
+category it has for most instances; ties go to the first of colour, shape, object
+(the order of `udm.core.vocab.CATEGORIES`).  Such words are returned as conflicts
+so they can be logged.  Words are kept as written here; the classifier stage
+tokenizes them like the descriptions, so ``long-cone`` gives ``long`` and ``cone``
+its category.  Tokens not in any source get no category (reported as such
+downstream, never guessed).
 """
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Mapping
 
@@ -21,6 +36,8 @@ from udm.core.vocab import CATEGORIES
 from udm.data.ingest.descriptions import split_item
 from udm.data.ingest.ids import InstanceIndex
 from udm.data.ingest.textio import read_lines, read_table_rows
+
+log = logging.getLogger(__name__)
 
 ALIASES = {"color": "colour"}
 GT_COLUMNS = ["instance_id", "language", "colour", "object", "shape"]
@@ -69,16 +86,13 @@ def read_annotation(path: str | os.PathLike, language: str, index: InstanceIndex
             continue
         head, comma, words = content.partition(",")
         if not comma:
-            raise InputError(path, "no comma: expected '<class>/<instance>,<colour> <object> <shape>'", line)
+            raise InputError(path, "no comma: expected '<class>/<instance>,<words>'", line)
         cls, item = split_item(head, path, line, require_class=False)
-        parts = words.lower().split()
-        if len(parts) != 3:
-            raise InputError(
-                path, f"expected three words '<colour> <object> <shape>' after the comma, got {len(parts)}", line
-            )
         instance = index.resolve(item)
         if instance is None:
             raise InputError(path, f"id {item!r} names no known instance", line)
+        colours, obj, shape = annotation_words(words, cls or "", path, line)
+        parts = (" ".join(colours), obj, shape)
         if instance in first_line:
             problem = f"instance {instance!r} is annotated twice (first on line {first_line[instance]})"
             raise InputError(path, problem, line)
@@ -88,12 +102,35 @@ def read_annotation(path: str | os.PathLike, language: str, index: InstanceIndex
     return df.astype({c: "str" for c in GT_COLUMNS})
 
 
+def annotation_words(words: str, class_name: str, path, line: int) -> tuple[list[str], str, str]:
+    """(colours, object, shape) of one annotation line's words (module docstring)."""
+    parts = words.lower().split()
+    if len(parts) < 2:
+        raise InputError(
+            path, f"expected at least two words '<colour>... <object> <shape>' after the comma, got {len(parts)}", line
+        )
+    *rest, shape = parts
+    name = class_name.lower()
+    if name in rest:
+        obj = name
+        colours = [w for w in rest if w != name]
+    else:
+        log.warning(
+            "%s:%d: the words %r do not name the class %r; read as '<colour>... <object> <shape>'",
+            path, line, words.strip(), class_name,
+        )  # fmt: skip
+        *colours, obj = rest
+    return (colours or [obj]), obj, shape
+
+
 def categories_from_ground_truth(ground_truth: pd.DataFrame) -> tuple[pd.DataFrame, dict[str, list[str]]]:
     """Categories implied by the annotation words, and per language the words
     annotated in more than one category."""
     long = ground_truth.melt(
         id_vars=["language", "instance_id"], value_vars=list(CATEGORIES), var_name="category", value_name="token"
     )
+    # an instance may have several colours ("yellow red")
+    long = long.assign(token=long["token"].str.split()).explode("token").dropna(subset=["token"])
     counts = long.groupby(["language", "token", "category"]).size().rename("n").reset_index()
     counts["rank"] = counts["category"].map({c: i for i, c in enumerate(CATEGORIES)})
     counts = counts.sort_values(["language", "token", "n", "rank"], ascending=[True, True, False, True])
