@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from udm.core.errors import InputError
-from udm.core.vocab import BASE_FEATURE_SETS, feature_set_bases, fraction_label
+from udm.core.vocab import BASE_FEATURE_SETS, FEATURE_GROUPS, feature_set_bases, fraction_label, fraction_percent
 
 
 @dataclass(frozen=True)
@@ -82,13 +82,16 @@ def load_experiments(config: dict) -> dict[str, Experiment]:
         latents = tuple(raw["latent_dims"])
         if "udm" in raw["methods"] and not latents:
             _fail(f"{key}.latent_dims", "method 'udm' needs at least one latent size")
+        fractions = _whole_percents(raw["fractions"], f"{key}.fractions")
+        if "predefined" in raw["methods"]:
+            _check_category_groups(config, name, raw["features"], dataset, spec)
         selected[name] = Experiment(
             name=name,
             dataset=dataset,
             languages=tuple(raw["languages"]),
             features=tuple(raw["features"]),
             negatives=tuple(raw["negatives"]),
-            fractions=tuple(float(f) for f in raw["fractions"]),
+            fractions=fractions,
             latent_dims=latents,
             methods=tuple(raw["methods"]),
             figures=tuple(raw["figures"]),
@@ -98,6 +101,59 @@ def load_experiments(config: dict) -> dict[str, Experiment]:
         if lo > hi:
             _fail(f"evaluation.{which}", f"range [{lo}, {hi}] has its minimum above its maximum")
     return selected
+
+
+def _whole_percents(values, key: str) -> tuple[float, ...]:
+    """Training fractions as exact whole percents (n / 100). A fraction that is
+    not one would be rounded in its folder label ("p62" for 0.625) and lose its
+    results; two that share a label would be mixed up."""
+    out: dict[int, float] = {}
+    for value in values:
+        try:
+            pct = fraction_percent(value)
+        except ValueError:
+            _fail(
+                key,
+                f"{value} is not a whole percent: training fractions name result folders ('p10') and "
+                "table columns ('10%'), so give them in steps of 0.01 (e.g. 0.1, 0.25, 1.0)",
+            )
+        if pct in out:
+            _fail(key, f"{out[pct]} and {value} are both {pct}%: give each training fraction once")
+        out[pct] = value
+    return tuple(pct / 100.0 for pct in out)
+
+
+def feature_set_groups(spec: dict, feature_set: str) -> list[str]:
+    """The feature groups of a feature set on a dataset: the built-in extractors'
+    (`FEATURE_GROUPS`) or the external table's (`datasets.<d>.features.groups`)."""
+    groups: list[str] = []
+    for base in feature_set_bases(feature_set):
+        if base == "external":
+            groups += list((spec.get("features") or {}).get("groups") or {})
+        else:
+            groups += list(FEATURE_GROUPS[base])
+    return groups
+
+
+def _check_category_groups(config: dict, name: str, feature_sets, dataset: str, spec: dict) -> None:
+    """With categories to score, the predefined baseline needs every category's
+    feature group (`classifier.category_groups`) in every feature set of the
+    experiment; else it would silently cover only some categories' concepts.
+    A files dataset without categories has no predefined concepts at all (the
+    tables say "not available"), so there is nothing to check."""
+    if spec["source"] != "synthetic" and not spec.get("categories"):
+        return
+    for fs in feature_sets:
+        groups = feature_set_groups(spec, fs)
+        for category, group in sorted(config["classifier"]["category_groups"].items()):
+            if group not in groups:
+                _fail(
+                    f"classifier.category_groups.{category}",
+                    f"names feature group '{group}', which feature set '{fs}' of dataset '{dataset}' does not "
+                    f"have (its groups: {', '.join(groups)}); experiment '{name}' runs the predefined baseline, "
+                    f"which would skip every {category} concept. Map the category to one of those groups, or "
+                    f"drop 'predefined' from experiments.{name}.methods",
+                )
 
 
 # the VAE subset label of the paper's protocol: every training-fold image
@@ -118,7 +174,8 @@ class Plan:
         return [e for e in self.experiments.values() if e.dataset == dataset]
 
     def experiment_names(self, dataset: str) -> list[str]:
-        return sorted(e.name for e in self._of(dataset))
+        """The named experiments of a dataset (each has tables; studies have their own)."""
+        return sorted(e.name for e in self.experiments.values() if e.dataset == dataset)
 
     def languages(self, dataset: str) -> list[str]:
         """Languages whose descriptions are tokenized: all of the dataset's."""
@@ -211,4 +268,4 @@ class Plan:
         ]
 
     def figures(self, dataset: str) -> list[tuple[str, str]]:
-        return sorted({(e.name, fig) for e in self._of(dataset) for fig in e.figures})
+        return sorted({(e.name, fig) for e in self.experiments.values() if e.dataset == dataset for fig in e.figures})
