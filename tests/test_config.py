@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from snakemake.utils import validate
@@ -106,3 +107,96 @@ def test_parse_time_check_rejects_unknown_synthetic_parameter():
     config["datasets"]["synthetic"]["synthetic"]["viewz"] = 3
     with pytest.raises(InputError, match=r"datasets\.synthetic\.synthetic.*viewz"):
         check_synthetic_datasets(config["datasets"])
+
+
+@pytest.mark.parametrize("fraction", [0.625, 0.504, 0.004])
+def test_fraction_that_is_not_a_whole_percent_is_rejected_naming_the_key(fraction):
+    """0.625 would be labelled p62, run as 0.62 and lose its results; 0.504 would
+    show as "50%" beside 0.5."""
+    config = default_config()
+    validate(config, SCHEMA)
+    config["experiments"]["low_resource"]["fractions"] = [0.5, fraction]
+    with pytest.raises(InputError, match=r"experiments\.low_resource\.fractions.*not a whole percent"):
+        Plan(config)
+
+
+def test_two_fractions_with_one_label_are_rejected():
+    config = default_config()
+    validate(config, SCHEMA)
+    config["experiments"]["low_resource"]["fractions"] = [0.1, 0.1000000001, 0.5]
+    with pytest.raises(InputError, match=r"experiments\.low_resource\.fractions.*both 10%"):
+        Plan(config)
+
+
+def test_fraction_labels_round_trip_exactly():
+    from udm.core.vocab import fraction_column, fraction_label, label_fraction
+
+    for pct in range(1, 101):
+        assert label_fraction(fraction_label(pct / 100)) == pct / 100
+        assert fraction_column(np.float32(pct / 100)) == f"{pct}%"  # as stored in the artifacts
+    for bad in (0.625, 0.504, 0.004, 1.5):
+        with pytest.raises(ValueError, match="not a whole percent"):
+            fraction_label(bad)
+    with pytest.raises(ValueError):
+        label_fraction("p62.5")
+
+
+def test_plan_fractions_are_exact_whole_percents():
+    config = default_config()
+    validate(config, SCHEMA)
+    config["experiments"]["low_resource"]["fractions"] = [0.07, 0.3000000000000001, 1.0]
+    plan = Plan(config)
+    assert plan.experiments["low_resource"].fractions == (0.07, 0.3, 1.0)
+
+
+def test_category_group_the_features_lack_is_rejected():
+    """The predefined baseline on a feature set without a category's group would
+    silently cover fewer concepts: an error naming the key."""
+    config = default_config()
+    validate(config, SCHEMA)
+    config["classifier"]["category_groups"]["colour"] = "colour"  # kernel's group is "color"
+    with pytest.raises(InputError, match=r"classifier\.category_groups\.colour.*'colour'.*color, shape, object"):
+        Plan(config)
+    config = default_config()
+    validate(config, SCHEMA)
+    config["experiments"]["table1"]["features"] = ["kernel", "cnn"]  # cnn has one group, "cnn"
+    with pytest.raises(InputError, match=r"classifier\.category_groups\.colour.*feature set 'cnn'"):
+        Plan(config)
+
+
+def test_category_groups_of_an_external_table_are_checked_when_it_has_categories():
+    config = default_config()
+    validate(config, SCHEMA)
+    external = {
+        "source": "files",
+        "languages": ["en"],
+        "descriptions": {"en": {"path": "en.txt"}},
+        "features": {"path": "f.csv", "id_column": "image", "groups": {"object": "^f_"}},
+    }
+    config["datasets"] = {"real": external}
+    config["experiments"] = {
+        "t": {
+            "dataset": "real",
+            "languages": ["en"],
+            "features": ["external"],
+            "negatives": ["pvdm"],
+            "fractions": [1.0],
+            "methods": ["predefined", "lr"],
+        }
+    }
+    config["run_experiments"] = ["t"]
+    validate(config, SCHEMA)
+    Plan(config)  # no categories: the predefined baseline is "not available", nothing to check
+    external["categories"] = {"en": {"path": "cats.csv", "format": "table"}}
+    with pytest.raises(InputError, match=r"classifier\.category_groups\.colour.*its groups: object"):
+        Plan(config)
+    config["classifier"]["category_groups"] = {"colour": "object", "shape": "object", "object": "object"}
+    Plan(config)
+
+
+def test_feature_group_names_match_the_extractors():
+    from udm.core.vocab import FEATURE_GROUPS
+    from udm.features import cnn, kernel
+
+    assert tuple(kernel.GROUP_SIZES) == FEATURE_GROUPS["kernel"]
+    assert FEATURE_GROUPS["cnn"] == ("cnn",) and cnn.N_FEATURES == 1280

@@ -25,6 +25,14 @@ FIGURES: tuple[str, ...] = tuple(_EXPERIMENT["figures"]["items"]["enum"])
 # concept categories, in reporting order
 CATEGORIES: tuple[str, ...] = tuple(_SCHEMA["properties"]["classifier"]["properties"]["category_groups"]["properties"])
 
+# the feature groups of the built-in extractors (udm.features.kernel / cnn), so
+# the config's classifier.category_groups can be checked at parse time without
+# importing them; an external table's groups are the config's features.groups
+FEATURE_GROUPS: dict[str, tuple[str, ...]] = {
+    "kernel": ("color", "shape", "object"),
+    "cnn": ("cnn",),
+}
+
 # the paper's headline latent size: figures and paired tables use it when an
 # experiment has it, else its first latent size
 REFERENCE_LATENT = 50
@@ -49,11 +57,37 @@ def feature_set_bases(feature_set: str) -> list[str]:
     return feature_set.split("+")
 
 
+# Training fractions are whole percents (0.1, 0.25, 1.0): they name result
+# folders ("p10") and table columns ("10%"), and a label must name one fraction
+# exactly. The tolerance (in percentage points) absorbs float32 storage only.
+PERCENT_TOLERANCE = 1e-4
+
+
+def fraction_percent(fraction: float) -> int:
+    """A training fraction as a whole percent: 0.1 -> 10. Anything else (0.625,
+    0.504, 0.004) is a ValueError, never rounded to a neighbouring percent."""
+    pct = float(fraction) * 100.0
+    whole = round(pct)
+    if not abs(pct - whole) <= PERCENT_TOLERANCE or not 1 <= whole <= 100:
+        raise ValueError(
+            f"training fraction {fraction!r} is not a whole percent between 1% and 100% (e.g. 0.1, 0.25, 1.0)"
+        )
+    return int(whole)
+
+
 def fraction_label(fraction: float) -> str:
     """Path label of a fraction: 1.0 -> 'p100', 0.1 -> 'p10'."""
-    return f"p{int(round(fraction * 100))}"
+    return f"p{fraction_percent(fraction)}"
+
+
+def fraction_column(fraction: float) -> str:
+    """Table column / figure label of a fraction: 0.1 -> '10%'."""
+    return f"{fraction_percent(fraction)}%"
 
 
 def label_fraction(label: str) -> float:
-    """Inverse of `fraction_label`: 'p10' -> 0.1."""
-    return int(label[1:]) / 100.0
+    """Inverse of `fraction_label`: 'p10' -> 0.1 (exactly the config's 0.1)."""
+    digits = label[1:]
+    if not (label.startswith("p") and digits.isdigit() and 1 <= int(digits) <= 100):
+        raise ValueError(f"not a training-fraction label: {label!r} (expected 'p1' .. 'p100')")
+    return int(digits) / 100.0

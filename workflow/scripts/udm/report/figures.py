@@ -25,7 +25,7 @@ from scipy.stats import gaussian_kde  # noqa: E402
 from udm.core.artifacts import atomic_path  # noqa: E402
 from udm.core.errors import InputError  # noqa: E402
 from udm.core.seeds import rng  # noqa: E402
-from udm.core.vocab import BASELINES, CATEGORIES  # noqa: E402
+from udm.core.vocab import BASELINES, CATEGORIES, fraction_column  # noqa: E402
 from udm.report.tables import concept_scores, select  # noqa: E402
 
 STYLE = {
@@ -154,7 +154,7 @@ def plot_f1_vs_labelled_examples(
     axes[0].set_ylabel("F1 (mean over folds and trials)")
     fig.suptitle(
         f"F1 vs labelled examples - {language}, {features} features, {negatives} negatives, "
-        f"{int(round(fraction * 100))}% data"
+        f"{fraction_column(fraction)} data"
     )
     fig.tight_layout()
     save(fig, png_path, pdf_path)
@@ -260,7 +260,7 @@ def plot_f1_vs_annotation_frequency(
             )
         if _use_log(np.concatenate(all_x)):
             ax.set_xscale("log")
-        ax.set_title(f"{int(round(fraction * 100))}% training data (n = {n} concepts)")
+        ax.set_title(f"{fraction_column(fraction)} training data (n = {n} concepts)")
         ax.set_xlabel("annotation frequency: training descriptions using the word")
         ax.set_ylim(-0.05, 1.05)
         ax.legend(fontsize=7, loc="lower right")

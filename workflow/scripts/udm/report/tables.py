@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from udm.core.artifacts import atomic_path
-from udm.core.vocab import BASELINES, CATEGORIES, METHODS
+from udm.core.vocab import BASELINES, CATEGORIES, METHODS, fraction_column
 from udm.evaluation.protocol import micro_f1
 
 METHOD_ORDER = {m: i for i, m in enumerate(METHODS)}
@@ -194,7 +194,8 @@ def per_category_table(
 
 
 def fraction_label_pct(fraction: float) -> str:
-    return f"{int(round(float(fraction) * 100))}%"
+    """The column of a fraction: "10%" (a fraction that is no whole percent is an error)."""
+    return fraction_column(fraction)
 
 
 def fraction_table(
