@@ -3,20 +3,26 @@
 Every artifact's columns are written down once here.  `write_table` fixes the
 column order, sorts the rows, drops the index and writes atomically (a temporary
 file renamed into place), so a crashed job never leaves a half-written file that
-looks finished.  `read_table` checks the columns on the way in.
+looks finished.  `read_table` checks the columns on the way in.  Every writer
+goes through `atomic_write`: files get the permissions the user's umask gives
+(as `open` would), and a full disk is reported as such, naming the file.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import os
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+from udm.core.errors import DiskFullError
 
 # artifact name -> (columns in order, sort keys)
 SCHEMAS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -214,15 +220,35 @@ def write_table(
 
 
 def write_parquet_atomic(table: pa.Table, path: str | os.PathLike) -> None:
+    with atomic_write(path) as tmp:
+        pq.write_table(table, tmp, compression="zstd")
+
+
+def current_umask() -> int:
+    """The process's umask (os.umask can only be read by setting it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary sibling of `path` to write to; on success it is renamed
+    onto `path` with mode 0666 & ~umask (mkstemp creates 0600), on any error it is
+    removed.  ENOSPC becomes `DiskFullError` naming `path`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
+    tmp = Path(name)
     try:
-        pq.write_table(table, tmp, compression="zstd")
+        yield tmp
+        os.chmod(tmp, 0o666 & ~current_umask())
         os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+    except BaseException as exc:
+        tmp.unlink(missing_ok=True)
+        if isinstance(exc, OSError) and not isinstance(exc, DiskFullError) and exc.errno == errno.ENOSPC:
+            raise DiskFullError(path) from exc
         raise
 
 
@@ -248,12 +274,14 @@ def read_metadata(path: str | os.PathLike) -> dict:
     return json.loads(raw) if raw else {}
 
 
-def atomic_path(path: str | os.PathLike) -> Path:
-    """A temporary sibling path for writers that are not Parquet (PNG, torch):
-    write there, then `os.replace` into `path`."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path.with_name(f".{path.name}.tmp")
+def write_bytes_atomic(data: bytes, path: str | os.PathLike) -> None:
+    with atomic_write(path) as tmp:
+        tmp.write_bytes(data)
+
+
+def write_text_atomic(text: str, path: str | os.PathLike) -> None:
+    with atomic_write(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
 
 
 def as_paths(value) -> list[str]:

@@ -1,7 +1,9 @@
-"""The one error type for bad user input: it names the file, the place, the problem."""
+"""The error types a user acts on: bad input (naming the file, the place, the
+problem) and a full disk (naming the file being written)."""
 
 from __future__ import annotations
 
+import errno
 import os
 
 
@@ -20,3 +22,14 @@ class InputError(ValueError):
         if where is not None:
             location += f":{where}"
         super().__init__(f"{location}: {problem}")
+
+
+class DiskFullError(OSError):
+    """No space left on the device while writing `filename` (see
+    `udm.core.artifacts.atomic_write`, which removes the partial file)."""
+
+    def __init__(self, path: str | os.PathLike):
+        super().__init__(errno.ENOSPC, "No space left on device", str(path))
+
+    def __str__(self) -> str:
+        return f"{self.filename}: No space left on device (nothing half-written was kept; free space and rerun)"

@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from udm.core.artifacts import atomic_path
+from udm.core.artifacts import write_bytes_atomic
 from udm.core.errors import InputError
 
 TILE = 128
@@ -77,6 +77,4 @@ def write_contact_sheet(
     ok, buf = cv2.imencode(".png", sheet)
     if not ok:
         raise OSError(f"could not encode {path}")
-    tmp = atomic_path(path)
-    tmp.write_bytes(buf.tobytes())
-    os.replace(tmp, path)
+    write_bytes_atomic(buf.tobytes(), path)

@@ -22,7 +22,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from scipy.stats import gaussian_kde  # noqa: E402
 
-from udm.core.artifacts import atomic_path  # noqa: E402
+from udm.core.artifacts import atomic_write  # noqa: E402
 from udm.core.errors import InputError  # noqa: E402
 from udm.core.seeds import rng  # noqa: E402
 from udm.core.vocab import BASELINES, CATEGORIES, fraction_column  # noqa: E402
@@ -64,9 +64,8 @@ def save(fig: plt.Figure, png_path: str | os.PathLike, pdf_path: str | os.PathLi
         (png_path, "png", {"Software": None}),
         (pdf_path, "pdf", {"CreationDate": None, "Producer": None, "Creator": None}),
     ):
-        tmp = atomic_path(path)
-        fig.savefig(tmp, format=fmt, dpi=DPI, metadata=meta)
-        os.replace(tmp, path)
+        with atomic_write(path) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=DPI, metadata=meta)
     plt.close(fig)
 
 

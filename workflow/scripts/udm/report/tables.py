@@ -11,12 +11,11 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable, Sequence
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from udm.core.artifacts import atomic_path
+from udm.core.artifacts import write_text_atomic
 from udm.core.vocab import BASELINES, CATEGORIES, METHODS, fraction_column
 from udm.evaluation.protocol import micro_f1
 
@@ -317,6 +316,4 @@ def write_csv_md(
 
 
 def _write_text(path: str | os.PathLike, text: str) -> None:
-    tmp = atomic_path(path)
-    Path(tmp).write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    write_text_atomic(text, path)

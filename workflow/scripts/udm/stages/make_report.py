@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import logging
+import os
 import subprocess
 import sys
 import tempfile
@@ -22,7 +23,10 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         sys.executable, "-m", "snakemake", "--snakefile", params["snakefile"], "--configfile", configfile,
         "--report", outputs["report"], "--nolock", "--quiet", "all",
     ]  # fmt: skip
-    result = subprocess.run(cmd, capture_output=True, text=True)
+    try:
+        result = subprocess.run(cmd, capture_output=True, text=True)
+    finally:
+        os.unlink(configfile)
     log.info("snakemake --report output:\n%s%s", result.stdout, result.stderr)
     if result.returncode != 0:
         raise RuntimeError(f"snakemake --report failed:\n{result.stderr[-3000:]}")

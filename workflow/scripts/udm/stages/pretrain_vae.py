@@ -4,10 +4,9 @@ and latent size), each fit on its fold's training images only; Z = [mu, sigma]."
 from __future__ import annotations
 
 import logging
-import os
 from pathlib import Path
 
-from udm.core.artifacts import as_paths, atomic_path, embedding_file, read_feature_tables, read_table, write_table
+from udm.core.artifacts import as_paths, atomic_write, embedding_file, read_feature_tables, read_table, write_table
 from udm.core.plan import ALL_TRAINING
 from udm.core.vocab import label_fraction
 from udm.data.subsets import fold_training_images
@@ -54,7 +53,6 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
                 "vae_loss",
             )
             model = Path(outputs["models"]) / subset / f"latent{latent}.pt"
-            tmp = atomic_path(model)
-            torch.save({k: v for k, v in states.items() if k[1] == latent}, tmp)
-            os.replace(tmp, model)
+            with atomic_write(model) as tmp:
+                torch.save({k: v for k, v in states.items() if k[1] == latent}, tmp)
         log.info("%s: %d VAEs (%d folds x latent %s x %d seeds)", subset, len(states), len(train_ids), latents, n_seeds)

@@ -7,14 +7,13 @@ and the same seed gives byte-identical PNGs and identical tables.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pandas as pd
 
-from udm.core.artifacts import atomic_path
+from udm.core.artifacts import write_bytes_atomic
 from udm.core.errors import InputError
 from udm.core.seeds import rng
 from udm.data.synthetic.annotators import describe_instances
@@ -89,9 +88,7 @@ def _write_png(path: Path, image: np.ndarray) -> None:
     ok, buf = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, 1])
     if not ok:
         raise OSError(f"could not encode {path}")
-    tmp = atomic_path(path)
-    tmp.write_bytes(buf.tobytes())
-    os.replace(tmp, path)
+    write_bytes_atomic(buf.tobytes(), path)
 
 
 def _instance_model(cls: str, colour: str, seed: int, iid: str):

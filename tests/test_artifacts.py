@@ -1,0 +1,112 @@
+"""Artifact files: the permissions the user's umask gives, and a full disk
+reported as such, naming the file (the partial file removed)."""
+
+from __future__ import annotations
+
+import errno
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from udm.core import artifacts
+from udm.core.artifacts import write_table
+from udm.core.errors import DiskFullError
+from udm.stages import tokenize_descriptions
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def descriptions() -> pd.DataFrame:
+    return pd.DataFrame(
+        {
+            "description_id": ["en-a_1-0000", "en-a_1-0001"],
+            "instance_id": ["a_1", "a_1"],
+            "language": ["en", "en"],
+            "annotator": pd.Series([None, None], dtype="str"),
+            "text": ["a red cube", "the red block"],
+        }
+    )
+
+
+@pytest.fixture
+def umask():
+    """Set the process umask for a test, restored afterwards."""
+    old = os.umask(0o077)
+    os.umask(old)
+    yield lambda mask: os.umask(mask)
+    os.umask(old)
+
+
+@pytest.mark.parametrize("mask, mode", [(0o022, 0o644), (0o027, 0o640), (0o077, 0o600)])
+def test_stage_outputs_honour_the_umask(tmp_path, umask, mask, mode):
+    """mkstemp creates files 0600 whatever the umask; artifacts must get what
+    `open` would give (0644 under the usual umask 022)."""
+    umask(mask)
+    source = tmp_path / "descriptions.parquet"
+    write_table(descriptions(), source, "descriptions")
+    outputs = {"tokens": tmp_path / "out" / "tokens.parquet", "mentions": tmp_path / "out" / "mentions.parquet"}
+    tokenize_descriptions.main(
+        inputs={"descriptions": str(source)},
+        outputs={k: str(v) for k, v in outputs.items()},
+        params={"tokenize": {"stem": False, "extra_keep_words": []}},
+        wildcards={"lang": "en"},
+    )
+    for path in [source, *outputs.values()]:
+        assert stat.S_IMODE(path.stat().st_mode) == mode, (path, oct(path.stat().st_mode))
+
+
+def test_text_and_figure_writers_honour_the_umask(tmp_path, umask):
+    umask(0o022)
+    artifacts.write_text_atomic("x\n", tmp_path / "a.md")
+    artifacts.write_bytes_atomic(b"x", tmp_path / "a.png")
+    for name in ("a.md", "a.png"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644
+
+
+def test_a_full_disk_names_the_file_and_leaves_nothing(tmp_path, monkeypatch):
+    def full(table, where, **kwargs):
+        Path(where).write_bytes(b"PAR1 partial")
+        # what pyarrow raises when the device is full
+        raise OSError(errno.ENOSPC, "Error writing bytes to file. Detail: [errno 28] No space left on device")
+
+    monkeypatch.setattr(artifacts.pq, "write_table", full)
+    target = tmp_path / "dataset" / "descriptions.parquet"
+    with pytest.raises(DiskFullError) as info:
+        write_table(descriptions(), target, "descriptions")
+    assert str(info.value).startswith(f"{target}: No space left on device")
+    assert info.value.errno == errno.ENOSPC
+    assert list(target.parent.iterdir()) == []  # neither the file nor the temporary
+
+
+def test_other_write_errors_are_not_called_a_full_disk(tmp_path, monkeypatch):
+    def broken(table, where, **kwargs):
+        raise OSError(errno.EIO, "Input/output error")
+
+    monkeypatch.setattr(artifacts.pq, "write_table", broken)
+    with pytest.raises(OSError) as info:
+        write_table(descriptions(), tmp_path / "x.parquet", "descriptions")
+    assert not isinstance(info.value, DiskFullError)
+
+
+def test_a_rule_that_fills_the_disk_stops_with_one_clear_line(tmp_path):
+    """Through the rule glue (udm.core.rulelog.run): one line naming the file, no traceback."""
+    code = f"""
+import errno, sys, types
+sys.path.insert(0, {str(REPO / "workflow" / "scripts")!r})
+from udm.core import rulelog
+from udm.core.errors import DiskFullError
+smk = types.SimpleNamespace(log=[{str(tmp_path / "job.log")!r}], rule="make_tables")
+def main():
+    raise DiskFullError("results/d/tables/t.csv")
+rulelog.run(smk, main)
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 1
+    assert "ERROR (rule make_tables): results/d/tables/t.csv: No space left on device" in result.stderr
+    assert "Traceback" not in result.stderr
+    assert "No space left on device" in (tmp_path / "job.log").read_text()
