@@ -20,6 +20,7 @@ include: "workflow/rules/predictions.smk"
 include: "workflow/rules/metrics.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/studies.smk"
 include: "workflow/rules/report.smk"
 
 
@@ -29,3 +30,4 @@ rule all:
         rules.dataset.input,
         rules.tables.input,
         rules.figures.input,
+        rules.studies.input,

@@ -13,6 +13,7 @@ validate(config, schema="../schemas/config.schema.yaml")
 sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 
 from udm.core.plan import Plan  # noqa: E402
+from udm.core.studies import base_dataset, format_value  # noqa: E402
 from udm.core.vocab import FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
 from udm.data.ingest.manifest import image_manifest_digest, source_files  # noqa: E402
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
@@ -23,7 +24,8 @@ DATASETS = PLAN.datasets()
 
 
 wildcard_constraints:
-    dataset="[A-Za-z0-9_]+",
+    # a dataset, or a study's variant run of it: <dataset>/variants/<key>_<value>
+    dataset="[A-Za-z0-9_]+(/variants/[A-Za-z0-9_.+-]+)?",
     lang="[a-z]{2,3}",
     fs="[a-z]+(\\+[a-z]+)*",
     base="kernel|cnn|external",
@@ -33,6 +35,7 @@ wildcard_constraints:
     # and "table1_all_concepts.csv" split into experiment and file unambiguously
     experiment="|".join(sorted(config["experiments"], key=len, reverse=True)),
     figure="|".join(FIGURES),
+    study="|".join(sorted(config["studies"], key=len, reverse=True)) or "no_study",
 
 
 def stage_params(value):
@@ -47,13 +50,20 @@ def stage_params(value):
 
 
 def dataset_file(dataset, name):
-    """One of the dataset stage's outputs (prepare_dataset), for a dataset."""
-    return expand(getattr(rules.prepare_dataset.output, name), dataset=dataset)[0]
+    """One of the dataset stage's outputs (prepare_dataset), for a dataset or
+    one of its variant runs (which share the dataset's)."""
+    return expand(getattr(rules.prepare_dataset.output, name), dataset=base_dataset(dataset))[0]
 
 
-def dataset_input(name):
-    """Input function: the dataset stage's `name` output of the job's dataset."""
-    return lambda wc: dataset_file(wc.dataset, name)
+def from_dataset(pattern):
+    """Input function: `pattern` for the job's wildcards, with a variant run
+    reading its dataset's file (stages upstream of every study setting)."""
+    return lambda wc: expand(pattern, **{**dict(wc.items()), "dataset": base_dataset(wc.dataset)})[0]
+
+
+def section(name):
+    """Params function: a config section as the job's run sees it."""
+    return lambda wc: stage_params(PLAN.section(wc.dataset, name))
 
 
 def has_images(dataset):
@@ -66,23 +76,29 @@ def per_language(rule_output, dataset, languages):
 
 
 def feature_inputs(wc):
-    return expand(rules.extract_features.output.table, dataset=wc.dataset, base=feature_set_bases(wc.fs))
+    return expand(rules.extract_features.output.table, dataset=base_dataset(wc.dataset), base=feature_set_bases(wc.fs))
 
 
 def classifier_inputs(wc):
     d = wc.dataset
     languages = PLAN.classifier_languages(d, wc.fs)
+    labels_run = PLAN.labels_run(d)
     inputs = {
         "features": feature_inputs(wc),
-        "labels": per_language(rules.select_negatives.output.labels, d, languages),
-        "negatives": per_language(rules.select_negatives.output.negatives, d, languages),
+        "labels": per_language(rules.select_negatives.output.labels, labels_run, languages),
+        "negatives": per_language(rules.select_negatives.output.negatives, labels_run, languages),
         "images": dataset_file(d, "images"),
         "folds": dataset_file(d, "folds"),
         "categories": dataset_file(d, "concept_categories"),
     }
     if wc.fs in PLAN.vae_feature_sets(d):
-        inputs["embeddings"] = expand(rules.pretrain_vae.output.embeddings, dataset=d, fs=wc.fs)[0]
+        inputs["embeddings"] = expand(rules.pretrain_vae.output.embeddings, dataset=PLAN.vae_run(d), fs=wc.fs)[0]
     return inputs
+
+
+def evaluation_labels(wc):
+    run = PLAN.labels_run(wc.dataset)
+    return per_language(rules.select_negatives.output.labels, run, PLAN.label_languages(wc.dataset))
 
 
 def prediction_files(dataset, output="predictions"):
@@ -120,7 +136,7 @@ def figure_params(wc):
     exp = PLAN.experiments[wc.experiment].__dict__
     params = {k: v for k, v in exp.items() if k not in ("figures", "name", "dataset")}
     if wc.figure == "vae_loss":  # the folders of the VAEs behind the experiment's fractions
-        params["vae_subsets"] = sorted({PLAN.vae_subset(fraction_label(f)) for f in exp["fractions"]})
+        params["vae_subsets"] = sorted({PLAN.vae_subset(wc.dataset, fraction_label(f)) for f in exp["fractions"]})
     return params
 
 
@@ -137,3 +153,37 @@ def figure_inputs(wc):
         inputs["labels"] = per_language(rules.select_negatives.output.labels, d, exp.languages)
         inputs["images"] = dataset_file(d, "images")
     return inputs
+
+
+def study_runs(study):
+    """The runs whose metrics a study reads: its dataset and its variant runs."""
+    return sorted(
+        {r.udm_run for r in PLAN.study_rows if r.study == study}
+        | {r.lr_run for r in PLAN.study_rows if r.study == study}
+    )
+
+
+def study_row_params(study):
+    return [
+        {
+            "factor": r.factor,
+            "value_label": format_value(r.value),
+            "label": r.label,
+            "default": r.default,
+            "udm_run": r.udm_run,
+            "lr_run": r.lr_run,
+            "latent_dim": r.latent_dim,
+        }
+        for r in PLAN.study_rows
+        if r.study == study
+    ]
+
+
+def study_outputs(study):
+    d = config["studies"][study]["dataset"]
+    return [
+        f"results/{d}/tables/{study}.csv",
+        f"results/{d}/tables/{study}.md",
+        f"results/{d}/figures/{study}_forest.png",
+        f"results/{d}/figures/{study}_forest.pdf",
+    ]

@@ -6,8 +6,8 @@
 rule pretrain_vae:
     input:
         features=feature_inputs,
-        images=rules.prepare_dataset.output.images,
-        folds=rules.prepare_dataset.output.folds,
+        images=from_dataset(rules.prepare_dataset.output.images),
+        folds=from_dataset(rules.prepare_dataset.output.folds),
     output:
         embeddings=directory("results/{dataset}/embeddings/{fs}"),
         models=directory("results/{dataset}/models/vae/{fs}"),
@@ -21,7 +21,7 @@ rule pretrain_vae:
         runtime=60,
     params:
         runs=lambda wc: PLAN.vae_runs(wc.dataset, wc.fs),
-        vae=stage_params(config["vae"]),
+        vae=section("vae"),
         seed=config["seed"],
     script:
         "../scripts/pretrain_vae.py"
@@ -29,4 +29,8 @@ rule pretrain_vae:
 
 rule embeddings:
     input:
-        [expand(rules.pretrain_vae.output.embeddings, dataset=d, fs=PLAN.vae_feature_sets(d)) for d in DATASETS],
+        [
+            expand(rules.pretrain_vae.output.embeddings, dataset=run, fs=PLAN.vae_feature_sets(run))
+            for run in PLAN.runs()
+            if PLAN.vae_run(run) == run
+        ],

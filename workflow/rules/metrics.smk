@@ -7,10 +7,8 @@ rule evaluate_predictions:
     input:
         predictions=lambda wc: prediction_files(wc.dataset),
         summaries=lambda wc: prediction_files(wc.dataset, "summary"),
-        labels=lambda wc: per_language(
-            rules.select_negatives.output.labels, wc.dataset, PLAN.label_languages(wc.dataset)
-        ),
-        images=rules.prepare_dataset.output.images,
+        labels=evaluation_labels,
+        images=from_dataset(rules.prepare_dataset.output.images),
     output:
         scores="results/{dataset}/metrics/scores.parquet",
         trials="results/{dataset}/metrics/trials.parquet",
@@ -25,6 +23,8 @@ rule evaluate_predictions:
         runtime=15,
     params:
         evaluation=stage_params(config["evaluation"]),
+        # test images are sampled by dataset name: a variant run draws its dataset's
+        sampling_dataset=lambda wc: base_dataset(wc.dataset),
         seed=config["seed"],
     script:
         "../scripts/evaluate_predictions.py"
@@ -32,4 +32,4 @@ rule evaluate_predictions:
 
 rule metrics:
     input:
-        expand(rules.evaluate_predictions.output.scores, dataset=DATASETS),
+        expand(rules.evaluate_predictions.output.scores, dataset=PLAN.runs()),

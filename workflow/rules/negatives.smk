@@ -5,9 +5,9 @@
 
 rule select_negatives:
     input:
-        tokens=rules.tokenize_descriptions.output.tokens,
-        descriptions=rules.prepare_dataset.output.descriptions,
-        folds=rules.prepare_dataset.output.folds,
+        tokens=from_dataset(rules.tokenize_descriptions.output.tokens),
+        descriptions=from_dataset(rules.prepare_dataset.output.descriptions),
+        folds=from_dataset(rules.prepare_dataset.output.folds),
     output:
         labels="results/{dataset}/labels/{lang}.parquet",
         negatives="results/{dataset}/negatives/{lang}.parquet",
@@ -23,8 +23,8 @@ rule select_negatives:
     params:
         fractions=lambda wc: PLAN.fractions(wc.dataset, wc.lang),
         strategies=lambda wc: PLAN.strategies(wc.dataset, wc.lang),
-        labels=stage_params(config["labels"]),
-        negatives=stage_params(config["negatives"]),
+        labels=section("labels"),
+        negatives=section("negatives"),
         seed=config["seed"],
     script:
         "../scripts/select_negatives.py"

@@ -20,7 +20,7 @@ rule train_classifiers:
         runtime=60,
     params:
         runs=lambda wc: PLAN.classifier_runs(wc.dataset, wc.fs),
-        classifier=stage_params(config["classifier"]),
+        classifier=section("classifier"),
         tokenize=stage_params(config["tokenize"]),
         seed=config["seed"],
     script:
@@ -29,4 +29,4 @@ rule train_classifiers:
 
 rule predictions:
     input:
-        [prediction_files(d) for d in DATASETS],
+        [prediction_files(run) for run in PLAN.runs()],

@@ -8,6 +8,7 @@ rule make_report:
         rules.dataset.input,
         rules.tables.input,
         rules.figures.input,
+        rules.studies.input,
     output:
         report="results/report.html",
     log:

@@ -143,6 +143,38 @@ $defs:
             - low_resource_curves
             - f1_vs_annotation_frequency
 
+  study:
+    type: object
+    additionalProperties: false
+    required: [dataset, language, features, negatives, fractions, latent_dim, factors]
+    properties:
+      dataset: {type: string}
+      language: {$ref: "#/$defs/language"}
+      features:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, pattern: "^[a-z]+(\\+[a-z]+)*$"}
+      negatives: {type: string, enum: [all, pvdm]}
+      fractions:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {$ref: "#/$defs/fraction"}
+      latent_dim: {type: integer, minimum: 1, maximum: 4096}
+      factors:
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [key, values]
+          properties:
+            key:
+              description: a setting, "<section>.<key>" of labels / negatives / vae / classifier, or latent_dim
+              type: string
+            values: {type: array, minItems: 1}
+
 properties:
   seed:
     type: integer
@@ -240,6 +272,15 @@ properties:
     default: {}
     properties:
       solver: {type: string, enum: [batched, sklearn], default: batched}
+      embedding:
+        description: what of the VAE's encoding UDM's classifiers read (the paper - mu_sigma)
+        type: string
+        enum: [mu_sigma, mu]
+        default: mu_sigma
+      standardize_embedding:
+        description: standardize the embedding with training-fold statistics before UDM's classifiers
+        type: boolean
+        default: true
       C: {type: number, exclusiveMinimum: 0, default: 1.0}
       class_weight:
         enum: [balanced, null]
@@ -280,5 +321,16 @@ properties:
   run_experiments:
     type: array
     minItems: 1
+    uniqueItems: true
+    items: {type: string}
+  studies:
+    description: one-factor-at-a-time studies (config/studies/); see config/README.md
+    type: object
+    default: {}
+    propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
+    additionalProperties: {$ref: "#/$defs/study"}
+  run_studies:
+    type: array
+    default: []
     uniqueItems: true
     items: {type: string}

@@ -9,9 +9,10 @@ live here too, so a bad combination fails before any job runs, naming the key.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from udm.core.errors import InputError
+from udm.core.studies import VARIANTS, base_dataset, lr_changes, merged_config, study_rows
 from udm.core.vocab import BASE_FEATURE_SETS, FEATURE_GROUPS, feature_set_bases, fraction_label, fraction_percent
 
 
@@ -160,18 +161,73 @@ def _check_category_groups(config: dict, name: str, feature_sets, dataset: str, 
 ALL_TRAINING = "all"
 
 
+def study_experiments(config: dict, overrides: dict[str, dict]) -> list[Experiment]:
+    """The slices the selected studies need: per study, one on its dataset (the
+    default row and the latent sizes) and one per variant run (udm, and lr where
+    the variant changes it too)."""
+    raws, runs = {}, {}
+    for name in config["run_studies"]:
+        study = config["studies"][name]
+        latents = {int(study["latent_dim"])}
+        for factor in study["factors"]:
+            if factor["key"] == "latent_dim":
+                latents.update(int(v) for v in factor["values"])
+        raw = {
+            "dataset": study["dataset"],
+            "languages": [study["language"]],
+            "features": list(study["features"]),
+            "negatives": [study["negatives"]],
+            "fractions": list(study["fractions"]),
+            "latent_dims": sorted(latents),
+            "methods": ["lr", "udm"],
+            "figures": [],
+        }
+        raws[name], runs[name] = raw, study["dataset"]
+        for run, changes in overrides.items():
+            if base_dataset(run) == study["dataset"]:
+                methods = ["lr", "udm"] if lr_changes(changes) else ["udm"]
+                key = f"{name}{VARIANTS}{run.split(VARIANTS)[1]}"
+                raws[key] = {**raw, "latent_dims": [int(study["latent_dim"])], "methods": methods}
+                runs[key] = run
+    checked = load_experiments({**config, "experiments": raws, "run_experiments": list(raws)})
+    return [replace(e, dataset=runs[key]) for key, e in checked.items()]
+
+
 class Plan:
-    """What the selected experiments need, keyed the way the rules' wildcards are."""
+    """What the selected experiments and studies need, keyed the way the rules'
+    wildcards are. A *run* is a dataset or one of its study variants
+    (``<dataset>/variants/<name>``, see `udm.core.studies`)."""
 
     def __init__(self, config: dict):
         self.config = config
         self.experiments = load_experiments(config)
+        self.study_rows, self.variant_overrides = study_rows(config)
+        self.internal = study_experiments(config, self.variant_overrides)
 
     def datasets(self) -> list[str]:
-        return sorted({e.dataset for e in self.experiments.values()})
+        """The datasets (no variant runs): the dataset-level stages' targets."""
+        named = {e.dataset for e in self.experiments.values()}
+        return sorted(named | {base_dataset(e.dataset) for e in self.internal})
+
+    def runs(self) -> list[str]:
+        """Every dataset and variant run with classifiers to train."""
+        return sorted({e.dataset for e in [*self.experiments.values(), *self.internal]})
 
     def _of(self, dataset: str) -> list[Experiment]:
-        return [e for e in self.experiments.values() if e.dataset == dataset]
+        return [e for e in [*self.experiments.values(), *self.internal] if e.dataset == dataset]
+
+    def section(self, run: str, name: str) -> dict:
+        """A config section as the run sees it (a variant's override merged in)."""
+        return merged_config(self.config, self.variant_overrides.get(run, {}))[name]
+
+    def labels_run(self, run: str) -> str:
+        """The run whose labels and negatives `run` reads (its own if it changes them)."""
+        changes = self.variant_overrides.get(run, {})
+        return run if ("labels" in changes or "negatives" in changes) else base_dataset(run)
+
+    def vae_run(self, run: str) -> str:
+        """The run whose VAEs `run` reads (its own if it changes a VAE setting)."""
+        return run if "vae" in self.variant_overrides.get(run, {}) else base_dataset(run)
 
     def experiment_names(self, dataset: str) -> list[str]:
         """The named experiments of a dataset (each has tables; studies have their own)."""
@@ -179,7 +235,7 @@ class Plan:
 
     def languages(self, dataset: str) -> list[str]:
         """Languages whose descriptions are tokenized: all of the dataset's."""
-        return list(self.config["datasets"][dataset]["languages"])
+        return list(self.config["datasets"][base_dataset(dataset)]["languages"])
 
     def label_languages(self, dataset: str) -> list[str]:
         return sorted({lang for e in self._of(dataset) for lang in e.languages})
@@ -202,19 +258,19 @@ class Plan:
         """(feature set, fraction label) pairs, one classifier job each."""
         return sorted({(fs, fraction_label(f)) for e in self._of(dataset) for fs in e.features for f in e.fractions})
 
-    def vae_subset(self, pct: str) -> str:
+    def vae_subset(self, dataset: str, pct: str) -> str:
         """The images a VAE is pretrained on, as the label of its embeddings'
         folder: "all" (every training-fold image, the paper's protocol,
         `vae.pretrain_on: all_training`) or the fraction's label ("p10": the
         labelled images only, `vae.pretrain_on: labelled`)."""
-        return ALL_TRAINING if self.config["vae"]["pretrain_on"] == "all_training" else pct
+        return ALL_TRAINING if self.section(dataset, "vae")["pretrain_on"] == "all_training" else pct
 
     def vae_jobs(self, dataset: str) -> list[tuple[str, str, int]]:
         """(feature set, VAE subset, latent size): one set of VAEs (a VAE per fold
         and seed) each. With the paper's protocol one serves every fraction."""
         return sorted(
             {
-                (fs, self.vae_subset(fraction_label(f)), L)
+                (fs, self.vae_subset(dataset, fraction_label(f)), L)
                 for e in self._of(dataset)
                 for fs in e.features
                 for f in e.fractions
@@ -236,7 +292,7 @@ class Plan:
         the VAE subset whose embeddings its UDM classifiers read."""
         pcts = sorted({p for (fs, p) in self.classifier_jobs(dataset) if fs == feature_set})
         return [
-            {"pct": p, "vae_subset": self.vae_subset(p), "settings": self.settings(dataset, feature_set, p)}
+            {"pct": p, "vae_subset": self.vae_subset(dataset, p), "settings": self.settings(dataset, feature_set, p)}
             for p in pcts
         ]
 

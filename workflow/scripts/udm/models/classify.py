@@ -65,7 +65,8 @@ def check_params(params: Mapping) -> dict:
     """The classifier settings of the validated config (config schema,
     `classifier`), checked; bad values raise InputError. `tol` is optional and
     not a config key: the solver benchmark sets it for the reference solver."""
-    missing = [k for k in ("solver", "C", "class_weight", "max_iter", "category_groups") if k not in params]
+    required = ("solver", "C", "class_weight", "max_iter", "category_groups", "embedding", "standardize_embedding")
+    missing = [k for k in required if k not in params]
     if missing:
         raise InputError(None, f"classifier settings lack {missing} (pass the validated config's classifier section)")
     out = {
@@ -75,7 +76,11 @@ def check_params(params: Mapping) -> dict:
         "max_iter": params["max_iter"],
         "tol": params.get("tol"),
         "category_groups": dict(params["category_groups"]),
+        "embedding": params["embedding"],
+        "standardize_embedding": bool(params["standardize_embedding"]),
     }
+    if out["embedding"] not in ("mu_sigma", "mu"):
+        raise InputError(None, f"classifier.embedding must be mu_sigma or mu, got {out['embedding']!r}")
     if out["solver"] not in SOLVERS:
         raise InputError(None, f"classifiers.solver must be one of {SOLVERS}, got {out['solver']!r}")
     if not isinstance(out["C"], (int, float)) or not out["C"] > 0:
@@ -146,9 +151,12 @@ def _embedding_view(
     train_ids: np.ndarray,
     test_ids: np.ndarray,
     source: str,
+    params: Mapping,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Standardized [mu, sigma] of one fold's embedding (one VAE seed) for the
-    training and test images."""
+    """One fold's embedding (one VAE seed) for the training and test images:
+    [mu, sigma] (the paper) or mu alone (`classifier.embedding`), standardized
+    with the training rows' statistics unless `classifier.standardize_embedding`
+    is off."""
     rows = emb[(emb["fold"].astype(int) == fold) & (emb["vae_seed"].astype(int) == vae_seed)]
     if "latent_dim" in rows:
         rows = rows[rows["latent_dim"].astype(int) == latent_dim]
@@ -163,7 +171,9 @@ def _embedding_view(
         bad = test_ids[rows["train"].to_numpy(dtype=bool)[te]][0]
         raise InputError(source, f"fold {fold}: test image '{bad}' is marked as a VAE training image")
     tr = _rows(rows, train_ids, f"fold {fold} training", source)
-    Z = rows[mu + sigma].to_numpy(dtype=np.float64)
+    Z = rows[mu + sigma if params["embedding"] == "mu_sigma" else mu].to_numpy(dtype=np.float64)
+    if not params["standardize_embedding"]:
+        return Z[tr], Z[te]
     return _standardized(Z[tr], Z[te])
 
 
@@ -367,7 +377,7 @@ def train_and_predict(
                     emb, where = embeddings[view], _src(sources, f"embeddings[{view}]")
                     # one UDM classifier per VAE seed, each scored on the same test images
                     inputs = {
-                        int(k): _embedding_view(emb, fold, view, int(k), train_ids, test_ids, where)
+                        int(k): _embedding_view(emb, fold, view, int(k), train_ids, test_ids, where, params)
                         for k in sorted(emb["vae_seed"].unique())
                     }
                 for vae_seed, (Xtr, Xte) in inputs.items():

@@ -27,7 +27,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         labels,
         images,
         summary,
-        dataset=wildcards["dataset"],
+        dataset=params["sampling_dataset"],
         seed=params["seed"],
         n_trials=ev["n_trials"],
         positives=tuple(ev["positives"]),

@@ -1,0 +1,117 @@
+"""One-factor-at-a-time studies: which runs a study plans, what each run
+reuses, and the study table's paired rows."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from udm.core.config import validated
+from udm.core.plan import Plan
+from udm.core.studies import study_rows
+from udm.report.study_tables import study_table, verdict
+
+REPO = Path(__file__).resolve().parents[1]
+TINY = yaml.safe_load((REPO / ".test" / "config" / "config.yaml").read_text())
+STUDY = yaml.safe_load((REPO / ".test" / "config" / "study.yaml").read_text())
+
+
+def tiny_study_config() -> dict:
+    default = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    return validated({**default, **TINY, **STUDY})
+
+
+def test_default_values_reuse_the_dataset_and_others_become_variants():
+    rows, overrides = study_rows(tiny_study_config())
+    by_label = {r.label: r for r in rows}
+    assert by_label["classifier.C=1"].default and by_label["classifier.C=1"].udm_run == "tiny"
+    c = by_label["classifier.C=0.1"]
+    assert c.udm_run == c.lr_run == "tiny/variants/C_0.1"  # C changes LR too
+    h = by_label["vae.hidden_units=32"]
+    assert h.udm_run == "tiny/variants/hidden_units_32" and h.lr_run == "tiny"  # LR reads no VAE setting
+    assert by_label["latent_dim=4"].udm_run == "tiny" and by_label["latent_dim=4"].latent_dim == 4
+    assert overrides["tiny/variants/min_mentions_1"] == {"labels": {"min_mentions": 1}}
+    assert len(overrides) == 5
+
+
+def test_variant_runs_read_only_what_they_change():
+    plan = Plan(tiny_study_config())
+    assert plan.datasets() == ["tiny"]
+    assert "tiny/variants/C_0.1" in plan.runs()
+    # a classifier setting: the dataset's labels and VAEs
+    assert plan.labels_run("tiny/variants/C_0.1") == "tiny" and plan.vae_run("tiny/variants/C_0.1") == "tiny"
+    assert plan.section("tiny/variants/C_0.1", "classifier")["C"] == 0.1
+    # a VAE setting: its own VAEs, UDM only
+    run = "tiny/variants/hidden_units_32"
+    assert plan.vae_run(run) == run and plan.labels_run(run) == "tiny"
+    assert {s["language"]: s["methods"] for s in plan.settings(run, "kernel", "p50")} == {"en": ["udm"]}
+    # the label rule: its own labels, both methods
+    run = "tiny/variants/min_mentions_1"
+    assert plan.labels_run(run) == run and plan.vae_run(run) == "tiny"
+    assert plan.settings(run, "kernel", "p50")[0]["methods"] == ["lr", "udm"]
+    # pretraining on the labelled images: one set of VAEs per fraction
+    assert plan.vae_subset("tiny/variants/pretrain_on_labelled", "p50") == "p50"
+    assert plan.vae_subset("tiny", "p50") == "all"
+    # the dataset plans the latent sizes the study needs at the study's fractions
+    assert {L for (_, _, L) in plan.vae_jobs("tiny")} >= {4, 8}
+
+
+def test_study_dry_run_plans_each_variant_once(tmp_path):
+    cmd = [
+        sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--snakefile", str(REPO / "Snakefile"),
+        "--directory", str(tmp_path), "--configfile", str(REPO / ".test" / "config" / "config.yaml"),
+        str(REPO / ".test" / "config" / "study.yaml"),
+    ]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    stats = dict(line.split() for line in out.split("Job stats:")[1].splitlines()[3:] if len(line.split()) == 2)
+    # the dataset + 3 VAE variants (hidden units, embedding reads the dataset's VAEs, pretrain_on)
+    assert stats["pretrain_vae"] == "3"
+    assert stats["select_negatives"] == "2"  # the dataset's and the label rule's
+    assert stats["train_classifiers"] == "6" and stats["evaluate_predictions"] == "6"
+    assert stats["make_study_tables"] == "1" and stats["plot_study"] == "1"
+
+
+def scores_frame(method, latent, f1_by_concept, seeds=(None,)):
+    rows = []
+    for seed in seeds:
+        for concept, f1 in f1_by_concept.items():
+            for fold in range(2):
+                rows.append(
+                    {"language": "en", "features": "kernel", "negatives": "pvdm", "fraction": 1.0,
+                     "method": method, "latent_dim": latent, "vae_seed": seed, "fold": fold,
+                     "concept": concept, "category": None, "f1": f1 + (0.02 * seed if seed else 0),
+                     "tp": 1, "fp": 0, "fn": 0}
+                )  # fmt: skip
+    df = pd.DataFrame(rows)
+    df["latent_dim"] = df["latent_dim"].astype("Int16")
+    df["vae_seed"] = df["vae_seed"].astype("Int16")
+    return df
+
+
+def test_study_table_pairs_udm_and_lr_over_shared_concepts():
+    concepts = {f"w{i}": 0.5 + 0.02 * i for i in range(12)}
+    base = pd.concat(
+        [
+            scores_frame("lr", None, concepts),
+            scores_frame("udm", 8, {c: f + 0.1 for c, f in concepts.items()}, (0, 1, 2)),
+        ]
+    )
+    variant = scores_frame("udm", 8, {c: f - 0.1 for c, f in concepts.items()}, (0, 1, 2))
+    rows = [
+        {"factor": "vae.hidden_units", "value_label": "500", "label": "a", "default": True,
+         "udm_run": "d", "lr_run": "d", "latent_dim": 8},
+        {"factor": "vae.hidden_units", "value_label": "32", "label": "b", "default": False,
+         "udm_run": "d/variants/x", "lr_run": "d", "latent_dim": 8},
+    ]  # fmt: skip
+    study = {"language": "en", "features": ["kernel"], "negatives": "pvdm", "fractions": [1.0]}
+    table = study_table({"d": base, "d/variants/x": variant}, rows, study, seed=1)
+    assert list(table["n_concepts"]) == [12, 12]
+    # UDM seeds are 0, +0.02, +0.04 above: mean +0.02 over the seeds
+    assert np.allclose(table["difference"], [0.12, -0.08])
+    assert np.allclose(table["udm_seed_sd"], 0.02)
+    assert [verdict(r) for _, r in table.iterrows()] == ["ahead", "behind"]

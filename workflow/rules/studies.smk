@@ -1,0 +1,62 @@
+# Studies stage: one factor at a time around the default settings (config
+# `studies`, selected by `run_studies`; e.g. config/studies/sensitivity.yaml).
+# Each study's table and forest plot read the metrics of its dataset and of its
+# variant runs (results/<dataset>/variants/<key>_<value>/).
+
+
+rule make_study_tables:
+    input:
+        scores=lambda wc: expand(rules.evaluate_predictions.output.scores, dataset=study_runs(wc.study)),
+    output:
+        table=report(
+            "results/{dataset}/tables/{study}.csv",
+            caption="../report/study_table.rst",
+            category="Studies",
+            subcategory="{study}",
+        ),
+        markdown="results/{dataset}/tables/{study}.md",
+    log:
+        "logs/{dataset}/make_study_tables/{study}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/make_study_tables/{study}.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    params:
+        runs=lambda wc: study_runs(wc.study),
+        rows=lambda wc: study_row_params(wc.study),
+        study=lambda wc: stage_params(config["studies"][wc.study]),
+        seed=config["seed"],
+    script:
+        "../scripts/make_study_tables.py"
+
+
+rule plot_study:
+    input:
+        table=rules.make_study_tables.output.table,
+    output:
+        png=report(
+            "results/{dataset}/figures/{study}_forest.png",
+            caption="../report/study_figure.rst",
+            category="Studies",
+            subcategory="{study}",
+        ),
+        pdf="results/{dataset}/figures/{study}_forest.pdf",
+    log:
+        "logs/{dataset}/plot_study/{study}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/plot_study/{study}.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    params:
+        title=lambda wc: f"{wc.study}: when is UDM ahead of category-free LR? ({config['studies'][wc.study]['dataset']})",
+    script:
+        "../scripts/plot_study.py"
+
+
+rule studies:
+    input:
+        [study_outputs(name) for name in config["run_studies"]],

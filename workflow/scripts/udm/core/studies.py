@@ -1,0 +1,121 @@
+"""Studies: one factor at a time around the default settings.
+
+A study (config `studies.<name>`, selected by `run_studies`) names a dataset, a
+slice (language, feature sets, negative strategy, training fractions, a latent
+size) and factors: a config key with the values to try, e.g. `classifier.C:
+[0.01, 0.1, 1, 10, 100000]`. Every (factor, value) is one row of the study,
+UDM against category-free LR on the same test images.
+
+A value equal to the config's own setting is the default row: it reuses the
+default experiments' jobs. Any other value is a *variant*: a run of the pipeline
+under `results/<dataset>/variants/<key>_<value>/` with that one setting changed,
+which reads every upstream artifact the change does not touch from the dataset
+itself (a classifier setting reuses the labels and the VAEs; a VAE setting
+reuses the labels and LR's predictions), so nothing is computed twice. The
+factor `latent_dim` needs no variant: the dataset's own VAEs of that size serve.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+from udm.core.errors import InputError
+
+VARIANTS = "/variants/"
+# the config sections a variant can change, and the stage that first reads each
+VARIANT_SECTIONS = ("labels", "negatives", "vae", "classifier")
+# settings that only UDM reads: a variant of these reuses LR's predictions
+UDM_ONLY = ("vae.", "classifier.embedding", "classifier.standardize_embedding")
+LATENT_FACTOR = "latent_dim"
+
+
+@dataclass(frozen=True)
+class StudyRow:
+    """One (factor, value) of a study: where its UDM and LR scores come from."""
+
+    study: str
+    factor: str
+    value: object
+    default: bool
+    udm_run: str  # the run (dataset or variant) whose UDM scores the row reads
+    lr_run: str
+    latent_dim: int
+
+    @property
+    def label(self) -> str:
+        return f"{self.factor}={format_value(self.value)}"
+
+
+def format_value(value: object) -> str:
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def base_dataset(run: str) -> str:
+    """The dataset a run belongs to: 'synthetic/variants/C_0.01' -> 'synthetic'."""
+    return run.split(VARIANTS)[0]
+
+
+def variant_run(dataset: str, key: str, value: object) -> str:
+    return f"{dataset}{VARIANTS}{key.split('.')[-1]}_{format_value(value)}"
+
+
+def setting(config: dict, key: str) -> object:
+    section, name = key.split(".", 1)
+    return config[section][name]
+
+
+def merged_config(config: dict, overrides: dict[str, dict]) -> dict:
+    out = copy.deepcopy(config)
+    for section, values in overrides.items():
+        out[section] = {**out[section], **values}
+    return out
+
+
+def _fail(key: str, problem: str) -> None:
+    raise InputError(None, f"config key '{key}': {problem}")
+
+
+def study_rows(config: dict) -> tuple[list[StudyRow], dict[str, dict[str, dict]]]:
+    """The rows of every study in `run_studies`, and each variant run's
+    overrides ({run: {section: {key: value}}})."""
+    rows: list[StudyRow] = []
+    overrides: dict[str, dict[str, dict]] = {}
+    for name in config["run_studies"]:
+        if name not in config["studies"]:
+            _fail("run_studies", f"names study '{name}', which is not under 'studies'")
+        study = config["studies"][name]
+        dataset, latent = study["dataset"], int(study["latent_dim"])
+        if dataset not in config["datasets"]:
+            _fail(f"studies.{name}.dataset", f"dataset '{dataset}' is not under 'datasets'")
+        for factor in study["factors"]:
+            key = factor["key"]
+            if key != LATENT_FACTOR:
+                section = key.split(".", 1)[0]
+                if section not in VARIANT_SECTIONS or "." not in key or key.split(".", 1)[1] not in config[section]:
+                    _fail(f"studies.{name}.factors", f"'{key}' is not a setting a study can vary")
+            for value in factor["values"]:
+                if key == LATENT_FACTOR:
+                    rows.append(StudyRow(name, key, value, value == latent, dataset, dataset, int(value)))
+                    continue
+                if value == setting(config, key):
+                    rows.append(StudyRow(name, key, value, True, dataset, dataset, latent))
+                    continue
+                run = variant_run(dataset, key, value)
+                section, field = key.split(".", 1)
+                overrides.setdefault(run, {}).setdefault(section, {})[field] = value
+                udm_only = any(key.startswith(p) for p in UDM_ONLY)
+                rows.append(StudyRow(name, key, value, False, run, dataset if udm_only else run, latent))
+    return rows, overrides
+
+
+def lr_changes(overrides: dict[str, dict]) -> bool:
+    """Whether a variant's overrides change category-free LR's predictions too."""
+    keys = [f"{section}.{field}" for section, values in overrides.items() for field in values]
+    return any(not any(k.startswith(p) for p in UDM_ONLY) for k in keys)

@@ -1,0 +1,12 @@
+"""Rule plot_study: a study's forest plot (PNG and PDF) from its table."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+
+def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    from udm.report.study_figure import plot_study_forest
+
+    table = pd.read_csv(inputs["table"])
+    plot_study_forest(table, outputs["png"], outputs["pdf"], title=params["title"])
