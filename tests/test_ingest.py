@@ -146,7 +146,7 @@ def test_uw_layout_with_gls_descriptions(tmp_path):
     assert first["text"].iloc[0] == "a picture of an apple, red, round"  # split at the first comma only
     assert d["annotator"].isna().all() and d["description_id"].is_unique
     assert len(d) == 8
-    assert out["summary"]["descriptions"]["en"] == {"n": 8, "blank_lines": 1, "skipped_empty": 1}
+    assert out["summary"]["descriptions"]["en"] == {"n": 8, "blank_lines": 1, "skipped_empty": 1, "duplicates": 0}
     assert out["ground_truth"].empty and out["concept_categories"].empty
     assert "feature_table" not in out
     for name in ("instances", "images", "descriptions", "ground_truth", "concept_categories"):
@@ -283,7 +283,10 @@ def test_class_regex_for_bare_ids_and_crlf(tmp_path):
     text = "id,text\r\n" + "".join(f"{i},a thing {i}\r\n" for i in INSTANCES)
     write_bytes(tmp_path / "en.csv", text.encode())
     spec = features_spec(descriptions={"en": {"path": "en.csv", "format": "table"}})
-    expect_error(tmp_path, spec, "<config>:", "no class known for 4 instance(s)", "class_regex")
+    # names the file whose ids lack the class, and what would give one
+    expect_error(
+        tmp_path, spec, f"{tmp_path / 'en.csv'}:", "no class known for 4 instance(s)", "'<class>/'", "class_regex"
+    )
     spec["class_regex"] = r"^(?P<class>.+)_\d+$"
     out = ingest_dataset(spec, ["en"], base_dir=tmp_path)
     assert dict(zip(out["instances"]["instance_id"], out["instances"]["class"])) == INSTANCES
@@ -535,3 +538,159 @@ def test_annotation_lines_as_published(uw, caplog):
     # "orange" is a colour once and an object once: the tie goes to colour (CATEGORIES order);
     # "coffee_mug" is an object twice and a colour once
     assert cats["orange"] == "colour" and cats["coffee_mug"] == "object"
+
+
+# ------------------------------------- silent wrong results become errors
+
+
+@pytest.mark.parametrize("verify", ["decode", "exists"])
+def test_8bit_depth_png_is_an_error_not_millimetres(uw, verify):
+    victim = uw / "rgbd" / "apple" / "apple_2" / "apple_2_1_1_depthcrop.png"
+    assert cv2.imwrite(str(victim), np.full((6, 5), 200, np.uint8))
+    spec = uw_spec()
+    spec["images"]["verify"] = verify
+    expect_error(uw, spec, f"{victim}:", "8-bit", "16-bit", "millimetres")
+
+
+@pytest.mark.parametrize("verify", ["decode", "exists"])
+def test_3_channel_depth_png_is_caught_at_ingestion(uw, verify):
+    victim = uw / "rgbd" / "apple" / "apple_1" / "apple_1_1_2_depthcrop.png"
+    assert cv2.imwrite(str(victim), np.full((6, 5, 3), 100, np.uint8))
+    spec = uw_spec()
+    spec["images"]["verify"] = verify
+    expect_error(uw, spec, f"{victim}:", "3 channels")
+
+
+@pytest.mark.parametrize("verify", ["decode", "exists"])
+def test_depth_of_another_size_than_its_rgb_view_is_an_error(uw, verify):
+    victim = uw / "rgbd" / "coffee_mug" / "coffee_mug_2" / "coffee_mug_2_1_1_depthcrop.png"
+    assert cv2.imwrite(str(victim), np.full((12, 10), 1000, np.uint16))
+    spec = uw_spec()
+    spec["images"]["verify"] = verify
+    expect_error(uw, spec, f"{victim}:", "10x12 pixels", "5x6", "coffee_mug_2_1_1_crop.png", "same size")
+
+
+def test_duplicate_column_headers_in_a_feature_csv(tmp_path):
+    """pandas would silently rename the second 'feature_1' to 'feature_1.1'."""
+    write_gls(tmp_path / "en.txt", gls_lines())
+    path = feature_csv(tmp_path / "features.csv")
+    text = path.read_text().replace("feature_2", "feature_1", 1)
+    path.write_text(text)
+    expect_error(tmp_path, features_spec(), f"{path}:1:", "duplicate column names", "feature_1")
+
+
+def test_duplicate_column_names_in_a_feature_parquet(tmp_path):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    write_gls(tmp_path / "en.txt", gls_lines())
+    ids = [img for inst in INSTANCES for img in image_ids(inst)]
+    table = pa.Table.from_arrays(
+        [pa.array(ids), pa.array(np.arange(8.0)), pa.array(np.arange(8.0) * 2)], names=["id", "f", "f"]
+    )
+    path = tmp_path / "f.parquet"
+    pq.write_table(table, path)
+    spec = features_spec(features={"path": "f.parquet", "id_column": "id", "groups": {"object": "^f$"}})
+    expect_error(tmp_path, spec, f"{path}:columns:", "duplicate column names", "'f'")
+
+
+def test_duplicate_description_lines_are_kept_and_counted(uw):
+    lines = gls_lines()
+    lines += [lines[0], lines[0], lines[3]]  # the same text for the same instance again
+    write_gls(uw / "en.txt", lines)
+    out = ingest_dataset(uw_spec(), ["en"], base_dir=uw)
+    assert len(out["descriptions"]) == len(lines)  # kept
+    assert out["summary"]["descriptions"]["en"]["duplicates"] == 3
+
+
+def test_all_constant_feature_table_is_an_error(tmp_path):
+    write_gls(tmp_path / "en.txt", gls_lines())
+
+    def edit(rows):
+        for row in rows:
+            row[1:] = ["0.5"] * (len(row) - 1)
+
+    path = feature_csv(tmp_path / "features.csv", edit=edit)
+    expect_error(tmp_path, features_spec(), f"{path}:", "single value over all 8 rows", "no visual information")
+
+
+# ------------------------------------------------------------ clear messages
+
+
+def test_instance_of_the_feature_table_without_descriptions_names_the_file(tmp_path):
+    """Not "no class known for 1 instance(s)" at <config>: the description file
+    lacks the instance."""
+    gls = write_gls(tmp_path / "en.txt", gls_lines())
+    feature_csv(tmp_path / "features.csv", instances={**INSTANCES, "apple_3": "apple"})
+    expect_error(tmp_path, features_spec(), f"{gls}:", "1 instance(s)", "no en description", "apple_3")
+
+
+def test_header_only_feature_table_is_reported_as_such(tmp_path):
+    write_gls(tmp_path / "en.txt", gls_lines())
+    path = write_bytes(tmp_path / "features.csv", b"image_name,feature_0,feature_1\n")
+    expect_error(tmp_path, features_spec(), f"{path}:", "header but no data rows")
+
+
+def test_cr_only_line_endings_read_like_crlf(uw):
+    lines = gls_lines()
+    write_bytes(uw / "en.txt", "\r".join(lines).encode() + b"\r")
+    cr = ingest_dataset(uw_spec(), ["en"], base_dir=uw)
+    write_bytes(uw / "en.txt", "\r\n".join(lines).encode() + b"\r\n")
+    crlf = ingest_dataset(uw_spec(), ["en"], base_dir=uw)
+    assert len(cr["descriptions"]) == len(lines)
+    pd.testing.assert_frame_equal(cr["descriptions"], crlf["descriptions"])
+    lines[2] = "apple/apple_2 no comma here"
+    path = write_bytes(uw / "en.txt", "\r".join(lines).encode() + b"\r")
+    expect_error(uw, uw_spec(), f"{path}:3:", "no comma")
+
+
+def test_cr_only_feature_csv_and_description_table(tmp_path):
+    path = feature_csv(tmp_path / "features.csv")
+    path.write_bytes(path.read_bytes().replace(b"\n", b"\r"))
+    rows = "".join(f"{cls}/{inst},a red {cls}\r" for inst, cls in INSTANCES.items())
+    write_bytes(tmp_path / "en.csv", ("id,text\r" + rows).encode())
+    spec = features_spec(descriptions={"en": {"path": "en.csv", "format": "table"}})
+    out = ingest_dataset(spec, ["en"], base_dir=tmp_path)
+    assert len(out["feature_table"]) == 8 and len(out["descriptions"]) == 4
+
+
+def test_dataset_stage_writes_the_summary_to_its_log_and_summary_json(uw, monkeypatch, caplog):
+    """Kept, skipped-empty and duplicate descriptions, unused image files and
+    category conflicts: in the job's log and in results/<d>/dataset/summary.json."""
+    import json
+
+    from udm.stages import prepare_dataset
+
+    uw_tree(uw / "rgbd", n_views=3)  # a third view per instance, not in the feature table
+    lines = gls_lines()
+    lines += [lines[0], "apple/apple_1,   "]  # a duplicate and an empty text
+    write_gls(uw / "en.txt", lines)
+    feature_csv(uw / "features.csv")
+    # "orange" is a colour for apple_1 and the object for apple_2: a category conflict
+    write_gls(uw / "ann.txt", ["apple/apple_1,orange apple round", "apple/apple_2,red orange round"])
+    spec = uw_spec(
+        languages=["en"],
+        features=features_spec()["features"],
+        categories={"en": {"path": "ann.txt", "format": "annotation"}},
+    )
+    out = uw / "results" / "dataset"
+    outputs = {name: str(out / f"{name}.parquet") for name in ("instances", "images", "descriptions", "folds")}
+    outputs |= {n: str(out / f"{n}.parquet") for n in ("ground_truth", "concept_categories", "feature_table")}
+    outputs["summary"] = str(out / "summary.json")
+    monkeypatch.chdir(uw)
+    with caplog.at_level("INFO"):
+        prepare_dataset.main(
+            inputs={},
+            outputs=outputs,
+            params={"spec": spec, "n_folds": 2, "seed": 1, "image_dir": str(out / "images")},
+            wildcards={"dataset": "d"},
+        )
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["descriptions"]["en"] == {"n": 9, "blank_lines": 0, "skipped_empty": 1, "duplicates": 1}
+    assert summary["unused_image_files"] == 4
+    assert summary["category_conflicts"] == {"en": ["orange"]}
+    assert summary["n_instances"] == 4 and summary["n_images"] == 8 and summary["source"] == "files"
+    log = "\n".join(r.getMessage() for r in caplog.records)
+    assert "descriptions en: 9 kept, 1 skipped (empty text), 0 blank lines, 1 duplicates" in log
+    assert "image files not in the feature table (ignored): 4" in log
+    assert "category conflicts en (words annotated in several categories): orange" in log

@@ -14,6 +14,8 @@ rule prepare_dataset:
         ground_truth="results/{dataset}/dataset/ground_truth.parquet",
         concept_categories="results/{dataset}/dataset/concept_categories.parquet",
         feature_table="results/{dataset}/dataset/feature_table.parquet",
+        # what was read: kept / skipped / duplicate descriptions, unused files, conflicts
+        summary="results/{dataset}/dataset/summary.json",
     log:
         "logs/{dataset}/prepare_dataset.log",
     benchmark:

@@ -41,10 +41,10 @@ import pandas as pd
 
 from udm.core.errors import InputError
 from udm.data.ingest.categories import GT_COLUMNS, load_categories, merge_categories
-from udm.data.ingest.descriptions import load_descriptions, resolve_descriptions
+from udm.data.ingest.descriptions import count_duplicates, load_descriptions, resolve_descriptions
 from udm.data.ingest.feature_table import read_feature_table
 from udm.data.ingest.ids import DEFAULT_INSTANCE_REGEX, InstanceIndex, captured, check_class_name, compile_id_regex
-from udm.data.ingest.images import assign_views, discover_images, verify_readable
+from udm.data.ingest.images import assign_views, discover_images, verify_depth_headers, verify_readable
 
 ALLOWED_KEYS: dict[str, set[str]] = {
     # "languages" (the dataset's languages) and "synthetic" are the config's; the
@@ -114,6 +114,8 @@ def ingest_dataset(spec: Mapping[str, Any], languages: list[str], base_dir: str 
             images = _match_files_to_features(images, features, base / feat["path"], summary)
         if img.get("verify", "decode") == "decode":
             verify_readable(images)
+        else:
+            verify_depth_headers(images)
         summary["images_verified"] = img.get("verify", "decode")
     else:
         images = _images_from_features(features)
@@ -129,7 +131,7 @@ def ingest_dataset(spec: Mapping[str, Any], languages: list[str], base_dir: str 
         raw, n = load_descriptions(entry, path)
         resolved = resolve_descriptions(raw, lang, path, index)
         described.append((path, resolved))
-        counts[lang] = {"n": int(len(resolved)), **n}
+        counts[lang] = {"n": int(len(resolved)), **n, "duplicates": count_duplicates(resolved)}
     summary["descriptions"] = counts
 
     # 3. categories; an annotation also gives ground truth and states classes
@@ -148,13 +150,13 @@ def ingest_dataset(spec: Mapping[str, Any], languages: list[str], base_dir: str 
     summary["category_conflicts"] = conflicts
     summary["instances_without_annotation"] = unannotated
 
-    # 4. classes, from every source that states one, must agree
-    class_rx = compile_id_regex(spec["class_regex"], "class", "class_regex") if spec.get("class_regex") else None
-    classes = resolve_classes(sorted(index.instances), images, described + annotated, class_rx)
-
-    # 5. coverage: every instance is described in every language
+    # 4. coverage: every instance is described in every language
     for lang, (path, d) in zip(languages, described):
         check_coverage(index.instances, set(d["instance_id"]), path, lang)
+
+    # 5. classes, from every source that states one, must agree
+    class_rx = compile_id_regex(spec["class_regex"], "class", "class_regex") if spec.get("class_regex") else None
+    classes = resolve_classes(sorted(index.instances), images, described + annotated, class_rx)
 
     images = assign_views(images)
     summary["n_instances"], summary["n_images"] = len(classes), len(images)
@@ -297,10 +299,14 @@ def resolve_classes(
                 state(instance, cls, path, int(line))
     lacking = [i for i in instances if i not in known]
     if lacking:
+        files = [str(path) for path, df in sources if df["instance_id"].isin(lacking).any()]
+        where = files[0] if files else None
+        in_files = f" in {', '.join(files)}" if files else ""
         raise InputError(
-            None,
-            f"no class known for {len(lacking)} instance(s), e.g. {', '.join(lacking[:5])}: use a "
-            "{class} folder in images.rgb_pattern, '<class>/<instance>' description ids, or class_regex",
+            where,
+            f"no class known for {len(lacking)} instance(s), e.g. {', '.join(lacking[:5])}: their description "
+            f"ids{in_files} have no '<class>/' prefix, and neither a {{class}} folder in images.rgb_pattern nor "
+            "class_regex gives one; write the ids as '<class>/<instance>', or set one of those two keys",
         )
     return {i: known[i][0] for i in instances}
 

@@ -4,6 +4,8 @@ Both formats give (line, class or None, item id, text).  The item id names an
 instance or one image of it; `resolve_descriptions` maps it to the instance and
 numbers the descriptions.  Empty texts are skipped and counted, not errors: real
 crowd-sourced files have a few, and the count is returned for the log.
+Duplicate lines (the same text for the same instance) are kept, as a second
+annotator may well write "red apple" too, and counted for the log.
 """
 
 from __future__ import annotations
@@ -118,6 +120,12 @@ def resolve_descriptions(
     out["language"] = language
     out["annotator"] = pd.Series([None] * len(out), dtype="str", index=out.index)
     return out[["description_id", "instance_id", "language", "annotator", "text", "item_class", "line"]]
+
+
+def count_duplicates(resolved: pd.DataFrame) -> int:
+    """Descriptions that repeat an earlier one's text for the same instance
+    (compared after trimming, case-sensitive), in a `resolve_descriptions` frame."""
+    return int(resolved.duplicated(["instance_id", "text"]).sum())
 
 
 def _raw_frame(rows: list[tuple]) -> pd.DataFrame:

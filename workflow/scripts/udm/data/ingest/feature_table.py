@@ -5,10 +5,13 @@ other column must match exactly one group regex; columns are renamed
 ``<group>__<i>`` (i = 0.. within the group, in the table's column order) and the
 groups are laid out in the config's order.  Values must be finite numbers (after
 the cast to float32); the first bad cell is reported with its line / row and column.
+Two columns with one name, a table with a header but no rows, and a table whose
+every feature column is constant (no visual information) are errors too.
 """
 
 from __future__ import annotations
 
+import csv
 import os
 import re
 from collections.abc import Mapping
@@ -44,6 +47,8 @@ def read_feature_table(
             f"id column {id_column!r} named in config is not in the table (columns start {list(raw.columns[:5])})",
             place(None),
         )
+    if raw.empty:
+        raise InputError(path, "the feature table has a header but no data rows (no images)", place(None))
     assignment = assign_groups([c for c in raw.columns if c != id_column], groups, path, place(None))
     ids = raw[id_column].astype("str").str.strip()
     _check_ids(ids, path, place, instance_regex)
@@ -66,10 +71,44 @@ def read_feature_table(
         sizes[group] = len(source_columns)
         for i, col in enumerate(source_columns):
             columns[f"{group}__{i}"] = _numeric_column(raw[col], col, path, place)
+    check_not_constant(columns, path, len(ids))
     out = pd.DataFrame(columns)
     out["image_id"] = out["image_id"].astype("str")
     out["instance_id"] = out["instance_id"].astype("str")
     return out, sizes
+
+
+def check_not_constant(columns: Mapping[str, np.ndarray], path: Path, n_rows: int) -> None:
+    """An error when every feature column holds one value for all rows: such a
+    table (a placeholder export, a broken extractor) gives every image the same
+    features, so every classifier the same answer."""
+    features = [v for k, v in columns.items() if k not in ("image_id", "instance_id")]
+    if n_rows > 1 and features and all(np.all(v == v[0]) for v in features):
+        raise InputError(
+            path,
+            f"every one of the {len(features)} feature columns has a single value over all {n_rows} rows: "
+            "the table carries no visual information (check how it was exported)",
+        )
+
+
+def _duplicate_header(names: list[str], path: Path, where: object) -> None:
+    """Two columns with one name (pandas would rename the second 'name.1')."""
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise InputError(path, f"duplicate column names in the header: {dupes}; every column needs its own name", where)
+
+
+def _csv_header(path: Path) -> list[str]:
+    """The names in a CSV's first line (LF, CRLF or CR line ends)."""
+    with open(path, "rb") as fh:
+        head = fh.read(1 << 20)
+        while not re.search(rb"[\r\n]", head):
+            more = fh.read(1 << 20)
+            if not more:
+                break
+            head += more
+    first = re.split(rb"\r\n|\r|\n", head, maxsplit=1)[0]
+    return next(csv.reader([first.decode("utf-8-sig", errors="replace")]), [])
 
 
 def assign_groups(columns: list[str], groups: Mapping[str, str], path: Path, where: object) -> dict[str, list[str]]:
@@ -110,13 +149,19 @@ def _read_raw(path: Path, fmt: str, id_column: str) -> pd.DataFrame:
         raise InputError(path, "feature table file does not exist")
     if fmt == "parquet":
         try:
+            import pyarrow.parquet as pq
+
+            _duplicate_header([str(n) for n in pq.read_schema(path).names], path, "columns")
             df = pd.read_parquet(path)
+        except InputError:
+            raise
         except Exception as exc:  # pyarrow raises several types for bad files
             raise InputError(path, f"cannot read Parquet file: {exc}") from None
         df.columns = [str(c) for c in df.columns]
         return df
     if fmt != "csv":
         raise InputError(None, f"features.format must be csv or parquet, got {fmt!r}")
+    _duplicate_header([c.strip() for c in _csv_header(path)], path, 1)
     try:
         return pd.read_csv(path, dtype={id_column: str}, na_filter=False, skip_blank_lines=False, encoding="utf-8")
     except UnicodeDecodeError:

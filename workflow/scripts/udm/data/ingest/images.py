@@ -6,6 +6,12 @@ A pattern is a path relative to the image root with the placeholders ``{class}``
 pattern; the depth file of each is the depth pattern filled with the same values
 and must exist.  Readability is checked by decoding every file with OpenCV
 (about 0.1 ms per small crop), so a truncated PNG fails here, not hours later.
+
+Depth must be what the features read it as: one channel of 16-bit integers in
+millimetres, the size of its RGB view.  An 8-bit or a 3-channel depth file, or a
+depth file of another size than its RGB view (the features would stretch one onto
+the other), is an error naming the file; with ``verify: exists`` these checks
+read only the PNG headers.
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ from __future__ import annotations
 import glob as globlib
 import re
 import string
+import struct
 from pathlib import Path
 
 import cv2
@@ -133,15 +140,80 @@ def _check_depth_pairs(root: Path, images: pd.DataFrame, depth_pattern: str) -> 
 
 
 def verify_readable(images: pd.DataFrame) -> None:
-    """Decode every RGB and depth file; the first one OpenCV cannot read is an error."""
-    for col in ("rgb_path", "depth_path"):
-        for path in images[col].dropna():
-            try:
-                img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-            except cv2.error:
-                img = None
-            if img is None or not isinstance(img, np.ndarray) or img.size == 0:
-                raise InputError(path, "image file cannot be read (not a valid image, or truncated)")
+    """Decode every RGB and depth file; the first one OpenCV cannot read is an
+    error, and so is a depth file that is not 16-bit, one-channel and the size of
+    its RGB view (`check_depth`)."""
+    for rgb_path, depth_path in zip(images["rgb_path"], images["depth_path"]):
+        rgb = _decode(rgb_path)
+        if isinstance(depth_path, str):
+            depth = _decode(depth_path)
+            channels = 1 if depth.ndim == 2 else depth.shape[2]
+            check_depth(depth_path, rgb_path, depth.shape[:2], rgb.shape[:2], channels, depth.dtype.itemsize * 8)
+
+
+def verify_depth_headers(images: pd.DataFrame) -> None:
+    """`check_depth` without decoding (``verify: exists``), from the PNG headers:
+    sizes, channels and bit depth. Files without a PNG header are not checked
+    here (feature extraction still rejects a depth image with several channels)."""
+    for rgb_path, depth_path in zip(images["rgb_path"], images["depth_path"]):
+        if not isinstance(depth_path, str):
+            continue
+        depth, rgb = png_header(depth_path), png_header(rgb_path)
+        if depth is not None:
+            check_depth(depth_path, rgb_path, depth[0], depth[0] if rgb is None else rgb[0], depth[1], depth[2])
+
+
+def check_depth(depth_path, rgb_path, size: tuple, rgb_size: tuple, channels: int, bits: int) -> None:
+    """A depth image must be one channel of 16-bit millimetres, the size of its RGB view."""
+    if channels != 1:
+        raise InputError(
+            depth_path,
+            f"depth image has {channels} channels; depth must be one channel of 16-bit integers in millimetres",
+        )
+    if bits != 16:
+        unit = "8-bit (values 0-255, which would be read as 0-255 mm)" if bits == 8 else f"{bits}-bit"
+        raise InputError(
+            depth_path, f"depth image is {unit}; depth must be a 16-bit PNG in millimetres (as Kinect / UW RGB-D)"
+        )
+    if tuple(size) != tuple(rgb_size):
+        (h, w), (rh, rw) = size, rgb_size
+        raise InputError(
+            depth_path,
+            f"depth image is {w}x{h} pixels but its RGB view {rgb_path} is {rw}x{rh}; the two must have the "
+            "same size (the features would stretch one onto the other)",
+        )
+
+
+def _decode(path) -> np.ndarray:
+    try:
+        img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    except cv2.error:
+        img = None
+    if img is None or not isinstance(img, np.ndarray) or img.size == 0:
+        raise InputError(path, "image file cannot be read (not a valid image, or truncated)")
+    return img
+
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+# PNG colour type -> channels (greyscale, RGB, palette, greyscale + alpha, RGBA)
+PNG_CHANNELS = {0: 1, 2: 3, 3: 3, 4: 2, 6: 4}
+
+
+def png_header(path) -> tuple[tuple[int, int], int, int] | None:
+    """((height, width), channels, bits per channel) from a PNG's IHDR chunk, or
+    None when the file is not a PNG."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(26)
+    except OSError as exc:
+        raise InputError(path, f"cannot read file ({exc.strerror or exc})") from None
+    if len(head) < 26 or not head.startswith(PNG_SIGNATURE) or head[12:16] != b"IHDR":
+        return None
+    width, height, bits, colour = struct.unpack(">IIBB", head[16:26])
+    channels = PNG_CHANNELS.get(colour)
+    if channels is None:
+        raise InputError(path, f"PNG header has an unknown colour type {colour}")
+    return (height, width), channels, (8 if colour == 3 else bits)
 
 
 def assign_views(images: pd.DataFrame) -> pd.DataFrame:

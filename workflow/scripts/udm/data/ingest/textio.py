@@ -2,7 +2,8 @@
 
 Every problem becomes one `InputError` naming the file and the line, so a user
 can open the file at the right place.  A UTF-8 byte-order mark at the start of a
-file is stripped (spreadsheet exports add it), not an error.
+file is stripped (spreadsheet exports add it), not an error.  Lines end in LF,
+CRLF or a lone CR (old Mac exports); line numbers count every kind.
 """
 
 from __future__ import annotations
@@ -10,11 +11,14 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 from pathlib import Path
 
 from udm.core.errors import InputError
 
 BOM = b"\xef\xbb\xbf"
+LINE_BREAK = re.compile(r"\r\n|\r|\n")
+LINE_BREAK_BYTES = re.compile(rb"\r\n|\r|\n")
 
 
 def read_text(path: str | os.PathLike) -> str:
@@ -28,8 +32,9 @@ def read_text(path: str | os.PathLike) -> str:
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        line = data.count(b"\n", 0, exc.start) + 1
-        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        breaks = list(LINE_BREAK_BYTES.finditer(data, 0, exc.start))
+        line = len(breaks) + 1
+        column = exc.start - (breaks[-1].end() if breaks else 0) + 1
         bad = data[exc.start : exc.start + 4]
         raise InputError(
             path, f"invalid UTF-8 at byte {column} of the line ({bad!r}); save the file as UTF-8", line
@@ -38,10 +43,10 @@ def read_text(path: str | os.PathLike) -> str:
 
 def read_lines(path: str | os.PathLike) -> list[tuple[int, str]]:
     """(line number from 1, line without its line ending) for every line."""
-    lines = read_text(path).split("\n")
+    lines = LINE_BREAK.split(read_text(path))
     if lines and lines[-1] == "":
         lines.pop()
-    return [(i, s[:-1] if s.endswith("\r") else s) for i, s in enumerate(lines, start=1)]
+    return list(enumerate(lines, start=1))
 
 
 def parse_delimiter(delimiter: str | None, path: str | os.PathLike) -> str:
