@@ -323,3 +323,31 @@ def test_cnn_features_pretrained_deterministic(tmp_path):
         probs = torch.softmax(model(torch.from_numpy(cnn.preprocess(photo)[None])), dim=1)[0]
     buildings = {442, 497, 538, 663, 698, 832}  # bell cote, church, dome, monastery, palace, stupa
     assert int(probs.argmax()) in buildings and float(probs.max()) > 0.2
+
+
+def test_feature_stage_stops_on_features_that_are_the_same_for_every_image(tmp_path):
+    """Identical (here blank) images give identical kernel features: a clear
+    error from the features stage, not classifiers that all say the same."""
+    from udm.stages import extract_features
+
+    blank = tmp_path / "blank.png"
+    cv2.imwrite(str(blank), np.full((32, 32, 3), 128, np.uint8))
+    images = pd.DataFrame(
+        {
+            "image_id": ["a_1_1_1", "b_1_1_1", "c_1_1_1"],
+            "instance_id": ["a_1", "b_1", "c_1"],
+            "view": [0, 0, 0],
+            "rgb_path": [str(blank)] * 3,
+            "depth_path": pd.Series([None] * 3, dtype="str"),
+        }
+    )
+    write_table(images, tmp_path / "images.parquet", "images")
+    out = tmp_path / "features" / "kernel.parquet"
+    with pytest.raises(InputError, match=r"kernel\.parquet: every one of the 703 feature columns has a single value"):
+        extract_features.main(
+            inputs={"images": str(tmp_path / "images.parquet"), "feature_table": ""},
+            outputs={"table": str(out)},
+            params={"options": KERNEL_PARAMS},
+            wildcards={"base": "kernel"},
+        )
+    assert not out.exists()

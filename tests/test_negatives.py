@@ -236,3 +236,44 @@ def test_pvdm_vectors_identical_across_processes_with_different_hash_seeds():
     outs = [child.communicate(timeout=120)[0] for child in children]
     assert [child.returncode for child in children] == [0, 0]
     assert outs[0] == outs[1] == here
+
+
+def test_no_concept_in_any_fold_stops_with_the_thresholds_and_counts():
+    """Not an empty labels table (and later tables of zeros / "not run"): one
+    error saying which thresholds no word reaches and how close the words come."""
+    desc, folds = make_dataset(per_instance=1)  # one description per instance: no instance has 2 mentions
+    tokens = tokenize_descriptions(desc, "en")
+    with pytest.raises(InputError) as info:
+        labels_and_negatives(
+            tokens,
+            folds,
+            desc,
+            0.5,
+            11,
+            label_params=LABELS,
+            pvdm_params=PV,
+            keep_fraction=0.5,
+            strategies=["all"],
+        )
+    msg = str(info.value)
+    for words in (
+        "en at 50% training data: no word is a concept in any fold",
+        "labels.min_positive_instances = 2",
+        "labels.min_mentions = 2",
+        "training instances",
+        "Lower the thresholds",
+    ):
+        assert words in msg, msg
+
+
+def test_closest_words_count_positive_instances():
+    from udm.text.labels import closest_words
+
+    desc, _ = make_dataset(per_instance=4)
+    tokens = tokenize_descriptions(desc, "en")
+    ranked = closest_words(tokens, min_mentions=2, n=50)
+    words = dict(ranked)
+    # all 4 descriptions of every cube instance say "red": positive for the 4 cubes
+    assert words["red"] == words["yellow"] == words["green"] == 4
+    assert [k for _, k in ranked] == sorted(words.values(), reverse=True)
+    assert closest_words(tokens, min_mentions=5, n=3) == [("banana", 0), ("bright", 0), ("cube", 0)]

@@ -57,6 +57,19 @@ def feature_frame(
     return out.sort_values("image_id", kind="mergesort").reset_index(drop=True)
 
 
+def check_not_constant(table: pd.DataFrame, source: str) -> None:
+    """An error when every feature column of a table holds one value over all its
+    images (blank images, a broken extractor): every image would get the same
+    features and every classifier the same answer, silently."""
+    X = table[[c for c in table.columns if c not in ("image_id", "instance_id")]].to_numpy()
+    if len(X) > 1 and X.shape[1] and (X == X[0]).all():
+        raise InputError(
+            source,
+            f"every one of the {X.shape[1]} feature columns has a single value over all {len(X)} images: "
+            "the features carry no visual information (are the images all alike, e.g. blank?)",
+        )
+
+
 def parse_feature_set(name: str) -> list[str]:
     """``"kernel+cnn"`` -> ``["kernel", "cnn"]``; each base name must be one of
     BASE_FEATURE_SETS and appear once."""

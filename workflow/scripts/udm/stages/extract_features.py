@@ -7,6 +7,7 @@ import logging
 
 from udm.core.artifacts import read_metadata, read_table, write_table
 from udm.core.errors import InputError
+from udm.features.combine import check_not_constant
 
 log = logging.getLogger(__name__)
 
@@ -32,4 +33,5 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     else:  # the wildcard constraint makes this unreachable
         raise ValueError(base)
     log.info("%s features: %d images, groups %s", base, len(table), groups)
+    check_not_constant(table, outputs["table"])
     write_table(table, outputs["table"], "feature_table", metadata={"groups": groups})

@@ -60,6 +60,45 @@ def fold_concepts(train: pd.DataFrame, *, min_mentions: int, min_positive_instan
     return np.sort(ok[ok].index.to_numpy().astype(str))
 
 
+def closest_words(train: pd.DataFrame, *, min_mentions: int, n: int = 5) -> list[tuple[str, int]]:
+    """The words with the most positive training instances (at least
+    `min_mentions` of an instance's descriptions use the word), most first:
+    what a user sees when no word reaches `min_positive_instances`."""
+    pairs = description_token_pairs(train)
+    if pairs.empty:
+        return []
+    counts = pairs.groupby(["token", "instance_id"]).size()
+    n_pos = (counts >= min_mentions).groupby(level="token").sum()
+    ranked = sorted(((str(t), int(k)) for t, k in n_pos.items()), key=lambda tk: (-tk[1], tk[0]))
+    return ranked[:n]
+
+
+def no_concept_message(
+    language: str,
+    fraction_text: str,
+    train_by_fold: Mapping[int, pd.DataFrame],
+    *,
+    min_mentions: int,
+    min_positive_instances: int,
+) -> str:
+    """Why no word became a concept in any fold: the thresholds and the counts."""
+    best_fold, best = None, []
+    for fold, train in sorted(train_by_fold.items()):
+        words = closest_words(train, min_mentions=min_mentions)
+        if best_fold is None or (words and (not best or words[0][1] > best[0][1])):
+            best_fold, best = fold, words
+    train = train_by_fold[best_fold] if best_fold is not None else pd.DataFrame(columns=["instance_id"])
+    reach = ", ".join(f"'{t}' {k}" for t, k in best) if best else "no word at all"
+    return (
+        f"{language} at {fraction_text} training data: no word is a concept in any fold. A concept needs at least "
+        f"labels.min_positive_instances = {min_positive_instances} training instances that each have at least "
+        f"labels.min_mentions = {min_mentions} descriptions using the word (and one training instance that never "
+        f"uses it). The words with the most such instances (fold {best_fold}: {train['instance_id'].nunique()} "
+        f"training instances, {len(train)} descriptions): {reach}. Lower the thresholds, use a larger training "
+        "fraction, or give more descriptions per instance"
+    )
+
+
 def _check_params(min_mentions: int, min_positive_instances: int) -> None:
     if min_mentions < 1:
         raise InputError(None, f"labels.min_mentions must be at least 1, got {min_mentions}")

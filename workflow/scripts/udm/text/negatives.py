@@ -25,9 +25,9 @@ import pandas as pd
 
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
-from udm.core.vocab import fraction_label
+from udm.core.vocab import fraction_column, fraction_label
 from udm.data.subsets import training_descriptions
-from udm.text.labels import build_fold_labels
+from udm.text.labels import build_fold_labels, no_concept_message
 from udm.text.pvdm import train_paragraph_vectors
 
 STRATEGIES = ("all", "pvdm")
@@ -143,14 +143,15 @@ def labels_and_negatives(
     if len(languages) != 1:
         raise InputError(None, f"expected descriptions of exactly one language, got {sorted(map(str, languages))}")
     language = str(languages[0])
-    label_parts, negative_parts, vector_parts = [], [], []
+    label_parts, negative_parts, vector_parts, train_by_fold = [], [], [], {}
     for fold in sorted(int(f) for f in folds["fold"].unique()):
         kept = None if fraction >= 1.0 else training_descriptions(descriptions, folds, fold, fraction, seed)
         labels = build_fold_labels(tokens, folds, fold, kept, **label_params)
         label_parts.append(labels)
+        train_by_fold[fold] = _kept_train_tokens(tokens, folds, fold, kept)
         vectors = None
         if "pvdm" in strategies:
-            train_tokens = _kept_train_tokens(tokens, folds, fold, kept)
+            train_tokens = train_by_fold[fold]
             vectors = train_paragraph_vectors(
                 train_tokens,
                 sorted(train_tokens["instance_id"].astype(str).unique()),
@@ -162,6 +163,8 @@ def labels_and_negatives(
         for strategy in strategies:
             negative_parts.append(select_negatives(labels, vectors, strategy=strategy, keep_fraction=keep_fraction))
     labels = pd.concat(label_parts, ignore_index=True)
+    if labels.empty:  # every table of this slice would be empty: say why instead
+        raise InputError(None, no_concept_message(language, fraction_column(fraction), train_by_fold, **label_params))
     negatives = pd.concat(negative_parts, ignore_index=True) if negative_parts else _empty_negatives()
     vectors = pd.concat(vector_parts, ignore_index=True) if vector_parts else _empty_vectors()
     vectors["fold"] = vectors["fold"].astype("int16")
