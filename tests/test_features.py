@@ -287,9 +287,11 @@ def test_load_feature_set_roundtrip(tmp_path):
 # ---------------------------------------------------------------- CNN
 
 
-def test_cnn_features_pretrained_deterministic(tmp_path):
+def test_cnn_features_pretrained_deterministic(tmp_path, caplog):
     torch = pytest.importorskip("torch")
     from udm.features import cnn
+
+    caplog.set_level("INFO", logger="udm.features.cnn")
 
     rows = [
         _write(tmp_path, "red_1_1_1", *_scene("disc", RED)[:2]),
@@ -307,6 +309,9 @@ def test_cnn_features_pretrained_deterministic(tmp_path):
     assert X.dtype == np.float32 and np.isfinite(X).all()
     pd.testing.assert_frame_equal(f1, f2)
     assert np.abs(X[0] - X[1]).mean() > 0.01  # different images, different features
+    # progress in the job's log: batches as n of N images
+    progress = [r.getMessage() for r in caplog.records if r.getMessage().startswith("cnn features:")]
+    assert [m.split(" (")[0] for m in progress[:2]] == ["cnn features: 2 of 3 images", "cnn features: 3 of 3 images"]
 
     # the packaged ImageNet weights are what the model holds
     model = cnn.load_model()

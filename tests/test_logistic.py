@@ -213,3 +213,34 @@ def test_gram_blocks_from_the_rows_equal_those_from_G(monkeypatch):
     from_rows = fit_logistic_batched(Xtr, Y, S, C=1.0, space="dual")
     np.testing.assert_allclose(from_rows[0], with_gram[0], atol=1e-7)
     np.testing.assert_allclose(from_rows[1], with_gram[1], atol=1e-7)
+
+
+def test_the_one_time_compile_is_announced_only_without_a_cached_build(tmp_path, caplog):
+    """A cold cache (a fresh checkout: here an empty NUMBA_CACHE_DIR) logs that the
+    solver compiles, about 20 s, once; a process that has it logs nothing."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from udm.models import logistic
+
+    scripts = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
+    code = f"""
+import logging, sys
+sys.path.insert(0, {str(scripts)!r})
+logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
+from udm.models import logistic
+print(logistic.announce_compile())
+"""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    cold = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert cold.stdout.strip() == "True"
+    assert "compiling the classifier solver (numba), about 20 s, once" in cold.stderr
+    assert str(tmp_path) in cold.stderr  # where the build is cached
+
+    Xtr, _, Y, S = make_problem(N=30, d=5, K=2)
+    fit_logistic_batched(Xtr, Y, S, C=1.0)  # compiled (or loaded from the cache) by now
+    with caplog.at_level("INFO", logger="udm.models.logistic"):
+        assert logistic.announce_compile() is False
+    assert not caplog.records

@@ -254,3 +254,17 @@ def test_several_seeds_give_independent_vaes_on_the_same_images():
     for k in range(3):  # every seed is trained on the same training images
         part = Z[Z["vae_seed"] == k]
         assert part["train"].sum() == Z[Z["vae_seed"] == 0]["train"].sum()
+
+
+def test_training_reports_the_loss_every_few_epochs(caplog):
+    """A long pretraining job shows progress in its log: which VAE of how many,
+    and its loss at the first and last epoch and every few in between."""
+    table = feature_table()
+    folds = two_folds(table)
+    with caplog.at_level("INFO", logger="udm.models.vae"):
+        pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "epochs": 10}, seed=3, threads=1)
+    lines = [r.getMessage() for r in caplog.records]
+    first = [m for m in lines if m.startswith("VAE 1 of 2 (fold 0, latent 2, seed 0, ")]
+    assert [m.split(": epoch ")[1].split(",")[0] for m in first] == ["1/10", "2/10", "4/10", "6/10", "8/10", "10/10"]
+    assert all("loss" in m and "per image" in m for m in first)
+    assert any(m.startswith("VAE 2 of 2 (fold 1, latent 2, seed 0, ") for m in lines)

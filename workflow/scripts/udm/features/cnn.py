@@ -27,6 +27,8 @@ activations of big batches fall out of cache), hence the default of 4.
 
 from __future__ import annotations
 
+import logging
+import time
 from pathlib import Path
 
 import cv2
@@ -37,6 +39,10 @@ from udm.core.errors import InputError
 from udm.features.combine import feature_frame
 from udm.features.segment import border_mask, resolve
 
+log = logging.getLogger(__name__)
+
+# progress is logged this many times over a job's images (and at the end)
+PROGRESS_REPORTS = 10
 INPUT_SIZE = 224
 N_FEATURES = 1280
 MEAN_RGB = 127.0
@@ -120,7 +126,10 @@ def extract_cnn_features(
     model = load_model()
     rows = images.sort_values("image_id", kind="mergesort").reset_index(drop=True)
     out = np.zeros((len(rows), N_FEATURES), dtype=np.float32)
-    for start in range(0, len(rows), batch_size):
+    n_batches = -(-len(rows) // batch_size)
+    every, begun = max(1, n_batches // PROGRESS_REPORTS), time.perf_counter()
+    log.info("cnn features of %d images, %d batches of %d", len(rows), n_batches, batch_size)
+    for batch, start in enumerate(range(0, len(rows), batch_size), start=1):
         chunk = rows.iloc[start : start + batch_size]
         inputs = []
         for image_id, rgb_path in zip(chunk["image_id"], chunk["rgb_path"]):
@@ -130,4 +139,8 @@ def extract_cnn_features(
                 raise InputError(path, f"cannot read the RGB image of image_id {image_id!r} (missing or not an image)")
             inputs.append(preprocess(bgr))
         out[start : start + len(chunk)] = embed(model, np.stack(inputs))
+        if batch % every == 0 or batch == n_batches:
+            log.info(
+                "cnn features: %d of %d images (%.0f s)", start + len(chunk), len(rows), time.perf_counter() - begun
+            )
     return feature_frame(rows["image_id"], rows["instance_id"], {"cnn": out}), {"cnn": N_FEATURES}

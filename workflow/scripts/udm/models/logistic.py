@@ -27,6 +27,8 @@ scikit-learn lbfgs fit per concept) used by the tests and selectable in config.
 
 from __future__ import annotations
 
+import logging
+import time
 import warnings
 from typing import Literal
 
@@ -36,11 +38,38 @@ import numpy as np
 # threadpoolctl limits only cover if it is loaded before they are set
 from udm.models import newton
 
+log = logging.getLogger(__name__)
+
 # third-order (Chebyshev) steps; off only to compare with plain Newton in tests
 _THIRD_ORDER = True
 # G = X X^T serves the dual concepts' Gram blocks up to this many entries
 # (256 MB); beyond it each block is formed from the concept's rows
 MAX_GRAM_ENTRIES = 2**25
+
+
+def solver_is_compiled() -> bool:
+    """Whether the compiled solver is loaded, or cached on disk for this source
+    (numba's cache index; reading it is numba-internal, so when that fails the
+    answer is False and the compile is announced anyway)."""
+    fn = newton.fit_concepts
+    if fn.signatures:
+        return True
+    try:
+        return bool(fn._cache._cache_file._load_index())
+    except Exception:  # numba internals moved: announce rather than stay silent
+        return False
+
+
+def announce_compile() -> bool:
+    """Log, before the first solver call of a process, that it compiles (about
+    20 s, once per checkout) when there is no cached build; returns whether it will."""
+    if solver_is_compiled():
+        return False
+    log.info(
+        "compiling the classifier solver (numba), about 20 s, once: it is cached in %s for every later job and run",
+        newton.fit_concepts.stats.cache_path,
+    )
+    return True
 
 
 def class_weights(Y: np.ndarray, included: np.ndarray, mode: Literal["balanced"] | None) -> np.ndarray:
@@ -147,6 +176,7 @@ def fit_logistic_batched(
     n_rows = (S > 0).sum(axis=1)
     dual = (n_rows <= d) if space == "auto" else np.full(K, space == "dual")
     G = X @ X.T if dual.any() and N * N <= MAX_GRAM_ENTRIES else np.empty((0, 0))
+    compiling, start = announce_compile(), time.perf_counter()
     coef, intercept, converged, errors = newton.fit_concepts(
         np.ascontiguousarray(X),
         G,
@@ -158,6 +188,8 @@ def fit_logistic_batched(
         int(max_iter),
         bool(_THIRD_ORDER),
     )
+    if compiling:
+        log.info("the classifier solver is compiled (%.0f s with its first fits)", time.perf_counter() - start)
     if errors.any():
         raise FloatingPointError(
             f"the Newton systems of concepts {np.flatnonzero(errors)[:10].tolist()} are not positive definite "

@@ -143,6 +143,7 @@ def pretrain_fold_vaes(
     for latent in latent_dims:
         check_vae_params(latent_dim=latent, threads=threads)
     image_ids, X, columns = feature_matrix(features, source)
+    n_vaes, done = len(train_image_ids) * len(latent_dims) * n_seeds, 0
     embeddings: dict[int, list[pd.DataFrame]] = {int(L): [] for L in latent_dims}
     losses: list[pd.DataFrame] = []
     states: dict[tuple[int, int], dict] = {}
@@ -157,8 +158,10 @@ def pretrain_fold_vaes(
                 torch_seed = (
                     derive_seed(seed, "vae", fold, latent) if k == 0 else derive_seed(seed, "vae", fold, latent, k)
                 )
+                done += 1
+                label = f"VAE {done} of {n_vaes} (fold {fold}, latent {latent}, seed {k}, {int(train.sum())} images)"
                 model, epoch_losses = fit_vae(
-                    Xs[train], latent_dim=latent, seed=torch_seed, threads=threads, **settings
+                    Xs[train], latent_dim=latent, seed=torch_seed, threads=threads, label=label, **settings
                 )
                 embeddings[latent].append(embedding_frame(fold, latent, k, image_ids, train, embed(model, Xs)))
                 losses.append(loss_frame(fold, latent, k, epoch_losses))

@@ -8,12 +8,17 @@ encoder's [mu, sigma]: deterministic, no sample is drawn at prediction time.
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
+
+log = logging.getLogger(__name__)
+# the loss is logged at the first and last epoch and this many times in between
+LOSS_REPORTS = 5
 
 
 def check_vae_params(
@@ -140,12 +145,14 @@ def fit_vae(
     seed: int,
     weight_decay: float = 0.0,
     threads: int = 1,
+    label: str = "VAE",
 ) -> tuple[VAE, list[float]]:
     """Train a VAE on standardized training rows with Adam.
 
     Weights come from `torch.manual_seed(seed)`; the batch order and the
     reparameterisation noise from one `torch.Generator` seeded with `seed`.
-    Returns the model (in eval mode) and the mean per-example loss of each epoch.
+    Returns the model (in eval mode) and the mean per-example loss of each epoch;
+    the loss is logged every few epochs, prefixed with `label`.
     """
     check_vae_params(
         latent_dim=latent_dim,
@@ -163,7 +170,12 @@ def fit_vae(
     # fused Adam: one kernel per step instead of ~10 per tensor, 3-5x faster here
     optimizer = torch.optim.Adam(model.parameters(), lr=learning_rate, weight_decay=weight_decay, fused=True)
     model.train()
-    losses = [train_epoch(model, optimizer, X, batch_size, generator) for _ in range(epochs)]
+    every = max(1, epochs // LOSS_REPORTS)
+    losses = []
+    for epoch in range(1, epochs + 1):
+        losses.append(train_epoch(model, optimizer, X, batch_size, generator))
+        if epoch == 1 or epoch % every == 0 or epoch == epochs:
+            log.info("%s: epoch %d/%d, loss %.3f per image", label, epoch, epochs, losses[-1])
     model.eval()
     return model, losses
 

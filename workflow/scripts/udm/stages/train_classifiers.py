@@ -4,6 +4,7 @@ fraction, setting, fold and concept) and its probabilities on the test images.""
 from __future__ import annotations
 
 import logging
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -31,8 +32,10 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     all_negatives = {Path(p).stem: read_table(p, "negatives") for p in as_paths(inputs["negatives"])}
     with_features = images[images["image_id"].isin(features["image_id"])]
     predictions, summaries = [], []
-    for run in params["runs"]:
+    for i, run in enumerate(params["runs"], start=1):
         pct, settings = run["pct"], run["settings"]
+        step, start = f"{pct} ({i} of {len(params['runs'])} training fractions)", time.perf_counter()
+        log.info("%s: %s", step, "; ".join(describe_setting(s) for s in settings))
         fraction = label_fraction(pct)
         languages = sorted({s["language"] for s in settings})
         latents = sorted({L for s in settings for L in s["latent_dims"]})
@@ -55,8 +58,22 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
             fraction=fraction,
             threads=threads,
         )
-        log.info("%s: %d predictions, %d (setting, fold, concept) rows", pct, len(pred), len(summary))
+        log.info(
+            "%s: %d predictions, %d (setting, fold, concept) rows in %.1f s",
+            step,
+            len(pred),
+            len(summary),
+            time.perf_counter() - start,
+        )
         predictions.append(pred)
         summaries.append(summary)
     write_table(pd.concat(predictions, ignore_index=True), outputs["predictions"], "predictions")
     write_table(pd.concat(summaries, ignore_index=True), outputs["summary"], "classifier_summary")
+
+
+def describe_setting(setting: dict) -> str:
+    """'en, pvdm negatives: lr, predefined, udm-12/50'."""
+    methods = [
+        m if m != "udm" else "udm-" + "/".join(str(L) for L in setting["latent_dims"]) for m in setting["methods"]
+    ]
+    return f"{setting['language']}, {setting['negatives']} negatives: {', '.join(methods)}"
