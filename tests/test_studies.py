@@ -36,7 +36,7 @@ def test_default_values_reuse_the_dataset_and_others_become_variants():
     assert h.udm_run == "tiny/variants/hidden_units_32" and h.lr_run == "tiny"  # LR reads no VAE setting
     assert by_label["latent_dim=4"].udm_run == "tiny" and by_label["latent_dim=4"].latent_dim == 4
     assert overrides["tiny/variants/min_mentions_1"] == {"labels": {"min_mentions": 1}}
-    assert len(overrides) == 5
+    assert len([r for r in overrides if "predefined" not in r]) == 5
 
 
 def test_variant_runs_read_only_what_they_change():
@@ -72,7 +72,8 @@ def test_study_dry_run_plans_each_variant_once(tmp_path):
     # the dataset + 3 VAE variants (hidden units, embedding reads the dataset's VAEs, pretrain_on)
     assert stats["pretrain_vae"] == "3"
     assert stats["select_negatives"] == "2"  # the dataset's and the label rule's
-    assert stats["train_classifiers"] == "6" and stats["evaluate_predictions"] == "6"
+    # the dataset, 5 variants and 4 predefined-baseline runs (3 single groups, mean RGB)
+    assert stats["train_classifiers"] == "10" and stats["evaluate_predictions"] == "10"
     assert stats["make_study_tables"] == "1" and stats["plot_study"] == "1"
 
 
@@ -115,3 +116,16 @@ def test_study_table_pairs_udm_and_lr_over_shared_concepts():
     assert np.allclose(table["difference"], [0.12, -0.08])
     assert np.allclose(table["udm_seed_sd"], 0.02)
     assert [verdict(r) for _, r in table.iterrows()] == ["ahead", "behind"]
+
+
+def test_predefined_runs_remap_every_category_and_cut_the_colour_group():
+    from udm.core.studies import predefined_runs
+    from udm.models.classify import group_view
+
+    runs = predefined_runs(tiny_study_config(), "tiny_study")
+    groups = {entry["group"]: entry["overrides"]["classifier"]["category_groups"] for entry in runs.values()}
+    assert groups["color"] == {"colour": "color", "shape": "color", "object": "color"}
+    assert groups["mean_rgb"]["colour"] == "color[0:3]" and groups["mean_rgb"]["shape"] == "shape"
+    columns = {"color": [f"color__{i}" for i in range(10)], "shape": ["shape__0"]}
+    assert group_view(columns, "color[0:3]") == ["color__0", "color__1", "color__2"]
+    assert group_view(columns, "shape") == ["shape__0"] and group_view(columns, "object") == []

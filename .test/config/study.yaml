@@ -8,6 +8,7 @@ studies:
     negatives: pvdm
     fractions: [0.5, 1.0]
     latent_dim: 8
+    predefined: {features: kernel, mean_rgb_group: "color[0:3]"}
     factors:
       - {key: classifier.C, values: [0.1, 1.0]}
       - {key: vae.hidden_units, values: [32, 500]}

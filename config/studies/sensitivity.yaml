@@ -19,6 +19,11 @@ studies:
     negatives: pvdm
     fractions: [0.1, 1.0]
     latent_dim: 50
+    # the predefined-category baseline two ways (kernel features have colour,
+    # shape and object groups): category-matched, and a colour, a shape and an
+    # object classifier for every concept (best and mean of the three); plus the
+    # colour group cut to its first 3 values, the plain mean RGB
+    predefined: {features: kernel, mean_rgb_group: "color[0:3]"}
     factors:
       # LR regularization, both methods (the original research code used 1e5)
       - {key: classifier.C, values: [0.01, 0.1, 1.0, 10.0, 100000.0]}

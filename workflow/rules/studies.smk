@@ -15,6 +15,13 @@ rule make_study_tables:
             subcategory="{study}",
         ),
         markdown="results/{dataset}/tables/{study}.md",
+        predefined=report(
+            "results/{dataset}/tables/{study}_predefined.csv",
+            caption="../report/study_predefined.rst",
+            category="Studies",
+            subcategory="{study}",
+        ),
+        predefined_markdown="results/{dataset}/tables/{study}_predefined.md",
     log:
         "logs/{dataset}/make_study_tables/{study}.log",
     benchmark:
@@ -25,6 +32,7 @@ rule make_study_tables:
         runtime=5,
     params:
         runs=lambda wc: study_runs(wc.study),
+        predefined_runs=lambda wc: predefined_run_params(wc.study),
         rows=lambda wc: study_row_params(wc.study),
         study=lambda wc: stage_params(config["studies"][wc.study]),
         seed=config["seed"],

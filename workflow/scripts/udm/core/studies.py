@@ -82,9 +82,35 @@ def _fail(key: str, problem: str) -> None:
     raise InputError(None, f"config key '{key}': {problem}")
 
 
+def group_base(spec: str) -> str:
+    """The feature group a `classifier.category_groups` entry names: 'color[0:3]' -> 'color'."""
+    return spec.split("[", 1)[0]
+
+
+def predefined_runs(config: dict, name: str) -> dict[str, dict]:
+    """The variant runs behind a study's predefined-baseline table: per feature
+    group G, every category mapped to G ("each concept gets a colour, a shape and
+    an object classifier"), and the colour category on the study's plain mean-RGB
+    slice of its colour group. {run: {"overrides": ..., "group": label}}."""
+    study = config["studies"][name]
+    spec = study.get("predefined")
+    if not spec:
+        return {}
+    groups = config["classifier"]["category_groups"]
+    out = {}
+    for group in dict.fromkeys(groups.values()):
+        run = f"{study['dataset']}{VARIANTS}predefined_{group_base(group)}"
+        out[run] = {"overrides": {"classifier": {"category_groups": {c: group for c in groups}}}, "group": group}
+    run = f"{study['dataset']}{VARIANTS}predefined_mean_rgb"
+    mean_rgb = {**groups, "colour": spec["mean_rgb_group"]}
+    out[run] = {"overrides": {"classifier": {"category_groups": mean_rgb}}, "group": "mean_rgb"}
+    return out
+
+
 def study_rows(config: dict) -> tuple[list[StudyRow], dict[str, dict[str, dict]]]:
     """The rows of every study in `run_studies`, and each variant run's
-    overrides ({run: {section: {key: value}}})."""
+    overrides ({run: {section: {key: value}}}), the predefined-baseline runs
+    included."""
     rows: list[StudyRow] = []
     overrides: dict[str, dict[str, dict]] = {}
     for name in config["run_studies"]:
@@ -112,6 +138,8 @@ def study_rows(config: dict) -> tuple[list[StudyRow], dict[str, dict[str, dict]]
                 overrides.setdefault(run, {}).setdefault(section, {})[field] = value
                 udm_only = any(key.startswith(p) for p in UDM_ONLY)
                 rows.append(StudyRow(name, key, value, False, run, dataset if udm_only else run, latent))
+        for run, entry in predefined_runs(config, name).items():
+            overrides[run] = entry["overrides"]
     return rows, overrides
 
 

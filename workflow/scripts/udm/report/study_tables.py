@@ -82,3 +82,71 @@ def verdict(row: pd.Series) -> str:
     if row["ci_high"] < 0:
         return "behind"
     return "level"
+
+
+PREDEFINED_COLUMNS = [
+    "baseline",
+    "features",
+    "fraction",
+    "n_concepts",
+    "predefined_f1",
+    "udm_f1",
+    "difference",
+    "ci_low",
+    "ci_high",
+    "p_value",
+]
+
+
+def _concept_f1(scores: pd.DataFrame) -> pd.Series:
+    from udm.report.tables import concept_scores
+
+    return concept_scores(scores).set_index("concept")["f1"].astype(float)
+
+
+def predefined_table(scores: dict[str, pd.DataFrame], runs: dict[str, str], study: dict, seed: int) -> pd.DataFrame:
+    """The predefined-category baseline two ways, against UDM, over the concepts
+    that have a category: category-matched (the concept's category's feature
+    group), the colour group cut to mean RGB, each single group for every
+    concept, and the best and the mean of the three single-group classifiers'
+    F1 per concept (the best is an oracle choice made on the test scores: an
+    upper bound, not a usable classifier). `runs` maps "matched", "mean_rgb" and
+    each group name to the run holding those predefined scores."""
+    from udm.core.seeds import rng
+    from udm.evaluation.statistics import bootstrap_ci, signed_rank_p
+
+    features = study["predefined"]["features"]
+    groups = [k for k in runs if k not in ("matched", "mean_rgb")]
+    out = []
+    for fraction in study["fractions"]:
+        where = dict(language=study["language"], features=features, negatives=study["negatives"], fraction=fraction)
+        base = scores[runs["matched"]]
+        udm = _concept_f1(select(select(base, **where, method="udm"), latent_dim=study["latent_dim"]))
+        per = {key: _concept_f1(select(scores[run], **where, method="predefined")) for key, run in runs.items()}
+        shared = sorted(set.intersection(*(set(s.index) for s in per.values())) & set(udm.index))
+        single = pd.DataFrame({g: per[g].loc[shared] for g in groups})
+        variants = {
+            "category-matched": per["matched"].loc[shared],
+            "category-matched, colour = mean RGB": per["mean_rgb"].loc[shared],
+            **{f"{g} group for every concept": single[g] for g in groups},
+            "best of the three groups (oracle)": single.max(axis=1),
+            "mean of the three groups": single.mean(axis=1),
+        }
+        for name, f1 in variants.items():
+            d = (udm.loc[shared] - f1).to_numpy(float)
+            lo, hi = bootstrap_ci(d, 2000, rng(seed, "predefined_table", features, f"{fraction:g}"))
+            out.append(
+                {
+                    "baseline": name,
+                    "features": features,
+                    "fraction": float(fraction),
+                    "n_concepts": len(shared),
+                    "predefined_f1": float(f1.mean()) if len(f1) else float("nan"),
+                    "udm_f1": float(udm.loc[shared].mean()) if shared else float("nan"),
+                    "difference": float(d.mean()) if len(d) else float("nan"),
+                    "ci_low": lo,
+                    "ci_high": hi,
+                    "p_value": signed_rank_p(d)[1],
+                }
+            )
+    return pd.DataFrame(out, columns=PREDEFINED_COLUMNS)

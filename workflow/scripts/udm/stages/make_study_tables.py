@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import logging
 
+import pandas as pd
+
 from udm.core.artifacts import as_paths, read_table
 
 log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
-    from udm.report.study_tables import study_table
+    from udm.report.study_tables import predefined_table, study_table
     from udm.report.tables import write_csv_md
 
     runs = params["runs"]
@@ -30,3 +32,26 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         "udm_seed_sd: standard deviation over VAE seeds of UDM's mean concept F1",
     ]
     write_csv_md(table, outputs["table"], outputs["markdown"], f"{wildcards['study']}: UDM against LR", notes=notes)
+    if params["predefined_runs"]:
+        predefined = predefined_table(scores, params["predefined_runs"], study, seed=params["seed"])
+        predefined_notes = [
+            f"dataset {study['dataset']}; language {study['language']}; negatives {study['negatives']}; "
+            f"UDM-{study['latent_dim']}; concepts that have a category and every baseline's classifier",
+            "category-matched: the classifier on the feature group of the concept's category (the pipeline's "
+            "predefined baseline); mean RGB: the colour group cut to its first 3 values "
+            f"({study['predefined']['mean_rgb_group']})",
+            "single groups: every concept with a colour, a shape and an object classifier; the best of the three "
+            "is chosen per concept on the test scores (an oracle upper bound), the mean averages their F1",
+            "difference = UDM F1 - baseline F1, mean over concepts, with its 95% bootstrap interval and the "
+            "Wilcoxon p-value",
+        ]
+    else:
+        predefined = pd.DataFrame({"note": ["this study has no 'predefined' entry"]})
+        predefined_notes = []
+    write_csv_md(
+        predefined,
+        outputs["predefined"],
+        outputs["predefined_markdown"],
+        f"{wildcards['study']}: the predefined-category baseline two ways",
+        notes=predefined_notes,
+    )
