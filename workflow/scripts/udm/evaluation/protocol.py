@@ -18,6 +18,7 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
+from udm.core.artifacts import SCHEMAS
 from udm.core.errors import InputError
 from udm.core.seeds import rng
 from udm.core.vocab import METHODS
@@ -308,59 +309,14 @@ def evaluate(
         scores[name] = values.sum(axis=1).astype(np.int32)
     scores["precision"], scores["recall"], scores["f1"] = precision.mean(1), recall.mean(1), f1.mean(1)
 
-    scores = scores[
-        [
-            "language",
-            "features",
-            "negatives",
-            "fraction",
-            "latent_dim",
-            "vae_seed",
-            "fold",
-            "concept",
-            "category",
-            "method",
-            "n_trials",
-            "n_train_pos",
-            "n_train_neg",
-            "tp",
-            "fp",
-            "fn",
-            "precision",
-            "recall",
-            "f1",
-            "tn",
-            "n_train_mentions",
-            "n_pos_instances",
-        ]
-    ]
-    trials = trials[
-        [
-            "language",
-            "features",
-            "negatives",
-            "fraction",
-            "latent_dim",
-            "vae_seed",
-            "fold",
-            "concept",
-            "category",
-            "method",
-            "trial",
-            "n_pos",
-            "n_neg",
-            "tp",
-            "fp",
-            "fn",
-            "tn",
-            "precision",
-            "recall",
-            "f1",
-        ]
-    ]
-    sort = ["language", "features", "negatives", "fraction", "method", "latent_dim", "vae_seed", "fold", "concept"]
-    trials = trials.sort_values(sort + ["trial"], kind="mergesort", na_position="first").reset_index(drop=True)
-    scores = scores.sort_values(sort, kind="mergesort", na_position="first").reset_index(drop=True)
+    # column order and sort keys of the artifacts (udm.core.artifacts.SCHEMAS); scores keep
+    # three extra columns for the tables (tn, n_train_mentions, n_pos_instances)
+    trial_columns, trial_keys = SCHEMAS["trials"]
+    score_columns, score_keys = SCHEMAS["scores"]
+    scores = scores[[*score_columns, "tn", "n_train_mentions", "n_pos_instances"]]
+    trials = trials[list(trial_columns)]
+    trials = trials.sort_values(list(trial_keys), kind="mergesort", na_position="first").reset_index(drop=True)
+    scores = scores.sort_values(list(score_keys), kind="mergesort", na_position="first").reset_index(drop=True)
     return trials, scores, skipped
 
 
