@@ -3,6 +3,7 @@
     python perf/run.py                  # everything below
     python perf/run.py --skip-scaling   # only the default run and the solvers
     python perf/run.py --solvers-only . # only the solvers, on this checkout's results
+    python perf/run.py --real-shape-only # only the UW-300-shaped case (6.)
 
 1. The cold default run (every experiment of config/config.yaml) in a fresh
    working directory: wall time, the time of each stage summed over its jobs
@@ -16,6 +17,10 @@
 5. Scaling: the synthetic dataset at 1x, 4x and 16x the default number of
    instances (English, kernel features, full training data, lr and UDM-50):
    time per stage and peak memory.
+6. The real-data path: a dataset with the public 300-object set's shape
+   (perf/uw300_shape.py: 51 classes, 5 of 3 instances, 5 images each, a
+   51-value feature table, 6-34 descriptions per instance) run through
+   config/examples/uw300.yaml unchanged: wall time and stage sums.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "workflow" / "scripts"))
+sys.path.insert(0, str(REPO / "perf"))
 
 
 def run_snakemake(workdir: Path, *args: str) -> float:
@@ -308,12 +314,27 @@ def scaling(scales: list[int], base: Path) -> None:
     print(table.to_string())
 
 
+def real_shape(base: Path) -> None:
+    """Case 6: the UW-300-shaped files through the example config."""
+    from uw300_shape import write_uw300_shape
+
+    work = base / "uw300"
+    work.mkdir()
+    write_uw300_shape(work)
+    print("== UW-300-shaped files through config/examples/uw300.yaml ==", flush=True)
+    wall = run_snakemake(work, "--configfile", str(REPO / "config" / "examples" / "uw300.yaml"))
+    print(f"real-data-shaped run wall time: {wall:.1f} s")
+    print_stages(job_records(work), wall)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--skip-scaling", action="store_true")
     ap.add_argument("--scaling-only", action="store_true", help="only the scaling rows")
     ap.add_argument("--scales", type=int, nargs="+", default=[1, 4, 16])
     ap.add_argument("--keep", action="store_true", help="keep the working directories")
+    ap.add_argument("--skip-real-shape", action="store_true", help="leave out the UW-300-shaped case")
+    ap.add_argument("--real-shape-only", action="store_true", help="only the UW-300-shaped case")
     ap.add_argument(
         "--solvers-only",
         metavar="WORKDIR",
@@ -326,6 +347,9 @@ def main() -> None:
             classifier_figures(args.solvers_only, threads)
         return
     base = Path(tempfile.mkdtemp(prefix="udm-bench-"))
+    if args.real_shape_only:
+        real_shape(base)
+        return
 
     if not args.scaling_only:
         cold = base / "cold"
@@ -343,6 +367,8 @@ def main() -> None:
             classifier_figures(cold, threads)
         print("\n== VAE ==")
         vae_figures(jobs, cold)
+    if not args.scaling_only and not args.skip_real_shape:
+        real_shape(base)
     if not args.skip_scaling:
         scaling(args.scales, base)
     if args.keep:
