@@ -100,6 +100,6 @@ experiments:
     fractions: [0.1]
     latent_dims: [50]
     methods: [lr, udm]
-    figures: []
+    figures: [f1_vs_labelled_examples, f1_by_category, probability_matrix, vae_loss]
 
 run_experiments: [table1, low_resource, multilingual, larger]

@@ -185,3 +185,90 @@ def test_missing_columns_is_an_input_error(tmp_path):
         figures.plot_f1_vs_annotation_frequency(
             SCORES.drop(columns="n_train_mentions"), *paths(tmp_path, "h"), language="en", negatives="all"
         )
+
+
+# ------------------------------------------------- what a reader sees in them
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The matplotlib figure a plot function draws, instead of its files."""
+    figs = []
+    monkeypatch.setattr(figures, "save", lambda fig, png, pdf: figs.append(fig))
+    yield figs
+    for fig in figs:
+        figures.plt.close(fig)
+
+
+def test_f1_vs_labelled_examples_has_a_colour_bar_for_its_density_colours(tmp_path, drawn):
+    figures.plot_f1_vs_labelled_examples(SCORES, *paths(tmp_path, "a"), **SLICE)
+    (fig,) = drawn
+    bars = [ax for ax in fig.axes if ax.get_label() == "<colorbar>"]
+    assert len(bars) == 1 and "density" in bars[0].get_ylabel()
+    points = [c for ax in fig.axes for c in ax.collections if c.get_array() is not None]
+    assert points and all(c.norm.vmin == 0 and c.norm.vmax == 1 for c in points)  # one scale for both panels
+
+
+def test_low_resource_curves_have_distinct_colours_and_a_legend_of_every_line(tmp_path, drawn):
+    figures.plot_low_resource_curves(SCORES, *paths(tmp_path, "b"), languages=["en"])
+    (fig,) = drawn
+    lines = fig.axes[0].get_lines()
+    assert len(lines) == 8  # 2 feature sets x 2 negatives x (UDM, LR)
+    assert len({tuple(np.round(figures.matplotlib.colors.to_rgba(line.get_color()), 3)) for line in lines}) == 8
+    (legend,) = fig.legends
+    assert len(legend.get_texts()) == 8
+    # a single setting (the multilingual figure): UDM and LR in their own colours
+    one = SCORES[(SCORES["features"] == "cnn") & (SCORES["negatives"] == "pvdm")]
+    figures.plot_low_resource_curves(one, *paths(tmp_path, "b"), languages=["en"])
+    udm, lr = drawn[1].axes[0].get_lines()
+    assert udm.get_color() == figures.COLOURS["udm"] and lr.get_color() == figures.COLOURS["lr"]
+
+
+def test_vae_loss_says_the_curves_still_fall(tmp_path, drawn):
+    losses = pd.DataFrame(
+        [(f, 50, 0, e, 100.0 / e) for f in range(2) for e in range(1, 51)],
+        columns=["fold", "latent_dim", "vae_seed", "epoch", "loss"],
+    )
+    figures.plot_vae_loss(losses, *paths(tmp_path, "g"))
+    (fig,) = drawn
+    title = fig.axes[0].get_title()
+    # 100/45 -> 100/50: the loss fell 11.1% over the last 5 of 50 epochs
+    assert "last 5 of 50 epochs: loss fell 11.1%" in title, title
+    assert "not trained to a plateau" in fig._suptitle.get_text()
+    assert figures.last_epochs_fall(np.array([3.0, 2.0, 2.0])) == 0.0
+
+
+def probability_inputs():
+    """8 objects of 2 classes, 2 images each; "image" is positive for every object."""
+    insts = ["plum_2", "apple_10", "plum_1", "apple_2", "apple_1", "plum_3", "apple_3", "plum_10"]
+    instances = pd.DataFrame({"instance_id": insts, "class": [x.split("_")[0] for x in insts]})
+    images = pd.DataFrame([(f"{x}_1_{v}", x) for x in insts for v in (1, 2)], columns=["image_id", "instance_id"])
+    r = np.random.default_rng(2)
+    preds, labels = [], []
+    for concept in ["red", "round", "plum", "image"]:
+        for i, x in enumerate(insts):
+            positive = concept == "image" or (concept == "plum") == x.startswith("plum") or i % 3 == 0
+            labels.append((i % 2, concept, x, "test", int(positive), 2 * int(positive)))
+            for v in (1, 2):
+                preds.append(("en", "kernel", "pvdm", 1.0, i % 2, concept, "udm", 50, f"{x}_1_{v}", float(r.random())))
+    columns = ["language", "features", "negatives", "fraction", "fold", "concept", "method", "latent_dim"]
+    preds = pd.DataFrame(preds, columns=columns + ["image_id", "probability"])
+    labels = pd.DataFrame(labels, columns=["fold", "concept", "instance_id", "split", "label", "n_mentions"])
+    return preds, images, labels, instances
+
+
+def test_probability_matrix_groups_objects_by_class_and_drops_words_positive_for_nearly_all(tmp_path, drawn):
+    preds, images, labels, instances = probability_inputs()
+    cats = {"red": "colour", "round": "shape", "plum": "object"}
+    kw = dict(language="en", features="kernel", negatives="pvdm", categories=cats)
+    figures.plot_probability_matrix(preds, images, labels, *paths(tmp_path, "m"), instances=instances, **kw)
+    (fig,) = drawn
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["apple", "plum"]  # one label per class
+    assert list(ax.get_xticks()) == [1.5, 5.5]  # at the middle of its 4 objects
+    rows = [t.get_text() for t in ax.get_yticklabels()]
+    assert "image" not in " ".join(rows) and "red (colour)" in rows and "plum (object)" in rows
+    assert "left out, positive for > 80% of the objects: image" in ax.get_title()
+    assert "grouped by class (2 classes)" in ax.get_xlabel()
+    matrix = ax.get_images()[0].get_array()
+    assert matrix.shape == (3, 8)

@@ -152,6 +152,7 @@ def figure_inputs(wc):
         inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=exp.features)
         inputs["labels"] = per_language(rules.select_negatives.output.labels, d, exp.languages)
         inputs["images"] = dataset_file(d, "images")
+        inputs["instances"] = dataset_file(d, "instances")  # objects grouped by class
     return inputs
 
 

@@ -20,9 +20,11 @@ def experiment_figure(
     test_labels: pd.DataFrame | None = None,
     images: pd.DataFrame | None = None,
     losses: pd.DataFrame | None = None,
+    instances: pd.DataFrame | None = None,
 ) -> None:
     """Draw `figure` for `experiment`; the probability matrix also needs the
-    predictions, test labels and images, the VAE loss figure the losses."""
+    predictions, test labels and images (and the instances, to group the
+    objects by class), the VAE loss figure the losses."""
     first = {
         "language": experiment["languages"][0],
         "features": experiment["features"][0],
@@ -79,6 +81,7 @@ def experiment_figure(
             method="udm",
             latent_dim=latent,
             categories=categories,
+            instances=instances,
         )
     elif figure == "vae_loss":
         figures.plot_vae_loss(losses, png, pdf)

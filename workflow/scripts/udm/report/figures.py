@@ -121,19 +121,23 @@ def plot_f1_vs_labelled_examples(
     pooled = np.concatenate(list(xs.values())) if xs else np.array([])
     median = float(np.median(pooled)) if len(pooled) else 0.0
     log = _use_log(pooled)
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), sharey=True, sharex=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.9), sharey=True, sharex=True, layout="constrained")
+    points = None
     for ax, (method, dim) in zip(axes, panels):
         x, y = xs[method], per[method]["f1"].to_numpy(float)
         dens = _density(np.log10(x) if log else x, y)
+        dens = dens / dens.max() if len(dens) and dens.max() > 0 else dens  # 1 = the panel's densest point
         order = np.argsort(dens, kind="stable")  # densest points drawn last
-        ax.scatter(
+        points = ax.scatter(
             x[order],
             y[order],
             c=dens[order],
             cmap="viridis",
+            vmin=0,
+            vmax=1,
             s=18,
             edgecolors="none",
-            label=f"concepts (n = {len(x)}), colour = density",
+            label=f"concepts (n = {len(x)})",
         )
         if log:
             ax.set_xscale("log")
@@ -151,11 +155,12 @@ def plot_f1_vs_labelled_examples(
         what = "positive" if examples == "positive" else "labelled (pos. + neg.)"
         ax.set_xlabel(f"{what} training examples per concept (mean over folds)")
     axes[0].set_ylabel("F1 (mean over folds and trials)")
+    if points is not None:
+        fig.colorbar(points, ax=list(axes), label="density of concepts (1 = the panel's densest point)", shrink=0.9)
     fig.suptitle(
         f"F1 vs labelled examples - {language}, {features} features, {negatives} negatives, "
         f"{fraction_column(fraction)} data"
     )
-    fig.tight_layout()
     save(fig, png_path, pdf_path)
 
 
@@ -172,8 +177,11 @@ def plot_low_resource_curves(
     """Mean concept F1 against the training fraction, one panel per language: a
     solid line per UDM variant (features x negatives) and a dashed line per
     baseline setting."""
-    fig, axes = plt.subplots(1, len(languages), figsize=(6.5 * len(languages) + 2.5, 4.2), squeeze=False)
-    palette = plt.get_cmap("tab10")
+    fig, axes = plt.subplots(1, len(languages), figsize=(6.5 * len(languages) + 1.0, 4.2), squeeze=False)
+    # a colour pair per variant (features x negatives): dark for UDM, light for the
+    # baseline, so every line has its own colour and the pairs still read together
+    palette = plt.get_cmap("tab20")
+    entries: tuple[dict, dict] = ({}, {})  # legend: UDM lines, baseline lines
     for ax, language in zip(axes[0], languages):
         sub = select(scores, language=language)
         udm = select(sub, method="udm", latent_dim=latent_dim)
@@ -188,29 +196,50 @@ def plot_low_resource_curves(
         variants = per[["features", "negatives"]].drop_duplicates().sort_values(["features", "negatives"])
         n_concepts = []
         for i, (feats, negs) in enumerate(variants.itertuples(index=False)):
-            for method, dim, style in (("udm", latent_dim, "-"), (baseline, None, "--")):
+            for shade, (method, dim, style, marker) in enumerate(
+                (("udm", latent_dim, "-", "o"), (baseline, None, "--", "s"))
+            ):
                 part = select(per, features=feats, negatives=negs, method=method)
                 if part.empty:
                     continue
                 curve = part.groupby("fraction").agg(f1=("f1", "mean"), n=("concept", "nunique"))
                 n_concepts += list(curve["n"])
-                ax.plot(
+                label = f"{method_name(method, dim)} - {feats} features, {negs} negatives"
+                (line,) = ax.plot(
                     curve.index * 100,
                     curve["f1"],
                     style,
-                    marker="o",
+                    marker=marker,
                     ms=4,
-                    color=palette(i % 10),
-                    label=f"{method_name(method, dim)}, {feats} features, {negs} negatives",
+                    lw=1.6,
+                    # one variant: the methods' own colours, as in the other figures
+                    color=COLOURS.get(method, "k") if len(variants) == 1 else palette((2 * i + shade) % 20),
+                    label=label,
                 )
+                entries[shade].setdefault(label, line)
         ax.set_xlabel("training data (% of the training folds)")
         ax.set_ylabel("mean F1 over concepts")
         ax.set_ylim(0, 1)
         ax.set_title(f"{language} (n = {_n_range(n_concepts)} concepts at each fraction)")
-    handles, labels = axes[0][-1].get_legend_handles_labels()
-    axes[0][-1].legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.suptitle("Low-resource learning curves: mean F1 vs training fraction")
-    fig.tight_layout()
+    # one row per variant: its UDM line beside its baseline line (the legend fills
+    # columns first, so the UDM entries make the first column)
+    udm_lines, base_lines = entries
+    n_rows = max(len(udm_lines), len(base_lines), 1)
+    handles = list(udm_lines.values()) + list(base_lines.values())
+    labels = list(udm_lines) + list(base_lines)
+    legend_in = 0.22 * n_rows + 0.25  # inches below the panels
+    fig.set_figheight(4.2 + legend_in)
+    fig.legend(
+        handles,
+        labels,
+        loc="lower center",
+        ncol=2 if udm_lines and base_lines else 1,
+        fontsize=8,
+        frameon=False,
+        handlelength=3.2,  # long enough to show the dashes
+    )
+    fig.suptitle("Low-resource learning curves: mean F1 vs training fraction (solid: UDM, dashed: baseline)")
+    fig.tight_layout(rect=(0, legend_in / fig.get_figheight(), 1, 1))
     save(fig, png_path, pdf_path)
 
 
@@ -354,14 +383,24 @@ def _natural_key(text: str) -> list:
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", str(text))]
 
 
+# the probability matrix leaves out words positive for more than this share of
+# the objects shown ("image", "object"): they tell no object from another
+MAX_POSITIVE_SHARE = 0.8
+
+
 def choose_concepts(
     positives: pd.Series,
     n: int,
     categories: Mapping[str, str | None] | None = None,
+    n_objects: int | None = None,
+    max_share: float = MAX_POSITIVE_SHARE,
 ) -> list[str]:
     """The `n` concepts with the most test-positive objects (ties by name), taking
     categories in turn (round-robin) when they are known so the choice mixes
-    colours, shapes and objects."""
+    colours, shapes and objects. With `n_objects`, concepts positive for more
+    than `max_share` of them are left out."""
+    if n_objects:
+        positives = positives[positives <= max_share * n_objects]
     ranked = sorted(positives.items(), key=lambda kv: (-kv[1], kv[0]))
     if not categories:
         return [c for c, _ in ranked[:n]]
@@ -395,11 +434,18 @@ def plot_probability_matrix(
     fold: int | None = None,
     n_concepts: int = 12,
     categories: Mapping[str, str | None] | None = None,
+    instances: pd.DataFrame | None = None,
+    max_positive_share: float = MAX_POSITIVE_SHARE,
 ) -> None:
     """Concept classifiers (rows) against held-out test objects (columns): the
     probability averaged over the object's test images, from the fold in which the
     object was held out (one fold, or all folds when `fold` is None).  Dots mark
-    ground-truth positives (label 1 of the test labels for `language`)."""
+    ground-truth positives (label 1 of the test labels for `language`).
+
+    With `instances` (instance_id, class) the objects are grouped by class and
+    labelled with the class name.  Chosen concepts (`concepts` None) leave out
+    words positive for more than `max_positive_share` of the objects; the title
+    names them."""
     pred = select(
         predictions,
         language=language,
@@ -414,21 +460,26 @@ def plot_probability_matrix(
     pred = pred.merge(images[["image_id", "instance_id"]], on="image_id", how="inner")
     cells = pred.groupby(["fold", "concept", "instance_id"], sort=True)["probability"].mean().reset_index()
     test = labels[(labels["split"] == "test") & labels["fold"].isin(cells["fold"].unique())]
+    n_objects = cells["instance_id"].nunique()
+    too_common: list[str] = []
     if concepts is None:
         pos = test[(test["label"] == 1) & test["concept"].isin(cells["concept"].unique())]
-        concepts = choose_concepts(pos.groupby("concept")["instance_id"].nunique(), n_concepts, categories)
+        positives = pos.groupby("concept")["instance_id"].nunique()
+        too_common = sorted(positives[positives > max_positive_share * n_objects].index)
+        concepts = choose_concepts(positives, n_concepts, categories, n_objects, max_positive_share)
     concepts = list(concepts)
     cells = cells[cells["concept"].isin(concepts)]
     matrix = cells.pivot_table(index="concept", columns="instance_id", values="probability", aggfunc="mean")
-    instances = sorted(cells["instance_id"].unique(), key=_natural_key)
-    matrix = matrix.reindex(index=concepts, columns=instances)
+    class_of = {} if instances is None else dict(zip(instances["instance_id"], instances["class"]))
+    instances_shown = sorted(cells["instance_id"].unique(), key=lambda x: (str(class_of.get(x, "")), _natural_key(x)))
+    matrix = matrix.reindex(index=concepts, columns=instances_shown)
     truth = test[test["label"] == 1].merge(
         cells[["fold", "concept", "instance_id"]], on=["fold", "concept", "instance_id"]
     )
-    width = min(max(6.5, 0.18 * len(instances) + 3.0), 40.0)
-    fig, ax = plt.subplots(figsize=(width, max(2.5, 0.32 * len(concepts) + 1.6)))
+    width = min(max(6.5, 0.18 * len(instances_shown) + 3.5), 40.0)
+    fig, ax = plt.subplots(figsize=(width, max(2.8, 0.32 * len(concepts) + 2.2)))
     im = ax.imshow(matrix.to_numpy(float), aspect="auto", cmap="viridis", vmin=0, vmax=1, interpolation="nearest")
-    col = {x: i for i, x in enumerate(instances)}
+    col = {x: i for i, x in enumerate(instances_shown)}
     row = {c: i for i, c in enumerate(concepts)}
     ax.scatter(
         [col[x] for x in truth["instance_id"]],
@@ -439,15 +490,33 @@ def plot_probability_matrix(
         linewidths=0.5,
         label="ground-truth positive (label 1)",
     )
-    ax.set_yticks(range(len(concepts)), concepts)
-    ax.set_xticks(range(len(instances)), instances, rotation=90, fontsize=max(3, min(7, 400 // max(len(instances), 1))))
-    ax.set_xlabel("held-out test object")
-    ax.set_ylabel("concept classifier")
+    names = [f"{c} ({categories[c]})" if categories and categories.get(c) else c for c in concepts]
+    ax.set_yticks(range(len(concepts)), names)
+    if class_of:
+        # one label per class, at the middle of its objects, and a line between classes
+        groups = pd.Series([str(class_of.get(x, "?")) for x in instances_shown])
+        starts = np.flatnonzero(groups.ne(groups.shift()).to_numpy())
+        ends = np.append(starts[1:], len(groups))
+        ax.set_xticks((starts + ends - 1) / 2, groups.iloc[starts], rotation=90, fontsize=8)
+        ax.set_xticks(range(len(instances_shown)), minor=True)
+        ax.tick_params(axis="x", which="minor", length=2)
+        for boundary in starts[1:]:
+            ax.axvline(boundary - 0.5, color="white", lw=1.2)
+        ax.set_xlabel(f"held-out test objects, grouped by class ({len(starts)} classes)")
+    else:
+        size = max(3, min(7, 400 // max(len(instances_shown), 1)))
+        ax.set_xticks(range(len(instances_shown)), instances_shown, rotation=90, fontsize=size)
+        ax.set_xlabel("held-out test object")
+    ax.set_ylabel("concept classifier (category)")
     folds = "all folds" if fold is None else f"fold {fold}"
-    ax.set_title(
+    title = (
         f"{method_name(method, latent_dim)} probabilities on held-out objects ({folds})\n"
-        f"n = {len(concepts)} concepts x {len(instances)} objects"
+        f"n = {len(concepts)} concepts x {len(instances_shown)} objects"
     )
+    if too_common:
+        shown = ", ".join(too_common[:6]) + (", ..." if len(too_common) > 6 else "")
+        title += f"; left out, positive for > {max_positive_share:.0%} of the objects: {shown}"
+    ax.set_title(title)
     fig.colorbar(im, ax=ax, label="mean probability (object's images)", fraction=0.04)
     fig.legend(loc="lower left", fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, 0.06, 1, 1))
@@ -461,21 +530,40 @@ def plot_vae_loss(
     pdf_path: str | os.PathLike,
 ) -> None:
     """VAE training loss per epoch: one panel per latent size, one colour per
-    fold, one line per VAE seed."""
+    fold, one line per VAE seed.  Training runs a fixed number of epochs (no
+    convergence criterion); each panel's title gives how much the loss still
+    fell over the last tenth of the epochs (mean over its VAEs)."""
     _need(losses, ["fold", "latent_dim", "vae_seed", "epoch", "loss"], "vae_loss")
     dims = sorted(int(d) for d in losses["latent_dim"].unique())
-    fig, axes = plt.subplots(1, max(len(dims), 1), figsize=(3.8 * max(len(dims), 1), 3.4), squeeze=False)
+    fig, axes = plt.subplots(1, max(len(dims), 1), figsize=(3.9 * max(len(dims), 1), 3.6), squeeze=False)
     for ax, dim in zip(axes[0], dims):
         part = losses[losses["latent_dim"] == dim]
+        falls = []
         for i, (fold, g) in enumerate(part.groupby("fold", sort=True)):
             for j, (_, s) in enumerate(g.groupby("vae_seed", sort=True)):
                 s = s.sort_values("epoch")
                 ax.plot(s["epoch"], s["loss"], color=f"C{i}", lw=1, label=f"fold {fold}" if j == 0 else None)
+                falls.append(last_epochs_fall(s["loss"].to_numpy(float)))
         n_seeds = part["vae_seed"].nunique()
-        ax.set_title(f"latent size {dim} ({part['fold'].nunique()} folds x {n_seeds} seeds)")
+        n_epochs = int(part["epoch"].max())
+        tail = max(1, n_epochs // 10)
+        ax.set_title(
+            f"latent size {dim} ({part['fold'].nunique()} folds x {n_seeds} seeds)\n"
+            f"last {tail} of {n_epochs} epochs: loss fell {np.mean(falls):.1%}",
+            fontsize=9,
+        )
         ax.set_xlabel("epoch")
         ax.legend(fontsize=7)
     axes[0][0].set_ylabel("training loss (negative ELBO per image)")
-    fig.suptitle("VAE pretraining loss (unsupervised; no concepts involved)")
+    fig.suptitle("VAE pretraining loss on the training images (a fixed number of epochs, not trained to a plateau)")
     fig.tight_layout()
     save(fig, png_path, pdf_path)
+
+
+def last_epochs_fall(loss: np.ndarray) -> float:
+    """Relative fall of a loss curve over its last tenth of epochs (at least one):
+    (loss at the start of that stretch - last loss) / |last loss|."""
+    if len(loss) < 2:
+        return 0.0
+    tail = max(1, len(loss) // 10)
+    return float((loss[-1 - tail] - loss[-1]) / max(abs(loss[-1]), 1e-12))

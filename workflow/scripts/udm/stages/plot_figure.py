@@ -20,6 +20,8 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         )
         extra["test_labels"] = test_labels(read_table(as_paths(inputs["labels"])[0], "labels"))
         extra["images"] = read_table(inputs["images"], "images")
+        if "instances" in inputs:
+            extra["instances"] = read_table(inputs["instances"], "instances")
     if "losses" in inputs:
         files = [
             embedding_file(directory, subset, L, "_loss")
