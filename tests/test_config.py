@@ -200,3 +200,9 @@ def test_feature_group_names_match_the_extractors():
 
     assert tuple(kernel.GROUP_SIZES) == FEATURE_GROUPS["kernel"]
     assert FEATURE_GROUPS["cnn"] == ("cnn",) and cnn.N_FEATURES == 1280
+
+
+def test_every_figure_has_a_title_for_the_report():
+    from udm.core.vocab import FIGURE_TITLES, FIGURES
+
+    assert sorted(FIGURE_TITLES) == sorted(FIGURES)

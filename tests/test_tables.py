@@ -196,3 +196,17 @@ def test_fraction_table_per_category_rows():
     assert list(t["category"]) == ["colour", "object", "shape"]  # "the" has no category
     assert t.set_index("category").loc["shape", "10%"] == pytest.approx(0.3)
     assert (t["method"] == "lr").all() and (t["n_concepts_max"] == 1).all()
+
+
+def test_tables_are_also_written_as_an_html_page_for_the_report(tmp_path):
+    """A browser cannot show a CSV inline: the report shows this page instead."""
+    from udm.report.tables import write_csv_md
+
+    df = pd.DataFrame({"method": ["lr", "udm-50 <b>"], "mean_f1": [0.51234, float("nan")]})
+    out = {ext: tmp_path / f"t.{ext}" for ext in ("csv", "md", "html")}
+    write_csv_md(df, out["csv"], out["md"], "t1: main & more", notes=["a note"], html_path=out["html"])
+    page = out["html"].read_text()
+    assert "<h1>t1: main &amp; more</h1>" in page and "<li>a note</li>" in page
+    assert '<td class="num">0.5123</td>' in page and '<td class="num">n/a</td>' in page
+    assert "udm-50 &lt;b&gt;" in page  # escaped
+    assert out["csv"].read_text().splitlines()[1] == "lr,0.5123"

@@ -5,6 +5,7 @@ layout (GLS descriptions + external feature table) and bad input."""
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -136,6 +137,33 @@ def test_tiny_run_produces_every_artifact(tiny_run):
     assert trials["n_pos"].between(1, 4).all() and trials["n_neg"].between(1, 6).all()
     # no temp files left behind by the atomic writers
     assert not list(r.rglob("*.tmp"))
+
+
+def test_job_logs_a_person_can_follow(tiny_run):
+    """The dataset log and summary.json say what was read; the long jobs log
+    their progress: VAE loss every few epochs, classifier jobs per fraction."""
+    import json
+    import os
+
+    workdir, _ = tiny_run
+    logs = workdir / "logs" / "tiny"
+    dataset_log = (logs / "prepare_dataset.log").read_text()
+    assert "synthetic dataset: 24 instances of 6 classes" in dataset_log
+    assert re.search(r"descriptions en: \d+ kept", dataset_log)
+    summary = json.loads((workdir / "results" / "tiny" / "dataset" / "summary.json").read_text())
+    assert summary["n_instances"] == 24 and summary["descriptions"]["en"]["n"] > 0
+    vae_log = (logs / "pretrain_vae" / "kernel.log").read_text()
+    epochs = TINY["vae"]["epochs"]
+    assert re.search(rf"VAE 1 of \d+ \(fold 0, latent 4, seed 0, \d+ images\): epoch {epochs}/{epochs}, loss", vae_log)
+    assert len(re.findall(r"VAE 1 of .*: epoch", vae_log)) >= 5  # every few epochs, not only the last
+    classifier_log = (logs / "train_classifiers" / "kernel.log").read_text()
+    for pct, i in (("p100", 1), ("p50", 2)):
+        assert f"{pct} ({i} of 2 training fractions): en, all negatives: lr, udm-8" in classifier_log
+    # the artifacts have the permissions of the umask the run had (not mkstemp's 0600)
+    mask = os.umask(0o022)
+    os.umask(mask)
+    for path in (workdir / "results" / "tiny" / "dataset").glob("*.parquet"):
+        assert path.stat().st_mode & 0o777 == 0o666 & ~mask, path
 
 
 def test_tiny_table1_rows_columns_and_ranges(tiny_run):
@@ -341,18 +369,121 @@ def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
     assert (np.abs(pa[differ] - 0.5) < 1e-4).all()
 
 
-def test_report_target_writes_html_with_every_table_and_figure(tiny_run):
+@pytest.fixture(scope="module")
+def tiny_report(tiny_run):
     workdir, config = tiny_run
     snakemake(workdir, "report", configfile=config)
-    html = (workdir / "results" / "report.html").read_text(errors="ignore")
+    return workdir / "results" / "report.html"
+
+
+def test_report_target_writes_html_with_every_table_and_figure(tiny_report):
+    html = tiny_report.read_text(errors="ignore")
     for name in [
-        "tiny_table.csv",
-        "tiny_table_paired.csv",
+        "tiny_table.html",
+        "tiny_table_paired.html",
         "tiny_table_vae_loss.png",
         "tiny_low_low_resource_curves.png",
         "contact_sheet.png",
+        "What the pipeline does",  # the workflow description page (workflow/report/workflow.rst)
+        "F1 per concept by category",  # files named by what they are
     ]:
         assert name in html, name
+
+
+# Debian's chromium; CI installs it with
+#   apt-get update && apt-get install -y --no-install-recommends chromium
+CHROMIUM = shutil.which("chromium")
+BROWSER_FLAGS = [
+    "--no-sandbox",  # as root
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+
+
+@pytest.mark.skipif(
+    CHROMIUM is None,
+    reason="chromium is not installed (apt-get install -y --no-install-recommends chromium): "
+    "the HTML report is not checked in a real browser",
+)
+def test_report_opens_in_a_browser_with_every_table_and_figure(tiny_report, tmp_path):
+    """The report in headless Chromium: it opens on the workflow description,
+    and every table (as a page with its title and rows) and every figure (as a
+    decoded image) of the tiny config is listed, named by what it is, and opens."""
+    pytest.importorskip("playwright", reason="playwright (requirements-test.txt) drives the browser")
+    from playwright.sync_api import expect, sync_playwright
+
+    from udm.core.vocab import FIGURE_TITLES, TABLE_KINDS
+
+    # what each table's title says (udm.report.experiment_tables), so a page left
+    # over from the previous click cannot pass for the next table
+    titles = {
+        "": "concepts with a category",
+        "_each_fraction": "each fraction's own concepts",
+        "_all_concepts": "all concepts",
+        "_per_category": "mean F1 per category",
+        "_paired": "UDM against each baseline",
+    }
+
+    experiments = {name: TINY["experiments"][name] for name in TINY["run_experiments"]}
+    errors: list[str] = []
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch_persistent_context(
+            str(tmp_path / "profile"),  # a fresh profile
+            executable_path=CHROMIUM,
+            headless=True,
+            args=BROWSER_FLAGS,
+            viewport={"width": 1400, "height": 900},
+        )
+        page = browser.new_page()
+        page.on("pageerror", lambda exc: errors.append(str(exc)))
+
+        def open_list(category: str, subcategory: str | None = None):
+            """Through the menu, as a reader would: Results > category > subcategory."""
+            results = page.get_by_role("link", name="Results", exact=True)
+            if results.count():  # the breadcrumbs of a list shown before
+                results.click()
+            page.get_by_role("link", name=category, exact=True).click()
+            if subcategory is not None:
+                page.get_by_role("link", name=subcategory, exact=True).click()
+
+        def show(label: str):
+            """Click the view button of the result row labelled `label`."""
+            row = page.locator("tr", has=page.get_by_text(label, exact=True))
+            assert row.count() == 1, f"{label!r}: {row.count()} rows in {page.locator('tr').all_inner_texts()}"
+            row.locator("td").last.locator("a").first.click()
+
+        def shown_image_size() -> tuple[int, int]:
+            image = page.locator("img[src^='data:image/png']").last
+            image.wait_for()
+            page.wait_for_function("i => i.complete && i.naturalWidth > 0", arg=image.element_handle())
+            return image.evaluate("i => [i.naturalWidth, i.naturalHeight]")
+
+        page.goto(tiny_report.as_uri())
+        body = page.inner_text("body")
+        assert "What the pipeline does" in body and "How to read the tables" in body
+
+        open_list("Dataset")
+        show("contact sheet: one RGB and depth view of every object")
+        assert min(shown_image_size()) > 100
+
+        for experiment, spec in experiments.items():
+            open_list("Tables", experiment)
+            for suffix, label in TABLE_KINDS.items():
+                show(label)
+                table = page.frame_locator("iframe").first
+                expect(table.locator("h1")).to_contain_text(f"{experiment}: ")
+                expect(table.locator("h1")).to_contain_text(titles[suffix])
+                assert table.locator("tbody tr").count() >= 1, (experiment, label)
+            open_list("Figures", experiment)
+            for figure in spec["figures"]:
+                show(FIGURE_TITLES[figure])
+                width, height = shown_image_size()
+                assert width > 300 and height > 200, (experiment, figure)
+        browser.close()
+    assert not errors, errors
 
 
 def test_negatives_target_alone_on_a_tiny_config(tmp_path):

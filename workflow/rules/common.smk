@@ -14,7 +14,7 @@ sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 
 from udm.core.plan import Plan  # noqa: E402
 from udm.core.studies import base_dataset, format_value  # noqa: E402
-from udm.core.vocab import FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
+from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
 from udm.data.ingest.manifest import image_manifest_digest, source_files  # noqa: E402
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
 
@@ -106,22 +106,29 @@ def prediction_files(dataset, output="predictions"):
 
 
 def table_outputs(dataset, experiment):
-    return [f"results/{dataset}/tables/{experiment}{suffix}.{ext}" for suffix in TABLE_KINDS for ext in ("csv", "md")]
+    return [
+        f"results/{dataset}/tables/{experiment}{suffix}.{ext}"
+        for suffix in TABLE_KINDS
+        for ext in ("csv", "md", "html")
+    ]
 
 
 def table_output_patterns():
-    """Named outputs: CSV files go into the HTML report, Markdown beside them."""
+    """Named outputs: CSV and Markdown, and an HTML page of each table for the
+    HTML report (a browser shows it inline; a CSV it could only download)."""
     outputs = {}
     for suffix in TABLE_KINDS:
         path = f"results/{{dataset}}/tables/{{experiment}}{suffix}"
         name = f"table{suffix}"
-        outputs[f"{name}_csv"] = report(
-            f"{path}.csv",
+        outputs[f"{name}_csv"] = f"{path}.csv"
+        outputs[f"{name}_md"] = f"{path}.md"
+        outputs[f"{name}_html"] = report(
+            f"{path}.html",
             caption=f"../report/table{suffix}.rst",
             category="Tables",
             subcategory="{experiment}",
+            labels={"table": TABLE_KINDS[suffix], "experiment": "{experiment}", "dataset": "{dataset}"},
         )
-        outputs[f"{name}_md"] = f"{path}.md"
     return outputs
 
 

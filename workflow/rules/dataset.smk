@@ -44,6 +44,8 @@ rule plot_contact_sheet:
             "results/{dataset}/dataset/contact_sheet.png",
             caption="../report/contact_sheet.rst",
             category="Dataset",
+            # the dataset first: a later label with two values would become a toggle
+            labels={"dataset": "{dataset}", "shows": "contact sheet: one RGB and depth view of every object"},
         ),
     log:
         "logs/{dataset}/plot_contact_sheet.log",

@@ -11,6 +11,11 @@ rule plot_figure:
             caption="../report/figure.rst",
             category="Figures",
             subcategory="{experiment}",
+            labels=lambda wc: {
+                "figure": FIGURE_TITLES[wc.figure],
+                "experiment": wc.experiment,
+                "dataset": wc.dataset,
+            },
         ),
         pdf="results/{dataset}/figures/{experiment}_{figure}.pdf",
     log:

@@ -1,5 +1,6 @@
-# Tables stage: per experiment, the paper's tables as CSV and Markdown, read
-# from the metrics only (a table rebuilds in seconds).
+# Tables stage: per experiment, the paper's tables as CSV, Markdown and an HTML
+# page (what the HTML report shows), read from the metrics only (a table
+# rebuilds in seconds).
 
 
 rule make_tables:

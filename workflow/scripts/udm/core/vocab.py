@@ -22,6 +22,15 @@ BASELINES: tuple[str, ...] = tuple(m for m in METHODS if m != "udm")
 # feature sets are these names joined by "+" ("kernel+cnn")
 BASE_FEATURE_SETS: tuple[str, ...] = tuple(_SCHEMA["$defs"]["base_feature_set"]["enum"])
 FIGURES: tuple[str, ...] = tuple(_EXPERIMENT["figures"]["items"]["enum"])
+# what each figure is, for the HTML report's labels
+FIGURE_TITLES: dict[str, str] = {
+    "f1_vs_labelled_examples": "F1 per concept vs labelled training examples",
+    "f1_by_category": "F1 per concept by category",
+    "probability_matrix": "classifier probabilities on held-out objects",
+    "vae_loss": "VAE training loss per epoch",
+    "low_resource_curves": "learning curves: mean F1 vs training fraction",
+    "f1_vs_annotation_frequency": "F1 per concept vs annotation frequency",
+}
 # concept categories, in reporting order
 CATEGORIES: tuple[str, ...] = tuple(_SCHEMA["properties"]["classifier"]["properties"]["category_groups"]["properties"])
 

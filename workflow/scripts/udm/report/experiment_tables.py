@@ -165,7 +165,9 @@ def experiment_tables(scores: pd.DataFrame, experiment: dict, outputs: dict[str,
             "over seeds of the mean concept F1"
         )
     for key, df in built.items():
-        tables.write_csv_md(df, outputs[f"{key}_csv"], outputs[f"{key}_md"], titles[key], notes=notes)
+        tables.write_csv_md(
+            df, outputs[f"{key}_csv"], outputs[f"{key}_md"], titles[key], notes=notes, html_path=outputs[f"{key}_html"]
+        )
 
 
 def describe(experiment: dict) -> str:

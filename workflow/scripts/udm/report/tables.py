@@ -3,11 +3,13 @@
 A concept's F1 is the mean of its per-fold F1 over the folds where it was evaluated;
 min / mean / max are over concepts; micro-F1 pools TP / FP / FN over concepts, folds
 and trials.  Every function takes its slice (language, features, ...) explicitly and
-returns a DataFrame; `write_csv_md` writes it as CSV and as a Markdown pipe table.
+returns a DataFrame; `write_csv_md` writes it as CSV, as a Markdown pipe table and,
+for the HTML report, as an HTML page.
 """
 
 from __future__ import annotations
 
+import html
 import math
 import os
 from collections.abc import Iterable, Sequence
@@ -288,10 +290,13 @@ def write_csv_md(
     md_path: str | os.PathLike,
     title: str,
     notes: str | Sequence[str] = (),
+    html_path: str | os.PathLike | None = None,
 ) -> None:
     """Write `df` as CSV (floats rounded to 4 decimals, '\\n' line ends, empty cell
     for missing) and as a Markdown document: '# title', a pipe table ('n/a' for
-    missing) and the notes as a list.  Both written atomically."""
+    missing) and the notes as a list; with `html_path` also as the same document
+    in HTML (what the HTML report shows: a browser cannot show a CSV inline).
+    All written atomically."""
     rounded = df.copy()
     for column in rounded.columns:
         if pd.api.types.is_float_dtype(rounded[column]):
@@ -313,6 +318,41 @@ def write_csv_md(
     if notes:
         lines += [""] + [f"- {n}" for n in notes]
     _write_text(md_path, "\n".join(lines) + "\n")
+    if html_path is not None:
+        _write_text(html_path, table_html(df, title, notes))
+
+
+HTML_STYLE = (
+    "body{font-family:sans-serif;font-size:14px;margin:1em;color:#111}"
+    "table{border-collapse:collapse;margin:0.5em 0}"
+    "th,td{border:1px solid #bbb;padding:3px 8px}th{background:#eee}"
+    "td.num{text-align:right;font-variant-numeric:tabular-nums}li{margin:0.2em 0}"
+)
+
+
+def table_html(df: pd.DataFrame, title: str, notes: Sequence[str] = ()) -> str:
+    """The Markdown document's content as a standalone HTML page: the title, the
+    table (4 decimals, 'n/a' for missing, numbers right-aligned) and the notes."""
+    esc = html.escape
+    numeric = [pd.api.types.is_numeric_dtype(df[c]) for c in df.columns]
+    head = "".join(f"<th>{esc(str(c))}</th>" for c in df.columns)
+    rows = []
+    for record in df.itertuples(index=False):
+        cells = "".join(
+            f'<td class="num">{esc(_fmt(v))}</td>' if num else f"<td>{esc(_fmt(v))}</td>"
+            for v, num in zip(record, numeric)
+        )
+        rows.append(f"<tr>{cells}</tr>")
+    listed = "".join(f"<li>{esc(str(n))}</li>" for n in notes)
+    return (
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        f"<title>{esc(title)}</title><style>{HTML_STYLE}</style></head>\n<body>\n"
+        f"<h1>{esc(title)}</h1>\n<table><thead><tr>{head}</tr></thead><tbody>\n"
+        + "\n".join(rows)
+        + "\n</tbody></table>\n"
+        + (f"<ul>{listed}</ul>\n" if notes else "")
+        + "</body></html>\n"
+    )
 
 
 def _write_text(path: str | os.PathLike, text: str) -> None:

@@ -1,4 +1,4 @@
-"""Rule make_tables: one experiment's tables (CSV and Markdown) from the metrics."""
+"""Rule make_tables: one experiment's tables (CSV, Markdown, HTML) from the metrics."""
 
 from __future__ import annotations
 
