@@ -12,15 +12,28 @@
 #       rgb_pattern "rgb/{class}/{instance}/{image}.png",
 #       depth_pattern "depth/{class}/{instance}/{image}.png"
 #   annotation.txt
-#       per-instance ground truth, one line per instance:
-#       "<class>/<instance>,<colour> <object> <shape>", e.g. "banana/banana_2,yellow banana curved"
-#       It gives the predefined categories (colour / object / shape) of those words;
-#       a word in two categories (e.g. "orange") takes the one it has for most instances.
+#       per-instance ground truth as the set publishes it, one line per instance,
+#       "<class>/<instance>,<words>" with two or more words, not always in one order:
+#         arch/arch_1,yellow arch block                  <colour> <object> <shape>
+#         orange/orange_1,orange ellipsoid               two words: the object word is the colour too
+#         tomato/tomato_4,yellow red tomato ellipsoid    two colours
+#         carrot/carrot_1,carrot orange long-cone        the object first (carrot, corn, cabbage, eggplant)
+#       The last word is the shape, the class name of the id is the object word
+#       wherever it stands, every other word is a colour; a line whose words do not
+#       contain its class name is read as "<colour>... <object> <shape>" and logged.
+#       The words give the predefined categories (colour / object / shape), tokenized
+#       like the descriptions ("long-cone" makes "long" and "cone" shapes). A word in
+#       several categories ("orange": the colour of oranges and carrots, the object of
+#       the oranges) takes the one it has for most instances, ties to colour, then
+#       shape, then object; the dataset log lists such words.
 #       For Spanish and Hindi give an annotation in that language, or a table
 #       "token,category" (format: table), or leave the language out: its concepts
-#       are then reported without a category.
+#       are then reported without a category, and the multilingual headline table
+#       covers all concepts (its note says so).
 #
-# Run:   snakemake --cores 2 --configfile config/examples/trilingual72.yaml
+# Run (in the repository, so that it is merged over config/config.yaml):
+#        snakemake --cores 2 --configfile config/examples/trilingual72.yaml
+# config/examples/README.md says what to expect and how to run it in another directory.
 
 datasets:
   trilingual72:

@@ -13,11 +13,19 @@
 #   data/rgbd-dataset/ (optional)   the UW RGB-D object images, to run the workflow's own
 #                                   feature extraction instead of the table (see below)
 #
-# Run:   snakemake --cores 2 --configfile config/examples/uw300.yaml
+# Run (in the repository, so that it is merged over config/config.yaml):
+#        snakemake --cores 2 --configfile config/examples/uw300.yaml
+# config/examples/README.md says what to expect and how to run it in another directory.
 #
 # Ingestion checks every file before any expensive stage runs and stops with one
 # error naming file and line (e.g. a description id naming no image of the table,
 # a NaN in the feature table, an instance without descriptions).
+#
+# Folds: the paper's 4-fold cross-validation (cv.n_folds: 4, the default) runs on
+# this data although 5 of the 51 classes (binder, camera, mushroom, peach, pitcher)
+# have only 3 instances: each of their instances goes to its own fold, so such a
+# class has no test instance in one fold; the dataset log warns and lists them. A
+# concept without test positives or negatives in a fold is skipped there and counted.
 
 datasets:
   uw300:
@@ -41,7 +49,9 @@ datasets:
     #   verify: decode        # decode every PNG (about 0.25 ms per crop) | exists
 
 # The experiments (merged over config/config.yaml; only these run). Without a
-# category table, the predefined-category baseline is reported as not available.
+# category table, the predefined-category baseline is reported as not available,
+# and the headline tables (uw300_table1, uw300_low_resource) cover all concepts,
+# saying so in their note (the same numbers as the _all_concepts tables).
 experiments:
   uw300_table1:
     dataset: uw300
