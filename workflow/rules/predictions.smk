@@ -10,6 +10,9 @@ rule train_classifiers:
     output:
         predictions="results/{dataset}/predictions/{fs}.parquet",
         summary="results/{dataset}/predictions/{fs}_summary.parquet",
+        # the fitted classifiers (coefficients, intercept) and their inputs' standardization
+        classifiers="results/{dataset}/classifiers/{fs}.parquet",
+        standardization="results/{dataset}/classifiers/{fs}_standardization.parquet",
     log:
         "logs/{dataset}/train_classifiers/{fs}.log",
     benchmark:

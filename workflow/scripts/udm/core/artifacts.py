@@ -179,6 +179,52 @@ SCHEMAS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
             "concept",
         ),
     ),
+    # saved word classifiers (udm.models.saved): one row per fitted classifier;
+    # final models (all instances, no held-out fold) have fold -1
+    "classifiers": (
+        (
+            "language",
+            "features",
+            "negatives",
+            "fraction",
+            "fold",
+            "concept",
+            "method",
+            "latent_dim",
+            "vae_seed",
+            "category",
+            "group",
+            "columns",
+            "vae_subset",
+            "n_train_pos",
+            "n_train_neg",
+            "intercept",
+            "coef",
+        ),
+        ("language", "features", "negatives", "fraction", "fold", "concept", "method", "latent_dim", "vae_seed"),
+    ),
+    # the input standardization of those classifiers: one row per fold and input view
+    "standardization": (
+        ("features", "fraction", "fold", "input", "latent_dim", "vae_seed", "columns", "mean", "scale"),
+        ("features", "fraction", "fold", "input", "latent_dim", "vae_seed"),
+    ),
+    # predict: every new image's probability for every concept of the final models
+    "word_probabilities": (
+        (
+            "language",
+            "features",
+            "method",
+            "latent_dim",
+            "image_id",
+            "instance_id",
+            "concept",
+            "category",
+            "probability",
+            "rank",
+            "image_rank",
+        ),
+        ("language", "features", "method", "latent_dim", "image_id", "rank"),
+    ),
 }
 
 

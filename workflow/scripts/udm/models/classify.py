@@ -27,6 +27,15 @@ from udm.core.artifacts import order_table
 from udm.core.errors import InputError
 from udm.core.vocab import METHODS
 from udm.models.logistic import class_weights, fit_logistic_batched, fit_logistic_sklearn, predict_proba
+from udm.models.saved import (
+    EMBEDDING_INPUT,
+    FEATURES_INPUT,
+    Fit,
+    Scaling,
+    classifier_frame,
+    identity_scaling,
+    standardization_frame,
+)
 from udm.models.standardize import Standardizer
 
 SOLVERS = ("batched", "sklearn")
@@ -138,9 +147,9 @@ def _rows(table: pd.DataFrame, ids: np.ndarray, what: str, source: str) -> np.nd
     return pos
 
 
-def _standardized(train: np.ndarray, test: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _standardized(train: np.ndarray, test: np.ndarray) -> tuple[np.ndarray, np.ndarray, Standardizer]:
     scaler = Standardizer().fit(train)
-    return scaler.transform(train).astype(np.float64), scaler.transform(test).astype(np.float64)
+    return scaler.transform(train).astype(np.float64), scaler.transform(test).astype(np.float64), scaler
 
 
 def _embedding_view(
@@ -152,11 +161,11 @@ def _embedding_view(
     test_ids: np.ndarray,
     source: str,
     params: Mapping,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, Scaling]:
     """One fold's embedding (one VAE seed) for the training and test images:
     [mu, sigma] (the paper) or mu alone (`classifier.embedding`), standardized
     with the training rows' statistics unless `classifier.standardize_embedding`
-    is off."""
+    is off; and that standardization."""
     rows = emb[(emb["fold"].astype(int) == fold) & (emb["vae_seed"].astype(int) == vae_seed)]
     if "latent_dim" in rows:
         rows = rows[rows["latent_dim"].astype(int) == latent_dim]
@@ -171,10 +180,12 @@ def _embedding_view(
         bad = test_ids[rows["train"].to_numpy(dtype=bool)[te]][0]
         raise InputError(source, f"fold {fold}: test image '{bad}' is marked as a VAE training image")
     tr = _rows(rows, train_ids, f"fold {fold} training", source)
-    Z = rows[mu + sigma if params["embedding"] == "mu_sigma" else mu].to_numpy(dtype=np.float64)
+    names = mu + sigma if params["embedding"] == "mu_sigma" else mu
+    Z = rows[names].to_numpy(dtype=np.float64)
     if not params["standardize_embedding"]:
-        return Z[tr], Z[te]
-    return _standardized(Z[tr], Z[te])
+        return Z[tr], Z[te], identity_scaling(fold, EMBEDDING_INPUT, latent_dim, vae_seed, names)
+    Ztr, Zte, scaler = _standardized(Z[tr], Z[te])
+    return Ztr, Zte, Scaling(fold, EMBEDDING_INPUT, latent_dim, vae_seed, names, scaler.mean_, scaler.scale_)
 
 
 def _category_lookup(categories: pd.DataFrame, source: str) -> dict[tuple[str, str], str]:
@@ -186,8 +197,9 @@ def _category_lookup(categories: pd.DataFrame, source: str) -> dict[tuple[str, s
     return dict(zip(keys, cats["category"].astype(str)))
 
 
-def _fit_predict(Xtr: np.ndarray, Xte: np.ndarray, batch: _Batch, params: dict) -> np.ndarray:
-    """Probabilities (K x n_test) of one batch of concepts sharing Xtr/Xte."""
+def _fit_predict(Xtr: np.ndarray, Xte: np.ndarray, batch: _Batch, params: dict) -> tuple[np.ndarray, ...]:
+    """Probabilities (K x n_test) of one batch of concepts sharing Xtr/Xte,
+    and the fitted coefficients (K x d) and intercepts (K)."""
     pos = np.stack(batch.pos)
     included = pos | np.stack(batch.neg)
     Y = pos.astype(np.float64)
@@ -197,7 +209,7 @@ def _fit_predict(Xtr: np.ndarray, Xte: np.ndarray, batch: _Batch, params: dict) 
         coef, intercept = fit_logistic_batched(Xtr, Y, S, C=float(params["C"]), **extra)
     else:
         coef, intercept = fit_logistic_sklearn(Xtr, Y, S, C=float(params["C"]), **extra)
-    return predict_proba(Xte, coef, intercept)
+    return predict_proba(Xte, coef, intercept), coef, intercept
 
 
 def _fold_tasks(
@@ -315,7 +327,9 @@ def train_and_predict(
     fraction: float,
     threads: int = 1,
     sources: Mapping[str, str] | None = None,
-) -> tuple[pd.DataFrame, pd.DataFrame]:
+    return_models: bool = False,
+    vae_subset: str | None = None,
+) -> tuple[pd.DataFrame, ...]:
     """Train every (setting, fold, concept, method) classifier and score the test fold.
 
     Returns (predictions, summary): the ``predictions`` artifact (one probability
@@ -324,6 +338,10 @@ def train_and_predict(
     the predefined baseline was available and the concept trained at all.
     `sources` maps input names (``features``, ``embeddings[50]``,
     ``negatives[en]``, ...) to file paths for error messages.
+    With `return_models`, also the fitted classifiers and their inputs'
+    standardization: (predictions, summary, classifiers, standardization), the
+    artifacts of `udm.models.saved` (`vae_subset`: the folder of the VAEs the
+    embeddings come from, recorded with the UDM classifiers).
     """
     params = check_params(params)
     settings = check_settings(settings)
@@ -337,6 +355,8 @@ def train_and_predict(
     col_pos = {c: i for i, c in enumerate(all_columns)}
 
     predictions, summaries = [], []
+    fits: list[Fit] = []
+    scalings: list[Scaling] = []
     # both solvers' products and factorizations are BLAS / LAPACK: the job's threads
     limits = threadpool_limits(max(1, int(threads)))
     try:
@@ -363,7 +383,8 @@ def train_and_predict(
                 continue
             tr = _rows(feat, train_ids, f"fold {fold} training", _src(sources, "features"))
             te = _rows(feat, test_ids, f"fold {fold} test", _src(sources, "features"))
-            Xtr_all, Xte_all = _standardized(Xall[tr], Xall[te])
+            Xtr_all, Xte_all, scaler = _standardized(Xall[tr], Xall[te])
+            scalings.append(Scaling(fold, FEATURES_INPUT, None, None, all_columns, scaler.mean_, scaler.scale_))
             for method, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
                 batch = batches[(method, view)]
                 if method == "lr":
@@ -371,22 +392,34 @@ def train_and_predict(
                 elif method == "predefined":
                     idx = [col_pos[c] for c in columns[view]]
                     inputs = {None: (Xtr_all[:, idx], Xte_all[:, idx])}
+                    view_columns = [all_columns[i] for i in idx]
                 else:
                     if view not in embeddings:
                         raise InputError(None, f"no embeddings given for latent_dim {view}")
                     emb, where = embeddings[view], _src(sources, f"embeddings[{view}]")
                     # one UDM classifier per VAE seed, each scored on the same test images
-                    inputs = {
-                        int(k): _embedding_view(emb, fold, view, int(k), train_ids, test_ids, where, params)
-                        for k in sorted(emb["vae_seed"].unique())
-                    }
+                    inputs = {}
+                    for k in sorted(emb["vae_seed"].unique()):
+                        Xtr, Xte, scaling = _embedding_view(emb, fold, view, int(k), train_ids, test_ids, where, params)
+                        inputs[int(k)] = (Xtr, Xte)
+                        scalings.append(scaling)
                 for vae_seed, (Xtr, Xte) in inputs.items():
-                    probs = _fit_predict(Xtr, Xte, batch, params)
+                    probs, coef, intercept = _fit_predict(Xtr, Xte, batch, params)
                     predictions.append(_long_predictions(batch, probs, test_ids, method, view, vae_seed, fold))
+                    if return_models:
+                        n_pos, n_neg = np.stack(batch.pos).sum(axis=1), np.stack(batch.neg).sum(axis=1)
+                        own = view_columns if method == "predefined" else None
+                        fits.append(Fit(batch.rows, method, view, vae_seed, fold, coef, intercept, n_pos, n_neg, own))
     finally:
         limits.restore_original_limits()
 
-    return _predictions_frame(predictions, feature_set, fraction), _summary_frame(summaries, feature_set, fraction)
+    out = (_predictions_frame(predictions, feature_set, fraction), _summary_frame(summaries, feature_set, fraction))
+    if not return_models:
+        return out
+    classifiers = classifier_frame(
+        fits, feature_set=feature_set, fraction=fraction, categories=cats, vae_subset=vae_subset
+    )
+    return (*out, classifiers, standardization_frame(scalings, feature_set=feature_set, fraction=fraction))
 
 
 def _long_predictions(

@@ -1,5 +1,6 @@
 """Rule train_classifiers: every classifier of one feature set (per training
-fraction, setting, fold and concept) and its probabilities on the test images."""
+fraction, setting, fold and concept) and its probabilities on the test images;
+the classifiers themselves and their inputs' standardization (udm.models.saved)."""
 
 from __future__ import annotations
 
@@ -31,7 +32,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     all_labels = {Path(p).stem: read_table(p, "labels") for p in as_paths(inputs["labels"])}
     all_negatives = {Path(p).stem: read_table(p, "negatives") for p in as_paths(inputs["negatives"])}
     with_features = images[images["image_id"].isin(features["image_id"])]
-    predictions, summaries = [], []
+    predictions, summaries, classifiers, standardization = [], [], [], []
     for i, run in enumerate(params["runs"], start=1):
         pct, settings = run["pct"], run["settings"]
         step, start = f"{pct} ({i} of {len(params['runs'])} training fractions)", time.perf_counter()
@@ -42,7 +43,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         embeddings = {
             L: read_table(embedding_file(inputs["embeddings"], run["vae_subset"], L), "embeddings") for L in latents
         }
-        pred, summary = train_and_predict(
+        pred, summary, models, scaling = train_and_predict(
             features=features,
             groups=groups,
             embeddings=embeddings,
@@ -57,6 +58,8 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
             feature_set=wildcards["fs"],
             fraction=fraction,
             threads=threads,
+            return_models=True,
+            vae_subset=run["vae_subset"] if latents else None,
         )
         log.info(
             "%s: %d predictions, %d (setting, fold, concept) rows in %.1f s",
@@ -67,8 +70,12 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         )
         predictions.append(pred)
         summaries.append(summary)
+        classifiers.append(models)
+        standardization.append(scaling)
     write_table(pd.concat(predictions, ignore_index=True), outputs["predictions"], "predictions")
     write_table(pd.concat(summaries, ignore_index=True), outputs["summary"], "classifier_summary")
+    write_table(pd.concat(classifiers, ignore_index=True), outputs["classifiers"], "classifiers")
+    write_table(pd.concat(standardization, ignore_index=True), outputs["standardization"], "standardization")
 
 
 def describe_setting(setting: dict) -> str:
