@@ -25,6 +25,8 @@ include: "workflow/rules/tables.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/studies.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/models.smk"
+include: "workflow/rules/predict.smk"
 
 
 rule all:

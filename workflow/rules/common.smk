@@ -12,6 +12,7 @@ validate(config, schema="../schemas/config.schema.yaml")
 # the library lives next to the rule scripts
 sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 
+from udm.core.deploy import Deploy  # noqa: E402
 from udm.core.plan import Plan  # noqa: E402
 from udm.core.studies import base_dataset, format_value  # noqa: E402
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
@@ -21,6 +22,8 @@ from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
 PLAN = Plan(config)
 check_synthetic_datasets(config["datasets"])
 DATASETS = PLAN.datasets()
+# the final models (`models`) and what `predict` applies them to
+DEPLOY = Deploy(config, PLAN)
 
 
 wildcard_constraints:
@@ -195,3 +198,32 @@ def study_outputs(study):
         f"results/{d}/figures/{study}_forest.png",
         f"results/{d}/figures/{study}_forest.pdf",
     ]
+
+
+def predict_inputs(wc):
+    """What predict_words reads: the final models of the prediction's dataset
+    and feature set, the dataset's images table (did training have depth?), the
+    training feature table (external features) and the new feature table."""
+    spec = DEPLOY.predict
+    d, fs = spec["dataset"], spec["feature_set"]
+    models = {k: expand(v, dataset=d, fs=fs)[0] for k, v in rules.train_final_models.output.items()}
+    inputs = {**models, "train_images": dataset_file(d, "images")}
+    if spec.get("features"):
+        inputs["new_features"] = spec["features"]["path"]
+        if "external" in feature_set_bases(fs):
+            inputs["train_feature_table"] = config["datasets"][d]["features"]["path"]
+    return inputs
+
+
+def predict_outputs(wc=None):
+    """The predict target's files; an error when config `predict` names nothing."""
+    spec = DEPLOY.predict
+    if not spec:
+        raise ValueError(
+            "the predict target needs config key 'predict' (name, dataset, images or features): "
+            "see config/README.md, e.g. snakemake --cores 2 predict --configfile my_objects.yaml"
+        )
+    files = expand(rules.predict_words.output, dataset=spec["dataset"], name=spec["name"])
+    if spec.get("images"):
+        files += expand(rules.plot_predictions.output, dataset=spec["dataset"], name=spec["name"])
+    return files

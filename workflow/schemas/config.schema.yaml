@@ -334,3 +334,98 @@ properties:
     default: []
     uniqueItems: true
     items: {type: string}
+  models:
+    description: final word classifiers on all of a dataset's instances (the `models` target); see config/README.md
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      datasets:
+        description: datasets to train final models on (null - every dataset the experiments and studies use)
+        type: [array, "null"]
+        uniqueItems: true
+        items: {type: string}
+        default: null
+      languages:
+        description: languages (null - each dataset's own); a dataset keeps those of its languages listed
+        type: [array, "null"]
+        uniqueItems: true
+        items: {$ref: "#/$defs/language"}
+        default: null
+      features:
+        description: feature sets (null - those the dataset's experiments use)
+        type: [array, "null"]
+        uniqueItems: true
+        items: {type: string, pattern: "^[a-z]+(\\+[a-z]+)*$"}
+        default: null
+      methods:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: string, enum: [predefined, lr, udm]}
+        default: [udm, lr]
+      latent_dim: {type: integer, minimum: 1, maximum: 4096, default: 50}
+      negatives: {type: string, enum: [all, pvdm], default: pvdm}
+      n_seeds:
+        description: VAEs (one UDM classifier each) per feature set; a probability is the mean over them
+        type: integer
+        minimum: 1
+        maximum: 100
+        default: 1
+  predict:
+    description: >
+      new images or a feature table to apply a dataset's final models to (the `predict` target);
+      empty (no name) when there is nothing to predict
+    type: object
+    default: {}
+    additionalProperties: false
+    dependentRequired:
+      name: [dataset]
+      dataset: [name]
+      images: [name]
+      features: [name]
+    properties:
+      name: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+      dataset: {type: string}
+      images:
+        description: the image layout keys of datasets.<name>.images
+        type: object
+        additionalProperties: false
+        required: [root, rgb_pattern]
+        properties:
+          root: {type: string}
+          rgb_pattern: {type: string}
+          depth_pattern: {type: string}
+          verify: {type: string, enum: [decode, exists], default: decode}
+      instance_regex:
+        description: image id -> instance id, for images without an {instance} field (default - the image id)
+        type: string
+      features:
+        description: a feature table (one row per image) instead of images
+        type: object
+        additionalProperties: false
+        required: [path, id_column]
+        properties:
+          path: {type: string}
+          format: {type: string, enum: [csv, parquet]}
+          id_column: {type: string}
+      feature_set:
+        description: which final models (null - the first of the dataset's model feature sets the input can give)
+        type: [string, "null"]
+        default: null
+      language:
+        description: language of the top-words table, the contact sheet and the retrieval figure (null - the first)
+        type: [string, "null"]
+        default: null
+      method:
+        description: method of the top words and figures (null - udm if trained, else the first of models.methods)
+        enum: [predefined, lr, udm, null]
+        default: null
+      top_k: {type: integer, minimum: 1, maximum: 100, default: 5}
+      words:
+        description: words to retrieve images for (empty - the six concepts with most training instances)
+        type: array
+        uniqueItems: true
+        items: {type: string}
+        default: []
+      retrieval_k: {type: integer, minimum: 1, maximum: 50, default: 6}

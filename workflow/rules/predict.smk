@@ -1,0 +1,61 @@
+# Predict stage (`predict`): a dataset's final models applied to new objects
+# (config `predict`: a folder of RGB-D images or a feature table). Writes every
+# concept's probability per new image, the top words per image, the new images
+# ranked for chosen words, and (for images) a contact sheet and a retrieval figure.
+
+
+rule predict_words:
+    input:
+        unpack(predict_inputs),
+    output:
+        probabilities="results/{dataset}/predict/{name}.parquet",
+        top_words="results/{dataset}/predict/{name}.csv",
+        retrieval="results/{dataset}/predict/{name}_retrieval.csv",
+        images="results/{dataset}/predict/{name}_images.parquet",
+    log:
+        "logs/{dataset}/predict_words/{name}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/predict_words/{name}.tsv"
+    wildcard_constraints:
+        name=DEPLOY.predict["name"] if DEPLOY.predict else "no_prediction",
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=15,
+    params:
+        predict=stage_params(DEPLOY.predict),
+        features=stage_params(config["features"]),
+        dataset_features=lambda wc: stage_params(config["datasets"][wc.dataset].get("features") or {}),
+        # changes when a new image is edited, added or removed (a params change reruns the job)
+        image_manifest=image_manifest_digest({"source": "files", "images": (DEPLOY.predict or {}).get("images")}),
+    script:
+        "../scripts/predict_words.py"
+
+
+rule plot_predictions:
+    input:
+        probabilities=rules.predict_words.output.probabilities,
+        retrieval=rules.predict_words.output.retrieval,
+        images=rules.predict_words.output.images,
+    output:
+        contact_sheet="results/{dataset}/predict/{name}_contact_sheet.png",
+        retrieval="results/{dataset}/predict/{name}_retrieval.png",
+    log:
+        "logs/{dataset}/plot_predictions/{name}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/plot_predictions/{name}.tsv"
+    wildcard_constraints:
+        name=DEPLOY.predict["name"] if DEPLOY.predict else "no_prediction",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    params:
+        predict=stage_params(DEPLOY.predict),
+    script:
+        "../scripts/plot_predictions.py"
+
+
+rule predict:
+    input:
+        predict_outputs,

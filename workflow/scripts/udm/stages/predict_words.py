@@ -1,0 +1,101 @@
+"""Rule predict_words: a dataset's final models applied to new objects (config
+`predict`): features with the training extractor, standardized with the
+training statistics; every concept's probability per new image, the top words
+per image and the new images ranked for the chosen words."""
+
+from __future__ import annotations
+
+import logging
+import re
+import time
+
+import pandas as pd
+
+from udm.core.artifacts import read_table, write_table, write_text_atomic
+from udm.core.errors import InputError
+from udm.core.vocab import feature_set_bases
+
+log = logging.getLogger(__name__)
+
+
+def new_features(spec: dict, inputs: dict, params: dict, standardization: pd.DataFrame, threads: int):
+    """(feature table of the new objects, their images table)."""
+    from udm.data.new_objects import read_new_feature_table, read_new_images, require_depth, table_header
+    from udm.features.combine import combine_feature_tables
+
+    fs = spec["feature_set"]
+    bases = feature_set_bases(fs)
+    if spec.get("images"):
+        images = read_new_images(spec)
+        trained_with_depth = bool(read_table(inputs["train_images"], "images")["depth_path"].notna().any())
+        require_depth(images, trained_with_depth, fs)
+        tables = []
+        for base in bases:
+            if base == "kernel":
+                from udm.features.kernel import extract_kernel_features
+
+                tables.append(extract_kernel_features(images, params=params["features"]["kernel"], threads=threads))
+            else:
+                from udm.features.cnn import extract_cnn_features
+
+                batch = params["features"]["cnn"]["batch_size"]
+                tables.append(extract_cnn_features(images, batch_size=batch, threads=threads))
+        features, _ = combine_feature_tables(tables, names=bases)
+        return features, images
+    if bases == ["external"]:
+        train = params["dataset_features"]
+        header = table_header(inputs["train_feature_table"], train.get("format"))
+        expected = [c for c in header if c != train["id_column"]]
+        reference = f"the training feature table {inputs['train_feature_table']}"
+        features, _ = read_new_feature_table(spec, train["groups"], expected, reference)
+    elif "external" in bases:
+        raise InputError(None, f"config key 'predict.features': feature set '{fs}' mixes an external table with others")
+    else:
+        row = standardization[standardization["input"] == "features"].iloc[0]
+        expected = list(row["columns"])
+        groups = {}
+        for c in expected:
+            groups.setdefault(c.split("__")[0], f"^{re.escape(c.split('__')[0])}__\\d+$")
+        # the pipeline's own column names: their order within a group is what counts
+        features, _ = read_new_feature_table(spec, groups, expected, f"the '{fs}' training features", ordered=False)
+    images = features[["image_id", "instance_id"]].assign(view=0, rgb_path=None, depth_path=None)
+    return features, images
+
+
+def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    import torch
+
+    from udm.models.apply import word_probabilities
+    from udm.report.predict_tables import default_words, retrieval, top_words
+
+    spec = params["predict"]
+    start = time.perf_counter()
+    classifiers = read_table(inputs["classifiers"], "classifiers")
+    standardization = read_table(inputs["standardization"], "standardization")
+    states = torch.load(inputs["vae"], map_location="cpu", weights_only=True)
+    loaded = time.perf_counter()
+    features, images = new_features(spec, inputs, params, standardization, threads)
+    extracted = time.perf_counter()
+    torch.set_num_threads(max(1, int(threads)))
+    probabilities = word_probabilities(features, classifiers, standardization, states, source=inputs["classifiers"])
+    scored = time.perf_counter()
+    log.info(
+        "%d new images, %d classifiers: models read in %.2f s, features in %.2f s, probabilities in %.2f s",
+        len(features),
+        len(classifiers),
+        loaded - start,
+        extracted - loaded,
+        scored - extracted,
+    )
+    write_table(
+        probabilities,
+        outputs["probabilities"],
+        "word_probabilities",
+        metadata={"dataset": wildcards["dataset"], "feature_set": spec["feature_set"]},
+    )
+    write_text_atomic(top_words(probabilities, spec["top_k"]).to_csv(index=False), outputs["top_words"])
+    language, method = spec["language"], spec["method"]
+    words = list(spec["words"]) or default_words(read_table(inputs["summary"], "classifier_summary"), language)
+    ranked = retrieval(probabilities, words, language, method)
+    write_text_atomic(ranked.to_csv(index=False), outputs["retrieval"])
+    write_table(images, outputs["images"], "images")

@@ -1,0 +1,80 @@
+"""Rule train_final_models: a dataset's final word classifiers for one feature
+set - per language, method and concept, trained on every instance (no held-out
+fold); UDM on VAEs trained on every image (their states are saved too)."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from udm.core.artifacts import as_paths, atomic_write, read_feature_tables, read_table, write_table
+from udm.core.deploy import FINAL_FOLD
+
+log = logging.getLogger(__name__)
+
+
+def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    import torch
+
+    from udm.features.combine import combine_feature_tables
+    from udm.models.final import train_final_classifiers
+    from udm.models.pretraining import pretrain_fold_vaes
+    from udm.text.tokenize import normalize_categories
+
+    fs, settings = wildcards["fs"], params["settings"]
+    paths = as_paths(inputs["features"])
+    features, groups = combine_feature_tables(read_feature_tables(paths), names=paths)
+    images = read_table(inputs["images"], "images")
+    categories = normalize_categories(
+        read_table(inputs["categories"], "concept_categories"), params["tokenize"]["stem"]
+    )
+    labels = {Path(p).stem: read_table(p, "labels") for p in as_paths(inputs["labels"])}
+    negatives = {Path(p).stem: read_table(p, "negatives") for p in as_paths(inputs["negatives"])}
+    latent = settings["latent_dim"]
+    embeddings, states = {}, {}
+    if "udm" in settings["methods"]:
+        # the VAE sees every image with features; nothing is held out
+        all_images = {FINAL_FOLD: features["image_id"].astype(str).to_numpy()}
+        tables, losses, states = pretrain_fold_vaes(
+            features,
+            all_images,
+            latent_dims=[latent],
+            params=params["vae"],
+            seed=params["seed"],
+            threads=threads,
+            n_seeds=settings["n_seeds"],
+        )
+        embeddings = {latent: tables[latent]}
+        final_loss = losses.sort_values("epoch").groupby("vae_seed")["loss"].last().round(3).to_dict()
+        log.info(
+            "%d VAE(s), latent %d, on %d images; final loss per seed %s", len(states), latent, len(features), final_loss
+        )
+    with atomic_write(outputs["vae"]) as tmp:
+        torch.save(states, tmp)
+    classifiers, standardization, summary = train_final_classifiers(
+        features=features,
+        groups=groups,
+        embeddings=embeddings,
+        images=images,
+        labels=labels,
+        negatives=negatives,
+        categories=categories,
+        settings=[
+            {
+                "language": lang,
+                "negatives": settings["negatives"],
+                "methods": settings["methods"],
+                "latent_dims": [latent] if "udm" in settings["methods"] else [],
+            }
+            for lang in sorted(labels)
+        ],
+        params=params["classifier"],
+        feature_set=fs,
+        threads=threads,
+        vae_subset="final",
+    )
+    counts = classifiers.groupby(["language", "method"]).size().to_dict()
+    log.info("%s: classifiers per (language, method) %s", fs, counts)
+    write_table(classifiers, outputs["classifiers"], "classifiers")
+    write_table(standardization, outputs["standardization"], "standardization")
+    write_table(summary, outputs["summary"], "classifier_summary")
