@@ -1,17 +1,74 @@
-# Run the same workflow on a SLURM cluster:
-#   python -m pip install snakemake-executor-plugin-slurm
+# Run the workflow on a SLURM cluster (profiles/slurm/README.md says more):
+#   python -m pip install -r requirements-test.txt   # snakemake-executor-plugin-slurm 2.8.0
 #   snakemake --executor slurm --workflow-profile profiles/slurm
-# Each rule declares its threads, mem_mb and runtime (minutes); these are the
-# fallbacks and the cluster-wide settings. Set your account/partition below or
-# with --default-resources slurm_account=... slurm_partition=...
+# Tested in CI on a one-node SLURM 22.05 cluster (tests/test_slurm.py, .ci/slurm.sh).
 executor: slurm
 jobs: 50
 latency-wait: 60
-retries: 1
 rerun-incomplete: true
 show-failed-logs: true
+printshellcmds: true
+
+# Job status through squeue: it asks slurmctld, so it works on clusters with
+# and without an accounting database (slurmdbd). The plugin's default, sacct,
+# needs accounting: without it every status query fails and the run waits.
+# squeue sees a finished job for MinJobAge seconds (SLURM's default 300); if your
+# cluster's MinJobAge is below 3 x the status interval (3 x 40 s), the plugin
+# switches to sacct by itself. With accounting you may also set sacct here.
+slurm-status-command: squeue
+
+# A failed job is resubmitted twice; mem_mb and runtime below are multiplied by
+# the attempt (1, 2, 3), so a job killed for memory or time gets twice, then
+# three times as much.
+retries: 2
+
+# Fallbacks for rules not listed under set-resources. Set your account and
+# partition here (or leave them out: the plugin then uses your default account
+# and the cluster's default partition).
 default-resources:
-  mem_mb: 2000
-  runtime: 30
+  mem_mb: "1000 * attempt"
+  runtime: "15 * attempt"
   # slurm_account: my_account
   # slurm_partition: cpu
+
+# Per rule, from measured peaks (profiles/slurm/README.md, "How the numbers
+# were measured"): mem_mb = 1.25 x the job's peak memory over the default run
+# and the 16x data, + 450 MB for the two Snakemake processes that every SLURM job
+# runs beside the rule's script, rounded up to 100 MB; runtime (minutes) = 4 x the
+# longest measured job, rounded up to 5, at least 10. Both grow with the attempt.
+# The light rules (tables, figures, study tables and plots, contact sheet,
+# prediction figures, report, named targets) are localrules (workflow/rules/cluster.smk): they never reach
+# the queue.
+set-resources:
+  compile_solver:
+    mem_mb: "900 * attempt"
+    runtime: "10 * attempt"
+  prepare_dataset:
+    mem_mb: "800 * attempt"
+    runtime: "15 * attempt"
+  tokenize_descriptions:
+    mem_mb: "800 * attempt"
+    runtime: "10 * attempt"
+  select_negatives:
+    mem_mb: "1100 * attempt"
+    runtime: "15 * attempt"
+  extract_features:
+    mem_mb: "1100 * attempt"
+    runtime: "40 * attempt"
+  pretrain_vae:
+    mem_mb: "1300 * attempt"
+    runtime: "35 * attempt"
+  train_classifiers:
+    mem_mb: "3300 * attempt"
+    runtime: "30 * attempt"
+  evaluate_predictions:
+    mem_mb: "2800 * attempt"
+    runtime: "10 * attempt"
+
+# Tokenizing a language takes seconds and only select_negatives reads it: each
+# language's tokenize_descriptions and select_negatives run as one SLURM job
+# (one queue wait instead of two). The group job asks for the larger mem_mb of
+# the two and the sum of their runtimes.
+groups:
+  tokenize_descriptions: text
+  select_negatives: text

@@ -1,0 +1,31 @@
+# Cluster execution: the light rules run in the Snakemake process itself, not
+# as cluster jobs (each would otherwise wait in the queue for seconds of work).
+# The tables, figures, study tables and plots, contact sheet, prediction figures
+# and report are made from finished artifacts in seconds; the named targets only
+# collect files.
+# Memory, runtime, retries and job groups for SLURM are set in
+# profiles/slurm/config.yaml, not here.
+
+
+localrules:
+    make_tables,
+    plot_figure,
+    plot_contact_sheet,
+    make_report,
+    make_study_tables,
+    plot_study,
+    plot_predictions,
+    all,
+    dataset,
+    tokens,
+    negatives,
+    features,
+    embeddings,
+    predictions,
+    metrics,
+    tables,
+    figures,
+    report,
+    studies,
+    models,
+    predict,
