@@ -2,12 +2,16 @@
 # `snakemake --cores 2` runs every experiment in config/config.yaml on the
 # embedded synthetic dataset and writes the paper's tables and figures.
 
+import os
+
 from snakemake.utils import min_version
 
 min_version("9.11")
 
 
-configfile: "config/config.yaml"
+# the defaults, found beside this Snakefile whatever the working directory
+# (--directory elsewhere); --configfile files are merged over them
+configfile: os.path.join(workflow.basedir, "config", "config.yaml")
 
 
 report: "workflow/report/workflow.rst"
@@ -27,6 +31,7 @@ include: "workflow/rules/studies.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/models.smk"
 include: "workflow/rules/predict.smk"
+include: "workflow/rules/cluster.smk"
 
 
 rule all:

@@ -14,7 +14,7 @@ sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 
 from udm.core.deploy import Deploy  # noqa: E402
 from udm.core.plan import Plan  # noqa: E402
-from udm.core.studies import base_dataset, format_value  # noqa: E402
+from udm.core.studies import base_dataset, format_value, predefined_runs  # noqa: E402
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
 from udm.data.ingest.manifest import image_manifest_digest, source_files  # noqa: E402
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
@@ -87,6 +87,7 @@ def classifier_inputs(wc):
     languages = PLAN.classifier_languages(d, wc.fs)
     labels_run = PLAN.labels_run(d)
     inputs = {
+        "solver": rules.compile_solver.output.marker,
         "features": feature_inputs(wc),
         "labels": per_language(rules.select_negatives.output.labels, labels_run, languages),
         "negatives": per_language(rules.select_negatives.output.negatives, labels_run, languages),
@@ -168,10 +169,15 @@ def figure_inputs(wc):
 
 def study_runs(study):
     """The runs whose metrics a study reads: its dataset and its variant runs."""
-    return sorted(
-        {r.udm_run for r in PLAN.study_rows if r.study == study}
-        | {r.lr_run for r in PLAN.study_rows if r.study == study}
-    )
+    rows = [r for r in PLAN.study_rows if r.study == study]
+    predefined = predefined_runs(config, study)
+    return sorted({r.udm_run for r in rows} | {r.lr_run for r in rows} | set(predefined))
+
+
+def predefined_run_params(study):
+    """Which run holds each predefined-baseline variant of a study's table."""
+    runs = {entry["group"]: run for run, entry in predefined_runs(config, study).items()}
+    return {"matched": config["studies"][study]["dataset"], **runs} if runs else {}
 
 
 def study_row_params(study):
@@ -195,6 +201,8 @@ def study_outputs(study):
     return [
         f"results/{d}/tables/{study}.csv",
         f"results/{d}/tables/{study}.md",
+        f"results/{d}/tables/{study}_predefined.csv",
+        f"results/{d}/tables/{study}_predefined.md",
         f"results/{d}/figures/{study}_forest.png",
         f"results/{d}/figures/{study}_forest.pdf",
     ]

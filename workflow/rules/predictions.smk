@@ -4,6 +4,25 @@
 # scores every test image.
 
 
+rule compile_solver:
+    input:
+        # editing the solver recompiles it
+        workflow.source_path("../scripts/udm/models/newton.py"),
+        workflow.source_path("../scripts/udm/models/logistic.py"),
+    output:
+        marker="results/.cache/solver_compiled.txt",
+    log:
+        "logs/compile_solver.log",
+    # first thing in a run: it then compiles while the dataset and VAE jobs run
+    priority: 10
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/compile_solver.py"
+
+
 rule train_classifiers:
     input:
         unpack(classifier_inputs),

@@ -162,6 +162,21 @@ $defs:
         uniqueItems: true
         items: {$ref: "#/$defs/fraction"}
       latent_dim: {type: integer, minimum: 1, maximum: 4096}
+      predefined:
+        description: >
+          the predefined-category baseline two ways on one feature set with colour,
+          shape and object groups: category-matched, and every concept with a
+          colour, a shape and an object classifier (best and mean of the three);
+          and the colour group cut to plain mean RGB
+        type: object
+        additionalProperties: false
+        required: [features, mean_rgb_group]
+        properties:
+          features: {type: string}
+          mean_rgb_group:
+            description: the colour group's mean-RGB columns, e.g. "color[0:3]" (kernel)
+            type: string
+            pattern: "^[A-Za-z0-9_]+\\[[0-9]*:[0-9]*\\]$"
       factors:
         type: array
         minItems: 1

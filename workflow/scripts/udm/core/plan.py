@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from udm.core.errors import InputError
-from udm.core.studies import VARIANTS, base_dataset, lr_changes, merged_config, study_rows
+from udm.core.studies import VARIANTS, base_dataset, group_base, lr_changes, merged_config, predefined_runs, study_rows
 from udm.core.vocab import BASE_FEATURE_SETS, FEATURE_GROUPS, feature_set_bases, fraction_label, fraction_percent
 
 
@@ -147,7 +147,7 @@ def _check_category_groups(config: dict, name: str, feature_sets, dataset: str, 
     for fs in feature_sets:
         groups = feature_set_groups(spec, fs)
         for category, group in sorted(config["classifier"]["category_groups"].items()):
-            if group not in groups:
+            if group_base(group) not in groups:
                 _fail(
                     f"classifier.category_groups.{category}",
                     f"names feature group '{group}', which feature set '{fs}' of dataset '{dataset}' does not "
@@ -183,7 +183,21 @@ def study_experiments(config: dict, overrides: dict[str, dict]) -> list[Experime
             "figures": [],
         }
         raws[name], runs[name] = raw, study["dataset"]
+        predefined = predefined_runs(config, name)
+        for run in predefined:  # the predefined baseline on one feature set, category-matched groups remapped
+            key = f"{name}{VARIANTS}{run.split(VARIANTS)[1]}"
+            raws[key] = {**raw, "features": [study["predefined"]["features"]], "methods": ["predefined"]}
+            runs[key] = run
+        if predefined:  # the default run's category-matched predefined baseline on that feature set
+            raws[f"{name}/predefined"] = {
+                **raw,
+                "features": [study["predefined"]["features"]],
+                "methods": ["predefined"],
+            }
+            runs[f"{name}/predefined"] = study["dataset"]
         for run, changes in overrides.items():
+            if run in predefined:
+                continue
             if base_dataset(run) == study["dataset"]:
                 methods = ["lr", "udm"] if lr_changes(changes) else ["udm"]
                 key = f"{name}{VARIANTS}{run.split(VARIANTS)[1]}"

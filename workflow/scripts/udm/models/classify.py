@@ -16,6 +16,7 @@ side of the labels is not even read here.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -23,7 +24,7 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from udm.core.artifacts import order_table
+from udm.core.artifacts import SCHEMAS, order_table
 from udm.core.errors import InputError
 from udm.core.vocab import METHODS
 from udm.models.logistic import class_weights, fit_logistic_batched, fit_logistic_sklearn, predict_proba
@@ -39,22 +40,8 @@ from udm.models.saved import (
 from udm.models.standardize import Standardizer
 
 SOLVERS = ("batched", "sklearn")
-SUMMARY_COLUMNS = (
-    "language",
-    "features",
-    "negatives",
-    "fraction",
-    "fold",
-    "concept",
-    "category",
-    "n_train_pos",
-    "n_train_neg",
-    "n_pos_instances",
-    "n_train_mentions",
-    "predefined_available",
-    "trained",
-)
-SUMMARY_KEYS = ("language", "negatives", "fold", "concept")
+# the classifier_summary artifact's columns and keys (udm.core.artifacts.SCHEMAS)
+SUMMARY_COLUMNS, SUMMARY_KEYS = SCHEMAS["classifier_summary"]
 
 
 @dataclass
@@ -132,6 +119,17 @@ def feature_columns(
     if not any(out.values()):
         raise InputError(source, "no feature columns")
     return out
+
+
+def group_view(columns: Mapping[str, list[str]], spec: str) -> list[str]:
+    """The columns a `classifier.category_groups` entry names: a feature group
+    ("color") or a slice of one ("color[0:3]": the kernel colour group's mean
+    RGB, the paper's "averaged RGB"); empty when the group is missing."""
+    match = re.fullmatch(r"(\w+)\[(\d*):(\d*)\]", spec)
+    if not match:
+        return list(columns.get(spec, []))
+    group, lo, hi = match.groups()
+    return list(columns.get(group, []))[int(lo or 0) : int(hi) if hi else None]
 
 
 def _rows(table: pd.DataFrame, ids: np.ndarray, what: str, source: str) -> np.ndarray:
@@ -275,7 +273,7 @@ def _fold_tasks(
             pos_mask, neg_mask = pos_masks[k], neg_masks[k]
             category = cats.get((lang, concept))
             group = params["category_groups"].get(category) if category else None
-            available = bool(group and groups.get(group))
+            available = bool(group and group_view(groups, group))
             trained = bool(pos_mask.any() and neg_mask.any())
             summary.append(
                 {
@@ -390,7 +388,7 @@ def train_and_predict(
                 if method == "lr":
                     inputs = {None: (Xtr_all, Xte_all)}
                 elif method == "predefined":
-                    idx = [col_pos[c] for c in columns[view]]
+                    idx = [col_pos[c] for c in group_view(columns, view)]
                     inputs = {None: (Xtr_all[:, idx], Xte_all[:, idx])}
                     view_columns = [all_columns[i] for i in idx]
                 else:

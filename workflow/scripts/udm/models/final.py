@@ -33,12 +33,11 @@ from udm.models.saved import FEATURES_INPUT, Fit, Scaling, classifier_frame, sta
 
 
 def view_columns(columns: Mapping[str, list[str]], spec: str) -> list[str]:
-    """The feature columns of a predefined view: `classify.group_view` where
-    it exists (group slices such as "color[0:3]"), else the whole group."""
-    from udm.models import classify
+    """The feature columns of a predefined view (a group, or a slice of one
+    such as "color[0:3]"), as the per-fold classifiers choose them."""
+    from udm.models.classify import group_view
 
-    select = getattr(classify, "group_view", None)
-    return list(select(columns, spec)) if select else list(columns.get(spec, []))
+    return group_view(columns, spec)
 
 
 def train_final_classifiers(
