@@ -34,6 +34,7 @@ from udm.models.saved import (
     Fit,
     Scaling,
     classifier_frame,
+    classifier_keys,
     identity_scaling,
     standardization_frame,
 )
@@ -455,15 +456,7 @@ def _predictions_frame(parts: list[pd.DataFrame], feature_set: str, fraction: fl
     df = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame({c: [] for c in columns})
     out = pd.DataFrame(
         {
-            "language": df["language"].astype("str"),
-            "features": pd.Series([feature_set] * len(df), dtype="str"),
-            "negatives": df["negatives"].astype("str"),
-            "fraction": np.full(len(df), float(fraction)),
-            "fold": df["fold"].astype("int16"),
-            "concept": df["concept"].astype("str"),
-            "method": df["method"].astype("str"),
-            "latent_dim": pd.array(df["latent_dim"], dtype="Int16"),
-            "vae_seed": pd.array(df["vae_seed"], dtype="Int16"),
+            **classifier_keys(df, feature_set, fraction),
             "image_id": df["image_id"].astype("str"),
             "probability": df["probability"].astype("float32"),
         }

@@ -65,6 +65,22 @@ class Scaling:
     scale: np.ndarray
 
 
+def classifier_keys(df: pd.DataFrame, feature_set: str, fraction: float) -> dict[str, object]:
+    """The typed key columns that identify a classifier (predictions and saved
+    classifiers share them): setting, fold, concept, method, latent size, VAE seed."""
+    return {
+        "language": df["language"].astype("str"),
+        "features": pd.Series([feature_set] * len(df), dtype="str"),
+        "negatives": df["negatives"].astype("str"),
+        "fraction": np.full(len(df), float(fraction)),
+        "fold": df["fold"].astype("int16"),
+        "concept": df["concept"].astype("str"),
+        "method": df["method"].astype("str"),
+        "latent_dim": pd.array(df["latent_dim"], dtype="Int16"),
+        "vae_seed": pd.array(df["vae_seed"], dtype="Int16"),
+    }
+
+
 def input_of(method: str) -> str:
     return EMBEDDING_INPUT if method == "udm" else FEATURES_INPUT
 
@@ -109,15 +125,7 @@ def classifier_frame(
     df = pd.concat(parts, ignore_index=True) if parts else _empty_classifiers()
     out = pd.DataFrame(
         {
-            "language": df["language"].astype("str"),
-            "features": pd.Series([feature_set] * len(df), dtype="str"),
-            "negatives": df["negatives"].astype("str"),
-            "fraction": np.full(len(df), float(fraction)),
-            "fold": df["fold"].astype("int16"),
-            "concept": df["concept"].astype("str"),
-            "method": df["method"].astype("str"),
-            "latent_dim": pd.array(df["latent_dim"], dtype="Int16"),
-            "vae_seed": pd.array(df["vae_seed"], dtype="Int16"),
+            **classifier_keys(df, feature_set, fraction),
             "category": df["category"].astype("object"),
             "group": df["group"].astype("object"),
             "columns": df["columns"],
