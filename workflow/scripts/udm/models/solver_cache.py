@@ -1,0 +1,71 @@
+"""Where numba caches the compiled classifier solver: a user-wide directory
+keyed by the source's content, so a fresh clone (or a second working copy) on
+the same machine loads the build instead of compiling it again (about 20 s).
+
+numba's own default caches in `__pycache__` beside the source, which a fresh
+clone does not have, and its user-wide locators key the cache by the source's
+absolute directory, which differs between clones. Here the directory is
+`<cache root>/<sha256 of the source>[:16]`; numba itself still checks, on
+every load, the source's content hash, its own version and the CPU, and
+recompiles when any of them differs. Cache root: `$UDM_CACHE_DIR`, else
+`$XDG_CACHE_HOME/udm`, else `~/.cache/udm`; `NUMBA_CACHE_DIR`, when set,
+takes precedence (numba's own rule). Where the cache root is not writable,
+numba's in-tree cache is used as before.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+from numba.core.caching import CacheImpl, _CacheLocator, _SourceFileBackedLocatorMixin
+
+# source files whose compiled functions are cached user-wide (resolved paths)
+_REGISTERED: set[Path] = set()
+
+
+def cache_root() -> Path:
+    if os.environ.get("UDM_CACHE_DIR"):
+        return Path(os.environ["UDM_CACHE_DIR"])
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "udm"
+
+
+def cache_dir(source: str | os.PathLike) -> Path:
+    """The directory the compiled functions of `source` are cached in."""
+    digest = hashlib.sha256(Path(source).read_bytes()).hexdigest()[:16]
+    return cache_root() / "numba" / f"{Path(source).stem}-{digest}"
+
+
+class ContentKeyedCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
+    """numba cache locator for the registered sources (see the module docstring)."""
+
+    def __init__(self, py_func, py_file):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = str(cache_dir(py_file))
+
+    def get_cache_path(self) -> str:
+        return self._cache_path
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if os.environ.get("NUMBA_CACHE_DIR") or not os.path.exists(py_file):
+            return None
+        if Path(py_file).resolve() not in _REGISTERED:
+            return None
+        locator = cls(py_func, py_file)
+        try:
+            locator.ensure_cache_path()
+        except OSError:
+            return None  # not writable: numba's next locator (in-tree)
+        return locator
+
+
+def cache_user_wide(source: str | os.PathLike) -> None:
+    """Cache the `cache=True` functions defined in `source` user-wide; call it
+    at the top of that module, before its functions are decorated."""
+    _REGISTERED.add(Path(source).resolve())
+    if ContentKeyedCacheLocator not in CacheImpl._locator_classes:
+        CacheImpl._locator_classes.insert(0, ContentKeyedCacheLocator)
