@@ -4,6 +4,12 @@
     python perf/run.py --skip-scaling   # only the default run and the solvers
     python perf/run.py --solvers-only . # only the solvers, on this checkout's results
     python perf/run.py --real-shape-only # only the UW-300-shaped case (6.)
+    python perf/run.py --skip-scaling --repeat 3  # cold, no-op and real-shape runs 3 times each
+
+`--repeat N` runs cases 1, 2 and 6 N times (new working directories) and
+prints min / median / max. The solver's compile is cached user-wide
+(udm.models.solver_cache), so only a machine's first run compiles it;
+`--fresh-solver-cache` makes every cold run compile it, as that first run.
 
 1. The cold default run (every experiment of config/config.yaml) in a fresh
    working directory: wall time, the time of each stage summed over its jobs
@@ -16,7 +22,8 @@
 4. VAE: seconds per model from the cold run's jobs.
 5. Scaling: the synthetic dataset at 1x, 4x and 16x the default number of
    instances (English, kernel features, full training data, lr and UDM-50):
-   time per stage and peak memory.
+   time per stage, its growth per step of the scale, and each stage's peak
+   memory against its rule's declared mem_mb.
 6. The real-data path: a dataset with the public 300-object set's shape
    (perf/uw300_shape.py: 51 classes, 5 of 3 instances, 5 images each, a
    51-value feature table, 6-34 descriptions per instance) run through
@@ -26,6 +33,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import subprocess
 import sys
@@ -41,7 +49,7 @@ sys.path.insert(0, str(REPO / "workflow" / "scripts"))
 sys.path.insert(0, str(REPO / "perf"))
 
 
-def run_snakemake(workdir: Path, *args: str) -> float:
+def run_snakemake(workdir: Path, *args: str, env: dict[str, str] | None = None) -> float:
     cmd = [
         sys.executable,
         "-m",
@@ -55,7 +63,7 @@ def run_snakemake(workdir: Path, *args: str) -> float:
         *args,
     ]
     start = time.perf_counter()
-    result = subprocess.run(cmd, capture_output=True, text=True)
+    result = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, **(env or {})})
     wall = time.perf_counter() - start
     if result.returncode != 0:
         sys.exit(f"snakemake failed in {workdir}:\n{result.stderr[-3000:]}")
@@ -128,7 +136,7 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     import udm.models.classify as classify
     from udm.core.artifacts import embedding_file, read_feature_tables, read_table
     from udm.core.config import validated
-    from udm.core.plan import Plan
+    from udm.core.plan import ALL_TRAINING, Plan
     from udm.core.vocab import label_fraction
     from udm.data.subsets import at_fraction, training_images
     from udm.features.combine import combine_feature_tables
@@ -144,6 +152,7 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     table1 = [
         {
             "pct": "p100",
+            "vae_subset": ALL_TRAINING,
             "settings": [
                 {
                     "language": "en",
@@ -155,7 +164,7 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
         }
     ]
     job = [
-        {"pct": r["pct"], "settings": [s for s in r["settings"] if s["language"] == "en"]}
+        {**r, "settings": [s for s in r["settings"] if s["language"] == "en"]}
         for r in Plan(config).classifier_runs("synthetic", "kernel")
     ]
     params = {**config["classifier"], "C": 1.0, "class_weight": "balanced"}
@@ -186,7 +195,7 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
                     folds=folds,
                     categories=categories,
                     embeddings={
-                        L: read_table(embedding_file(d / "embeddings" / "kernel", run["pct"], L), "embeddings")
+                        L: read_table(embedding_file(d / "embeddings" / "kernel", run["vae_subset"], L), "embeddings")
                         for L in latents
                     },
                     labels={"en": at_fraction(all_labels, fraction)},
@@ -294,6 +303,17 @@ def scaling_config(scale: int) -> dict:
     }
 
 
+def declared_mem_mb() -> dict[str, int]:
+    """Each rule's declared `resources: mem_mb` (read from the rule files)."""
+    out = {}
+    for smk in sorted((REPO / "workflow" / "rules").glob("*.smk")):
+        for rule, body in re.findall(r"^rule (\w+):\n(.*?)(?=^rule |\Z)", smk.read_text(), re.S | re.M):
+            m = re.search(r"mem_mb=(\d+)", body)
+            if m:
+                out[rule] = int(m.group(1))
+    return out
+
+
 def scaling(scales: list[int], base: Path) -> None:
     print("\n== scaling (English, kernel, full data, lr + UDM-50) ==", flush=True)
     rows = []
@@ -305,26 +325,87 @@ def scaling(scales: list[int], base: Path) -> None:
         wall = run_snakemake(work, "--configfile", str(cfg))
         per = job_records(work).groupby("rule").agg(seconds=("seconds", "sum"), rss=("max_rss_mb", "max"))
         for rule, r in per.iterrows():
-            rows.append(
-                {"scale": f"{scale}x", "stage": rule, "seconds": round(r["seconds"], 1), "peak_rss_mb": round(r["rss"])}
-            )
-        rows.append({"scale": f"{scale}x", "stage": "WALL", "seconds": round(wall, 1), "peak_rss_mb": None})
+            rows.append({"scale": scale, "stage": rule, "seconds": r["seconds"], "peak_rss_mb": r["rss"]})
+        rows.append({"scale": scale, "stage": "WALL", "seconds": wall, "peak_rss_mb": float("nan")})
         print(f"-- {scale}x ({72 * scale} instances): wall {wall:.1f} s", flush=True)
-    table = pd.DataFrame(rows).pivot_table(index="stage", columns="scale", values=["seconds", "peak_rss_mb"])
-    print(table.to_string())
+    table = pd.DataFrame(rows)
+    seconds = table.pivot_table(index="stage", columns="scale", values="seconds")
+    # growth per step of the scale (4x data per step with the default scales)
+    for lo, hi in zip(scales, scales[1:]):
+        seconds[f"x{hi // lo} growth {lo}->{hi}"] = seconds[hi] / seconds[lo]
+    seconds.columns = [f"{c}x s" if isinstance(c, int) else c for c in seconds.columns]
+    print(seconds.round(2).to_string())
+    peak = table[table["stage"] != "WALL"].pivot_table(index="stage", columns="scale", values="peak_rss_mb")
+    peak.columns = [f"{c}x MB" for c in peak.columns]
+    declared = declared_mem_mb()
+    peak["declared mem_mb"] = [declared.get(rule) for rule in peak.index]
+    print("\npeak memory per job (max over the stage's jobs) against the rule's declared mem_mb:")
+    print(peak.round(0).to_string())
 
 
-def real_shape(base: Path) -> None:
+def real_shape(base: Path, repeat: int = 1) -> None:
     """Case 6: the UW-300-shaped files through the example config."""
     from uw300_shape import write_uw300_shape
 
-    work = base / "uw300"
-    work.mkdir()
-    write_uw300_shape(work)
     print("== UW-300-shaped files through config/examples/uw300.yaml ==", flush=True)
-    wall = run_snakemake(work, "--configfile", str(REPO / "config" / "examples" / "uw300.yaml"))
-    print(f"real-data-shaped run wall time: {wall:.1f} s")
-    print_stages(job_records(work), wall)
+    walls, runs = [], {}
+    for i in range(1, repeat + 1):
+        work = base / f"uw300_{i}"
+        work.mkdir()
+        write_uw300_shape(work)
+        walls.append(run_snakemake(work, "--configfile", str(REPO / "config" / "examples" / "uw300.yaml")))
+        runs[f"run {i}"] = job_records(work)
+        print(f"run {i}: wall {walls[-1]:.1f} s; {compile_note(work)}", flush=True)
+    print(f"real-data-shaped run wall time: {spread(walls)}")
+    print_stage_runs(runs, walls)
+
+
+def spread(walls: list[float]) -> str:
+    """'251.3 s' or 'min 250.1 / median 251.3 / max 260.0 s over 3 runs'."""
+    if len(walls) == 1:
+        return f"{walls[0]:.1f} s"
+    s = pd.Series(walls)
+    return f"min {s.min():.1f} / median {s.median():.1f} / max {s.max():.1f} s over {len(walls)} runs"
+
+
+def compile_note(workdir: Path) -> str:
+    """What the run's compile_solver job logged: compiled, or loaded from the cache."""
+    log = workdir / "logs" / "compile_solver.log"
+    if not log.exists():
+        return "no compile_solver job"
+    m = re.search(r"classifier solver (ready|loaded)[^\n]* in ([0-9.]+) s", log.read_text())
+    compiled = "compiling the classifier solver (numba)" in log.read_text()
+    took = f"{m.group(2)} s" if m else "?"
+    return f"solver {'compiled' if compiled else 'loaded from the cache'} in {took} (compile_solver job)"
+
+
+def print_stage_runs(runs: dict[str, pd.DataFrame], walls: list[float]) -> None:
+    """Stage sums of every run side by side; the first run's full breakdown."""
+    if len(runs) > 1:
+        side = pd.DataFrame({name: jobs.groupby("rule")["seconds"].sum() for name, jobs in runs.items()})
+        print("stage seconds summed over jobs, per run:")
+        print(side.sort_values(side.columns[0], ascending=False).round(1).to_string())
+    first = next(iter(runs))
+    print(f"\n{first} in full:")
+    print_stages(runs[first], walls[0])
+
+
+def cold_runs(base: Path, repeat: int, fresh_solver_cache: bool) -> Path:
+    """Case 1 and 2, `repeat` times, each in a new working directory; returns the first."""
+    default = str(REPO / "config" / "config.yaml")
+    walls, noops, runs = [], [], {}
+    for i in range(1, repeat + 1):
+        cold = base / f"cold{i}"
+        cold.mkdir()
+        env = {"UDM_CACHE_DIR": str(base / f"solver_cache{i}")} if fresh_solver_cache else {}
+        walls.append(run_snakemake(cold, "--configfile", default, env=env))
+        noops.append(run_snakemake(cold, "--configfile", default, env=env))
+        runs[f"run {i}"] = job_records(cold)
+        print(f"run {i}: cold {walls[-1]:.1f} s, no-op {noops[-1]:.1f} s; {compile_note(cold)}", flush=True)
+    print(f"cold run wall time: {spread(walls)}")
+    print(f"no-op rerun wall time: {spread(noops)}")
+    print_stage_runs(runs, walls)
+    return base / "cold1"
 
 
 def main() -> None:
@@ -335,6 +416,12 @@ def main() -> None:
     ap.add_argument("--keep", action="store_true", help="keep the working directories")
     ap.add_argument("--skip-real-shape", action="store_true", help="leave out the UW-300-shaped case")
     ap.add_argument("--real-shape-only", action="store_true", help="only the UW-300-shaped case")
+    ap.add_argument("--repeat", type=int, default=1, help="cold, no-op and real-shape runs, for their spread")
+    ap.add_argument(
+        "--fresh-solver-cache",
+        action="store_true",
+        help="compile the solver in every cold run (a new UDM_CACHE_DIR), as on a machine that never ran it",
+    )
     ap.add_argument(
         "--solvers-only",
         metavar="WORKDIR",
@@ -348,27 +435,19 @@ def main() -> None:
         return
     base = Path(tempfile.mkdtemp(prefix="udm-bench-"))
     if args.real_shape_only:
-        real_shape(base)
+        real_shape(base, args.repeat)
         return
 
     if not args.scaling_only:
-        cold = base / "cold"
-        cold.mkdir()
-        print("== cold default run (every experiment) ==", flush=True)
-        default = str(REPO / "config" / "config.yaml")
-        wall = run_snakemake(cold, "--configfile", default)
-        print(f"cold run wall time: {wall:.1f} s")
-        jobs = job_records(cold)
-        print_stages(jobs, wall)
-        noop = run_snakemake(cold, "--configfile", default)
-        print(f"\n== no-op rerun ==\nwall time: {noop:.1f} s")
+        print("== cold default run (every experiment) and no-op rerun ==", flush=True)
+        cold = cold_runs(base, args.repeat, args.fresh_solver_cache)
         print("\n== classifiers: batched solver vs scikit-learn, same process ==")
         for threads in (1, 2):
             classifier_figures(cold, threads)
         print("\n== VAE ==")
-        vae_figures(jobs, cold)
+        vae_figures(job_records(cold), cold)
     if not args.scaling_only and not args.skip_real_shape:
-        real_shape(base)
+        real_shape(base, args.repeat)
     if not args.skip_scaling:
         scaling(args.scales, base)
     if args.keep:
