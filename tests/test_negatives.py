@@ -67,6 +67,25 @@ def test_pvdm_keeps_the_least_similar_candidates():
     assert list(one.loc[one["selected"], "instance_id"]) == ["c4"]  # at least one: the least similar
 
 
+def test_pvdm_concepts_in_any_row_order_give_the_per_concept_result():
+    rng = np.random.default_rng(3)
+    ids = [f"i{k}" for k in range(12)]
+    vecs = vectors({i: rng.normal(size=4) for i in ids})
+    rows = [(c, i, int(rng.integers(-1, 2))) for c in ("red", "blue", "cube") for i in ids]
+    lab = labels_fold(rows)
+    shuffled = lab.sample(frac=1.0, random_state=1)
+    together = select_negatives(shuffled, vecs, strategy="pvdm", keep_fraction=0.5)
+    one_by_one = pd.concat(
+        [
+            select_negatives(lab[lab["concept"] == c], vecs, strategy="pvdm", keep_fraction=0.5)
+            for c in sorted(lab["concept"].unique())
+        ],
+        ignore_index=True,
+    )
+    pd.testing.assert_frame_equal(together, one_by_one)
+    assert list(together["concept"].unique()) == ["blue", "cube", "red"]
+
+
 def test_pvdm_needs_vectors_for_every_candidate():
     lab = labels_fold([("red", "p1", 1), ("red", "c1", 0)])
     with pytest.raises(InputError, match="c1"):

@@ -2,6 +2,7 @@
 
 import unicodedata
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -10,6 +11,7 @@ from udm.core.errors import InputError
 from udm.text.tokenize import (
     DEFAULT_KEEP_WORDS,
     KEEP_WORDS_BY_LANGUAGE,
+    description_token_pairs,
     keep_words_with,
     mention_counts,
     normalize_token,
@@ -182,6 +184,28 @@ def test_mention_counts_count_descriptions_not_occurrences():
     counts = mention_counts(tokenize_descriptions(desc, "en"))
     got = {(i, t): n for i, t, n in counts.itertuples(index=False)}
     assert got == {("cube_1", "red"): 2, ("cube_1", "cube"): 1, ("cube_2", "blue"): 1}
+
+
+def test_description_token_pairs_match_explode_and_drop_duplicates():
+    tokens = pd.DataFrame(
+        {
+            "description_id": ["d1", "d2", "d3", "d1", "d4"],
+            "instance_id": ["a", "a", "b", "a", "c"],
+            "tokens": [["red", "cube", "red"], [], ["cube", None, "big"], np.array(["cube", "toy"]), None],
+        }
+    )
+    reference = tokens.explode("tokens").dropna(subset=["tokens"]).rename(columns={"tokens": "token"})
+    reference["token"] = reference["token"].astype(str)
+    reference = reference.drop_duplicates(["description_id", "token"]).reset_index(drop=True)
+    pairs = description_token_pairs(tokens)
+    pd.testing.assert_frame_equal(pairs, reference)
+    assert list(zip(pairs["description_id"], pairs["token"])) == [
+        ("d1", "red"),
+        ("d1", "cube"),
+        ("d3", "cube"),
+        ("d3", "big"),
+        ("d1", "toy"),
+    ]
 
 
 def test_extra_keep_words_from_config_are_normalized():

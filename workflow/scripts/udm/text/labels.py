@@ -28,11 +28,11 @@ from udm.text.tokenize import description_token_pairs
 LABEL_COLUMNS = ["fold", "concept", "instance_id", "split", "label", "n_mentions"]
 
 
-def _label_rows(descriptions: pd.DataFrame, concepts: np.ndarray, min_mentions: int) -> pd.DataFrame:
+def _label_rows(instance_ids: pd.Series, pairs: pd.DataFrame, concepts: np.ndarray, min_mentions: int) -> pd.DataFrame:
     """Rows (concept, instance_id, label, n_mentions) for every described instance
-    in `descriptions` (tokens rows) and every concept."""
-    instances = np.sort(descriptions["instance_id"].unique())
-    pairs = description_token_pairs(descriptions)
+    (`instance_ids` of tokens rows, `pairs` their description_token_pairs) and
+    every concept."""
+    instances = np.sort(instance_ids.unique())
     pairs = pairs[pairs["token"].isin(concepts)]
     counts = pairs.groupby(["instance_id", "token"]).size()
     grid = pd.MultiIndex.from_product([concepts, instances], names=["token", "instance_id"])
@@ -51,8 +51,15 @@ def _label_rows(descriptions: pd.DataFrame, concepts: np.ndarray, min_mentions: 
 
 def fold_concepts(train: pd.DataFrame, *, min_mentions: int, min_positive_instances: int) -> np.ndarray:
     """Sorted concepts of a fold from its (kept) training tokens rows."""
-    n_instances = train["instance_id"].nunique()
-    pairs = description_token_pairs(train)
+    return _concepts(
+        description_token_pairs(train),
+        train["instance_id"].nunique(),
+        min_mentions=min_mentions,
+        min_positive_instances=min_positive_instances,
+    )
+
+
+def _concepts(pairs: pd.DataFrame, n_instances: int, *, min_mentions: int, min_positive_instances: int) -> np.ndarray:
     counts = pairs.groupby(["token", "instance_id"]).size()
     n_pos = (counts >= min_mentions).groupby(level="token").sum()
     n_users = counts.groupby(level="token").size()  # instances using it at least once
@@ -139,10 +146,17 @@ def build_fold_labels(
                 "training-fold description of this language",
             )
         train = train[train["description_id"].isin(kept)]
-    concepts = fold_concepts(train, min_mentions=min_mentions, min_positive_instances=min_positive_instances)
+    rows_of = {"train": train, "test": test}
+    pairs_of = {split: description_token_pairs(rows) for split, rows in rows_of.items()}  # once per split
+    concepts = _concepts(
+        pairs_of["train"],
+        train["instance_id"].nunique(),
+        min_mentions=min_mentions,
+        min_positive_instances=min_positive_instances,
+    )
     parts = []
-    for split, rows in (("train", train), ("test", test)):
-        part = _label_rows(rows, concepts, min_mentions)
+    for split, rows in rows_of.items():
+        part = _label_rows(rows["instance_id"], pairs_of[split], concepts, min_mentions)
         part.insert(2, "split", split)
         parts.append(part)
     out = pd.concat(parts, ignore_index=True)

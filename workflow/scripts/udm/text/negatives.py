@@ -86,31 +86,47 @@ def _pvdm_negatives(train: pd.DataFrame, vectors: pd.DataFrame | None, keep_frac
     absent = pd.Index(needed).difference(index)
     if len(absent):
         raise InputError(None, f"no paragraph vector for training instance {absent[0]!r}")
+    # plain arrays and one pass over the concepts: per-concept pandas selections
+    # cost more than the similarities themselves
+    instance_ids = train["instance_id"].astype(str).to_numpy()
+    rows = index.get_indexer(instance_ids)  # -1 only for label -1 rows, never used
+    labels = train["label"].to_numpy()
+    fold = train["fold"].iloc[0] if len(train) else 0
     parts = []
-    for (fold, concept), rows in train.groupby(["fold", "concept"], sort=True):
-        pos = index.get_indexer(rows.loc[rows["label"] == 1, "instance_id"].astype(str))
-        cand_ids = np.sort(rows.loc[rows["label"] == 0, "instance_id"].astype(str).to_numpy())
-        if len(cand_ids) == 0:
+    for concept, members in _rows_by_concept(train["concept"]):
+        pos = rows[members[labels[members] == 1]]
+        candidates = members[labels[members] == 0]
+        if len(candidates) == 0:
             continue
-        cand = index.get_indexer(cand_ids)
+        candidates = candidates[np.argsort(instance_ids[candidates], kind="stable")]
+        cand_ids, cand = instance_ids[candidates], rows[candidates]
         sims = (unit[cand] @ unit[pos].T).mean(axis=1) if len(pos) else np.zeros(len(cand))
         order = np.lexsort((cand_ids, sims))  # least similar first, ties by id
         selected = np.zeros(len(cand_ids), dtype=bool)
         selected[order[: n_selected(len(cand_ids), keep_fraction)]] = True
-        parts.append(
-            pd.DataFrame(
-                {
-                    "fold": fold,
-                    "concept": concept,
-                    "instance_id": cand_ids,
-                    "similarity": sims.astype(np.float32),
-                    "selected": selected,
-                }
-            )
-        )
+        parts.append((concept, cand_ids, sims.astype(np.float32), selected))
     if not parts:
         return pd.DataFrame({c: [] for c in ["fold", "concept", "instance_id", "similarity", "selected"]})
-    return pd.concat(parts, ignore_index=True)
+    concepts, ids, sims, selected = zip(*parts)
+    return pd.DataFrame(
+        {
+            "fold": fold,
+            "concept": np.repeat(np.array(concepts, dtype=object), [len(i) for i in ids]),
+            "instance_id": np.concatenate(ids),
+            "similarity": np.concatenate(sims),
+            "selected": np.concatenate(selected),
+        }
+    )
+
+
+def _rows_by_concept(concepts: pd.Series):
+    """(concept, row positions in their original order) for each concept, sorted
+    by concept as groupby(sort=True) would give them."""
+    codes, uniques = pd.factorize(concepts, sort=True)
+    order = np.argsort(codes, kind="stable")
+    starts = np.searchsorted(codes[order], np.arange(len(uniques) + 1))
+    for k, concept in enumerate(uniques):
+        yield concept, order[starts[k] : starts[k + 1]]
 
 
 def labels_and_negatives(

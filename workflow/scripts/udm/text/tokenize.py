@@ -25,7 +25,9 @@ from __future__ import annotations
 import logging
 import unicodedata
 from functools import cache, lru_cache
+from itertools import chain
 
+import numpy as np
 import pandas as pd
 import snowballstemmer
 import stopwordsiso
@@ -183,11 +185,28 @@ def tokenize_descriptions(
 
 def description_token_pairs(tokens: pd.DataFrame) -> pd.DataFrame:
     """One row per (description_id, instance_id, token) with the token used at
-    least once in the description."""
-    pairs = tokens[["description_id", "instance_id", "tokens"]].explode("tokens")
-    pairs = pairs.dropna(subset=["tokens"]).rename(columns={"tokens": "token"})
-    pairs["token"] = pairs["token"].astype(str)
-    return pairs.drop_duplicates(["description_id", "token"]).reset_index(drop=True)
+    least once in the description (first use kept, in row and token order)."""
+    # flat arrays and integer codes: DataFrame.explode + drop_duplicates on
+    # strings cost several times more, and labels need this per fold and fraction
+    cells = [_present_tokens(cell) for cell in tokens["tokens"].to_numpy()]
+    rows = np.repeat(np.arange(len(cells)), [len(c) for c in cells])
+    words = pd.Series(list(chain.from_iterable(cells)), dtype=object).astype(str)
+    codes = pd.DataFrame(
+        {"description": pd.factorize(tokens["description_id"])[0][rows], "token": pd.factorize(words)[0]}
+    )
+    first = ~codes.duplicated().to_numpy()
+    pairs = tokens[["description_id", "instance_id"]].iloc[rows[first]].reset_index(drop=True)
+    pairs["token"] = words[first].reset_index(drop=True)
+    return pairs
+
+
+def _present_tokens(cell) -> list:
+    """A tokens cell as a list (a scalar is one token), missing tokens (None, NaN) left out."""
+    if isinstance(cell, np.ndarray):
+        cell = cell.tolist()
+    elif not pd.api.types.is_list_like(cell):
+        cell = [cell]
+    return [tok for tok in cell if isinstance(tok, str) or not pd.isna(tok)]
 
 
 def mention_counts(tokens: pd.DataFrame) -> pd.DataFrame:
