@@ -276,3 +276,17 @@ def test_contact_sheet(tmp_path):
     assert not list(path.parent.glob(".*.tmp"))
     # the depth half of the first tile shows a colour-mapped object, not a flat image
     assert sheet[14:142, 128:256].std() > 20
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 8, 9, 16, 40])
+def test_pick_draws_exactly_what_generator_choice_draws(n):
+    from udm.data.synthetic.annotators import _pick
+
+    weights = np.random.default_rng(n).gamma(0.3, size=n) + 1e-9
+    items = [f"w{i}" for i in range(n)]
+    fast, reference = np.random.default_rng(7), np.random.default_rng(7)
+    for w in (weights, list(weights * 3.7)):
+        for _ in range(200):
+            ref = np.asarray(w, float)
+            assert _pick(fast, items, w) == items[int(reference.choice(n, p=ref / ref.sum()))]
+    assert fast.random() == reference.random()  # the same number of draws

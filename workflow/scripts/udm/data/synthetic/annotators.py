@@ -18,7 +18,10 @@ no such word reaches every instance.
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
+from functools import cache
+from itertools import accumulate
 
 import cv2
 import numpy as np
@@ -213,8 +216,14 @@ def instance_profiles(
 
 
 def _pick(g: np.random.Generator, items, weights):
+    """``items[g.choice(len(items), p=w / w.sum())]`` with the same draw and
+    result, without choice's argument checks (most of its cost on a few weights):
+    choice's own steps, cumsum of p scaled to end at 1 and a right-sided search
+    for one uniform, in plain floats (sequential sums and divisions, as numpy's)."""
     w = np.asarray(weights, float)
-    return items[int(g.choice(len(items), p=w / w.sum()))]
+    cdf = list(accumulate((w / w.sum()).tolist()))
+    total = cdf[-1]
+    return items[bisect_right([c / total for c in cdf], g.random())]
 
 
 def _colour_word(g, lang: str, colour: str) -> str:
@@ -275,9 +284,9 @@ def plan_description(
     if g.random() < p_shape:
         shape = _pick(g, [s for s, _ in spec.shape_words], [w for _, w in spec.shape_words])
     if noun is not None:
-        frame = _pick(g, [f for f, _ in FRAMES[lang]], a.frame_weights)
+        frame = _pick(g, _frame_texts(lang), a.frame_weights)
     else:
-        frame = _pick(g, [f for f, _ in PREDICATIVE[lang]], [w for _, w in PREDICATIVE[lang]])
+        frame = _pick(g, *_predicative_pool(lang))
     return Plan(
         frame=frame,
         noun=noun,
@@ -285,6 +294,37 @@ def plan_description(
         shape=shape,
         colour_phrase=g.random() < (0.4 if lang == "hi" else 0.1 if lang == "es" else 0.0),
     )
+
+
+# texts and lexicon weights of the word pools, built once per language (and
+# object kind) instead of once per description
+
+
+@cache
+def _pre_pool(lang: str, kind: str) -> tuple[tuple[str, ...], np.ndarray]:
+    pool = EXTRAS_PRE[lang]["common"] + EXTRAS_PRE[lang][kind]
+    return tuple(t for t, _ in pool), _frozen(np.array([w for _, w in pool], float))
+
+
+@cache
+def _post_pool(lang: str) -> tuple[tuple[str, ...], np.ndarray]:
+    pool = EXTRAS_POST[lang]
+    return tuple(t for t, _ in pool), _frozen(np.array([w + 0.01 for _, w in pool], float))
+
+
+@cache
+def _frame_texts(lang: str) -> tuple[str, ...]:
+    return tuple(f for f, _ in FRAMES[lang])
+
+
+@cache
+def _predicative_pool(lang: str) -> tuple[tuple[str, ...], tuple[float, ...]]:
+    return tuple(f for f, _ in PREDICATIVE[lang]), tuple(w for _, w in PREDICATIVE[lang])
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
 
 
 def write_description(
@@ -301,10 +341,11 @@ def write_description(
     """Realize the plan, pad it with modifiers to the annotator's length, add typos.
     Filler weights = lexicon weight x annotator habit x instance salience."""
     length = max(1, int(round(g.normal(target_words * a.verbosity, p["words_sd"]))))
-    pool = EXTRAS_PRE[lang]["common"] + EXTRAS_PRE[lang][spec.kind]
+    pre_texts, pre_lexicon = _pre_pool(lang, spec.kind)
+    post_texts, post_lexicon = _post_pool(lang)
     habit = np.concatenate([a.filler_habits["common"], a.filler_habits[spec.kind]])
-    pre_w = np.array([w for _, w in pool], float) * habit * profile.pre_weights
-    post_w = np.array([w + 0.01 for _, w in EXTRAS_POST[lang]], float) * a.filler_habits["post"] * profile.post_weights
+    pre_w = pre_lexicon * habit * profile.pre_weights
+    post_w = post_lexicon * a.filler_habits["post"] * profile.post_weights
     text = realize(plan, lang)
     for _ in range(6):
         if len(text.split()) >= length:
@@ -314,9 +355,9 @@ def write_description(
             vocabulary = a.rare_vocabulary
             extra, where = vocabulary[int(g.integers(len(vocabulary)))], plan.pre
         elif r < 0.75 or not EXTRAS_POST[lang] or plan.noun is None:
-            extra, where = _pick(g, [t for t, _ in pool], pre_w), plan.pre
+            extra, where = _pick(g, pre_texts, pre_w), plan.pre
         else:
-            extra, where = _pick(g, [t for t, _ in EXTRAS_POST[lang]], post_w), plan.post
+            extra, where = _pick(g, post_texts, post_w), plan.post
         if extra in plan.pre or extra in plan.post:
             continue  # nobody writes "big big"
         if where is plan.pre:
