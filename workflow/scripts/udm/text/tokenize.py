@@ -68,7 +68,8 @@ def _check_language(language: str) -> None:
 
 def _normalize(text: str) -> str:
     text = unicodedata.normalize("NFC", text).casefold()
-    text = "".join(ch for ch in text if unicodedata.category(ch) != "Cf")
+    if not text.isascii():  # ASCII has no format (Cf) character: skip the per-character scan
+        text = "".join(ch for ch in text if unicodedata.category(ch) != "Cf")
     return unicodedata.normalize("NFC", text)
 
 
