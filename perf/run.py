@@ -373,9 +373,10 @@ def compile_note(workdir: Path) -> str:
     log = workdir / "logs" / "compile_solver.log"
     if not log.exists():
         return "no compile_solver job"
-    m = re.search(r"classifier solver (ready|loaded)[^\n]* in ([0-9.]+) s", log.read_text())
-    compiled = "compiling the classifier solver (numba)" in log.read_text()
-    took = f"{m.group(2)} s" if m else "?"
+    text = log.read_text()
+    m = re.search(r"classifier solver (?:ready|compiled|loaded from the cache) in ([0-9.]+) s", text)
+    compiled = "compiling the classifier solver" in text
+    took = f"{m.group(1)} s" if m else "?"
     return f"solver {'compiled' if compiled else 'loaded from the cache'} in {took} (compile_solver job)"
 
 

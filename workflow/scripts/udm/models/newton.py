@@ -7,7 +7,8 @@ solves, the products and the line search) runs here without returning to
 Python: on the small systems of this pipeline (n = 20-240) the per-call cost of
 batched array libraries was larger than the arithmetic.  Factorizations and
 triangular solves are LAPACK's (scipy's, bound by symbol name so the compiled
-code is cached on disk), products BLAS's (numba's np.dot).
+code is cached on disk, user-wide: `udm.models.solver_cache`), products BLAS's
+(numba's np.dot).
 """
 
 from __future__ import annotations
@@ -16,6 +17,11 @@ import llvmlite.binding as llvm
 import numpy as np
 from numba import njit, types
 from numba.extending import get_cython_function_address
+
+from udm.models.solver_cache import cache_user_wide
+
+# compiled once per machine, not once per checkout (before any function is decorated)
+cache_user_wide(__file__)
 
 for _module, _names in (
     ("scipy.linalg.cython_lapack", ("spotrf", "dpotrf", "spotrs", "dpotrs")),

@@ -1,6 +1,8 @@
-"""Rule compile_solver: compile the classifier solver (numba, cached next to
-its source) once, at the start of a run, while the dataset, feature and VAE
-jobs run, so the first classifier job does not wait for it."""
+"""Rule compile_solver: compile the classifier solver (numba) at the start of a
+run, while the dataset, feature and VAE jobs run, so the first classifier job
+does not wait for it. The build is cached user-wide (udm.models.solver_cache):
+only a machine's first run of this solver source compiles; later runs, fresh
+clones included, load it in about a second."""
 
 from __future__ import annotations
 
@@ -14,8 +16,17 @@ log = logging.getLogger(__name__)
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     start = time.perf_counter()
-    log.info("compiling the classifier solver (about 20 s, once per checkout; cached in __pycache__)")
-    from udm.models.logistic import fit_logistic_batched
+    from udm.models.logistic import fit_logistic_batched, solver_is_compiled
+    from udm.models.newton import fit_concepts
+
+    cached = solver_is_compiled()
+    if cached:
+        log.info("loading the compiled classifier solver from %s", fit_concepts.stats.cache_path)
+    else:
+        log.info(
+            "compiling the classifier solver (about 20 s, once per machine and solver version; cached in %s)",
+            fit_concepts.stats.cache_path,
+        )
 
     # one call with a dual-sized and a primal-sized concept compiles every path
     g = np.random.default_rng(0)
@@ -27,6 +38,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     import numba
 
     seconds = time.perf_counter() - start
-    log.info("classifier solver ready in %.1f s", seconds)
+    how = "loaded from the cache" if cached else "compiled"
+    log.info("classifier solver %s in %.1f s", how, seconds)
     with open(outputs["marker"], "w", encoding="utf-8") as fh:
-        fh.write(f"numba {numba.__version__}: solver compiled or loaded from cache in {seconds:.1f} s\n")
+        fh.write(f"numba {numba.__version__}: solver {how} in {seconds:.1f} s ({fit_concepts.stats.cache_path})\n")
