@@ -23,10 +23,17 @@ torch.set_num_threads(threads); the result is deterministic on a given machine a
 batch size (other batch sizes differ by ~1e-6, float rounding).  Small batches are
 faster on this CPU (1 thread: ~27 ms/image at batch 4, ~60 ms at batch 32: the
 activations of big batches fall out of cache), hence the default of 4.
+
+Two speed-ups leave every bit of the features as it was (checked on the default
+datasets' 1824 images): the stride-1 convolutions pad themselves instead of through
+a ZeroPad2d copy of every activation map (`pad_inside_convolutions`), and freed
+activation buffers stay with the process instead of being unmapped and faulted in
+again for every batch (`keep_freed_memory`).
 """
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import time
 from pathlib import Path
@@ -73,7 +80,41 @@ def load_model():
     model = EfficientNet.from_name(MODEL_NAME)
     state = torch.load(path, map_location="cpu", weights_only=True)
     model.load_state_dict(state, strict=True)
-    return model.eval()
+    return pad_inside_convolutions(model).eval()
+
+
+def pad_inside_convolutions(model):
+    """Give every convolution whose TF-style "same" padding is symmetric (the
+    stride-1 ones) that padding as its own, in place of the ZeroPad2d layer in
+    front of it.  The explicit pad copies the whole activation map (~15% of the
+    inference time); the convolution's own padding skips the zero taps, which add
+    nothing, so the output is bit-identical.  The stride-2 layers' padding is
+    lopsided (more at the bottom right), which Conv2d cannot express: they keep it."""
+    import torch
+    from efficientnet_lite_pytorch.utils import Conv2dStaticSamePadding
+
+    for conv in model.modules():
+        if isinstance(conv, Conv2dStaticSamePadding) and isinstance(conv.static_padding, torch.nn.ZeroPad2d):
+            left, right, top, bottom = conv.static_padding.padding
+            if left == right and top == bottom:
+                conv.padding = (top, left)
+                conv.static_padding = torch.nn.Identity()
+    return model
+
+
+def keep_freed_memory() -> None:
+    """Ask glibc's malloc to keep freed blocks instead of returning them to the
+    system.  Each batch's activation maps (up to ~20 MB each) are otherwise
+    unmapped when freed and mapped again for the next batch, page by page:
+    ~4400 page faults per image, ~15% of the inference time.  No effect on the
+    results; skipped where the C library is not glibc."""
+    m_trim_threshold, m_mmap_threshold = -1, -3  # mallopt parameters, <malloc.h>
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+    except OSError:
+        return
+    libc.mallopt(m_mmap_threshold, 256 << 20)  # blocks up to 256 MB come from the heap
+    libc.mallopt(m_trim_threshold, 1 << 30)  # and the heap is not trimmed below 1 GB free
 
 
 def preprocess(bgr: np.ndarray) -> np.ndarray:
@@ -123,6 +164,7 @@ def extract_cnn_features(
     # and every result after them, the same whatever the job's threads
     torch.set_num_threads(1)
     cv2.setNumThreads(int(threads))
+    keep_freed_memory()
     model = load_model()
     rows = images.sort_values("image_id", kind="mergesort").reset_index(drop=True)
     out = np.zeros((len(rows), N_FEATURES), dtype=np.float32)
