@@ -12,7 +12,6 @@ from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
-from scipy.stats import wilcoxon
 
 from udm.core.seeds import rng
 from udm.report.tables import concept_scores, method_label, select
@@ -46,6 +45,10 @@ def signed_rank_p(differences: np.ndarray) -> tuple[float, float]:
         return (np.nan, np.nan)
     if np.all(differences == 0):
         return (0.0, 1.0)
+    # imported here: scipy.stats takes ~1 s to import, and the figure jobs import
+    # this module (through the experiment tables) without ever testing anything
+    from scipy.stats import wilcoxon
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # scipy warns about ties / small n
         result = wilcoxon(differences)

@@ -7,6 +7,7 @@ import pandas as pd
 from udm.core.vocab import BASELINES, reference_latent
 from udm.report import figures
 from udm.report.experiment_tables import experiment_slice, like_with_like
+from udm.report.tables import select
 
 
 def experiment_figure(
@@ -67,19 +68,14 @@ def experiment_figure(
         categories = (
             scores.dropna(subset=["category"]).drop_duplicates("concept").set_index("concept")["category"].to_dict()
         )
-        # UDM: the mean probability over the VAE seeds' classifiers
-        keys = [c for c in predictions.columns if c not in ("vae_seed", "probability")]
-        mean_predictions = predictions.groupby(keys, dropna=False, sort=False)["probability"].mean().reset_index()
+        shown = {**first, "fraction": experiment["fractions"][0], "method": "udm", "latent_dim": latent}
         figures.plot_probability_matrix(
-            mean_predictions,
+            seed_mean_predictions(select(predictions, **shown)),
             images,
             test_labels,
             png,
             pdf,
-            **first,
-            fraction=experiment["fractions"][0],
-            method="udm",
-            latent_dim=latent,
+            **shown,
             categories=categories,
             instances=instances,
         )
@@ -87,3 +83,11 @@ def experiment_figure(
         figures.plot_vae_loss(losses, png, pdf)
     else:
         raise ValueError(f"unknown figure {figure!r}")
+
+
+def seed_mean_predictions(predictions: pd.DataFrame) -> pd.DataFrame:
+    """UDM: the mean probability over the VAE seeds' classifiers of each image.
+    The caller passes only the slice it shows: grouping all the predictions by
+    their string keys took most of the figure's time."""
+    keys = [c for c in predictions.columns if c not in ("vae_seed", "probability")]
+    return predictions.groupby(keys, dropna=False, sort=False)["probability"].mean().reset_index()

@@ -20,7 +20,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
-from scipy.stats import gaussian_kde  # noqa: E402
 
 from udm.core.artifacts import atomic_write  # noqa: E402
 from udm.core.errors import InputError  # noqa: E402
@@ -79,6 +78,9 @@ def _density(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Gaussian KDE at each point, or ones where a KDE cannot be fitted."""
     if len(x) < 3:
         return np.ones(len(x))
+    # imported here: scipy.stats takes ~1 s to import and only this figure needs it
+    from scipy.stats import gaussian_kde
+
     try:
         return gaussian_kde(np.vstack([x, y]))(np.vstack([x, y]))
     except (np.linalg.LinAlgError, ValueError):
