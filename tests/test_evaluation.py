@@ -230,3 +230,10 @@ def test_bad_probability_and_missing_summary_are_errors():
     preds = make_predictions(HAND_PROBS)
     with pytest.raises(InputError, match="no training summary"):
         evaluate(preds, {"en": HAND_LABELS}, HAND_IMAGES, make_summary(preds).iloc[:0], dataset="toy", seed=1)
+
+
+def test_second_probability_for_an_image_is_an_error_naming_the_row():
+    preds = make_predictions(HAND_PROBS)
+    preds = pd.concat([preds, preds.iloc[[3]]], ignore_index=True)  # c_1_1 again, from the same classifier
+    with pytest.raises(InputError, match=r"row 8: second probability for image .c_1_1."):
+        evaluate(preds, {"en": HAND_LABELS}, HAND_IMAGES, make_summary(preds), dataset="toy", seed=1)

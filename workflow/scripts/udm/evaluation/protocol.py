@@ -368,7 +368,11 @@ def _check_predictions(predictions: pd.DataFrame) -> None:
 
 
 def _check_unique_images(predictions: pd.DataFrame, gid: np.ndarray, img: np.ndarray, n_images: int) -> None:
-    dup = pd.Index(gid * (n_images + 1) + img).duplicated()
+    pair = gid * (n_images + 1) + img
+    ordered = np.sort(pair)
+    if not (ordered[1:] == ordered[:-1]).any():  # a sort is ~10x faster than hashing millions of keys
+        return
+    dup = pd.Index(pair).duplicated()
     if dup.any():
         i = int(np.flatnonzero(dup)[0])
         raise InputError(
