@@ -22,7 +22,11 @@ Method = tuple[str, "int | None"]
 def concept_f1(scores: pd.DataFrame, method: str, latent_dim: int | None) -> pd.Series:
     """Concept F1 (mean over folds) of one method, indexed by concept."""
     part = select(scores, method=method, latent_dim=latent_dim)
-    return concept_scores(part).set_index("concept")["f1"].astype(float)
+    if part.empty:
+        return concept_scores(part).set_index("concept")["f1"].astype(float)
+    # concept_scores' F1 alone (the same group means): its other aggregations were
+    # most of the time of the paired tables, which call this ~100 times
+    return part.groupby("concept", sort=True)["f1"].mean().astype(float)
 
 
 def bootstrap_ci(
