@@ -24,11 +24,12 @@ batch size (other batch sizes differ by ~1e-6, float rounding).  Small batches a
 faster on this CPU (1 thread: ~27 ms/image at batch 4, ~60 ms at batch 32: the
 activations of big batches fall out of cache), hence the default of 4.
 
-Two speed-ups leave every bit of the features as it was (checked on the default
+Speed-ups that leave every bit of the features as it was (checked on the default
 datasets' 1824 images): the stride-1 convolutions pad themselves instead of through
-a ZeroPad2d copy of every activation map (`pad_inside_convolutions`), and freed
-activation buffers stay with the process instead of being unmapped and faulted in
-again for every batch (`keep_freed_memory`).
+a ZeroPad2d copy of every activation map, the stride-2 ones pad into a zero buffer
+kept between batches (`pad_inside_convolutions`), and freed activation buffers stay
+with the process instead of being unmapped and faulted in again for every batch
+(`keep_freed_memory`).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pandas as pd
+import torch
 
 from udm.core.errors import InputError
 from udm.features.combine import feature_frame
@@ -69,7 +71,6 @@ def load_model():
 
     Loaded with strict=True, so a missing or unexpected key raises instead of
     silently leaving random weights."""
-    import torch
     from efficientnet_lite_pytorch import EfficientNet
 
     path = weights_path()
@@ -89,8 +90,8 @@ def pad_inside_convolutions(model):
     front of it.  The explicit pad copies the whole activation map (~15% of the
     inference time); the convolution's own padding skips the zero taps, which add
     nothing, so the output is bit-identical.  The stride-2 layers' padding is
-    lopsided (more at the bottom right), which Conv2d cannot express: they keep it."""
-    import torch
+    lopsided (more at the bottom right), which Conv2d cannot express: they keep an
+    explicit pad, into a reused buffer."""
     from efficientnet_lite_pytorch.utils import Conv2dStaticSamePadding
 
     for conv in model.modules():
@@ -99,7 +100,29 @@ def pad_inside_convolutions(model):
             if left == right and top == bottom:
                 conv.padding = (top, left)
                 conv.static_padding = torch.nn.Identity()
+            else:
+                conv.static_padding = ReusedZeroPad(conv.static_padding.padding)
     return model
+
+
+class ReusedZeroPad(torch.nn.Module):
+    """ZeroPad2d into one zero buffer kept between batches: only the interior is
+    copied each time (the border stays zero), so the padded layers skip zero-filling
+    a fresh map per batch (~5% of the inference time); the values are the same.
+    For inference only: the next batch overwrites what autograd would keep."""
+
+    def __init__(self, padding: tuple[int, int, int, int]):
+        super().__init__()
+        self.left, self.right, self.top, self.bottom = padding
+        self.buffer = None
+
+    def forward(self, x):
+        n, c, h, w = x.shape
+        shape = (n, c, self.top + h + self.bottom, self.left + w + self.right)
+        if self.buffer is None or tuple(self.buffer.shape) != shape or self.buffer.dtype != x.dtype:
+            self.buffer = x.new_zeros(shape)
+        self.buffer[:, :, self.top : self.top + h, self.left : self.left + w].copy_(x)
+        return self.buffer
 
 
 def keep_freed_memory() -> None:
@@ -136,8 +159,6 @@ def preprocess(bgr: np.ndarray) -> np.ndarray:
 
 def embed(model, batch: np.ndarray) -> np.ndarray:
     """Globally average-pooled last-conv activations, (n, 1280)."""
-    import torch
-
     with torch.inference_mode():
         fmap = model.extract_features(torch.from_numpy(batch))
         return fmap.mean(dim=(2, 3)).numpy().astype(np.float32)
@@ -154,8 +175,6 @@ def extract_cnn_features(
     RGB view, rows sorted by image_id.  Relative paths resolve against base_dir.
     `threads` is for OpenCV's image decoding and resizing; the network runs on
     one thread (see below)."""
-    import torch
-
     if batch_size < 1:
         raise InputError(None, f"cnn batch_size must be >= 1, got {batch_size}")
     # the convolutions' float sums depend on torch's thread count, and the VAE
