@@ -317,3 +317,36 @@ def test_the_jobs_thread_limit_covers_the_solvers_blas():
     scripts = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
     out = subprocess.run([sys.executable, "-c", script], cwd=scripts, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_predictions_are_in_the_artifacts_row_order(baseline):
+    """Built in order (classifiers sorted, then their test images), not sorted:
+    the rows must be those of sorting by the artifact's keys."""
+    from udm.core.artifacts import order_table
+
+    pred, _ = baseline
+    assert pred.equals(order_table(pred.sample(frac=1, random_state=0), "predictions"))
+
+
+def test_concat_predictions_orders_runs_of_several_fractions():
+    from udm.core.artifacts import order_table
+    from udm.models.classify import concat_predictions
+
+    args = make_inputs()
+    parts = []
+    for fraction in (1.0, 0.5):  # the stage's order of runs: p100 before p50
+        kept = {f: ids[:: int(1 / fraction)] for f, ids in args["train_image_ids"].items()}
+        pred, _ = train_and_predict(**{**args, "train_image_ids": kept, "fraction": fraction})
+        parts.append(pred)
+    merged = concat_predictions(parts)
+    assert not merged.equals(pd.concat(parts, ignore_index=True))  # the runs did move
+    assert merged.equals(order_table(pd.concat(parts, ignore_index=True), "predictions"))
+
+
+def test_a_setting_listed_twice_is_rejected():
+    args = make_inputs()
+    with pytest.raises(InputError, match="listed twice"):
+        train_and_predict(**{**args, "settings": [args["settings"][1], args["settings"][1]]})
+    twice = {**args["settings"][1], "methods": ["lr", "lr"]}
+    with pytest.raises(InputError, match="listed twice"):
+        train_and_predict(**{**args, "settings": [twice]})

@@ -43,6 +43,22 @@ from udm.models.standardize import Standardizer
 SOLVERS = ("batched", "sklearn")
 # the classifier_summary artifact's columns and keys (udm.core.artifacts.SCHEMAS)
 SUMMARY_COLUMNS, SUMMARY_KEYS = SCHEMAS["classifier_summary"]
+PREDICTION_COLUMNS, PREDICTION_KEYS = SCHEMAS["predictions"]
+# a classifier's key: a prediction's, without the image
+CLASSIFIER_KEYS = [k for k in PREDICTION_KEYS if k != "image_id"]
+
+
+@dataclass
+class _Scores:
+    """One solver call's probabilities: its K classifiers on its fold's test images."""
+
+    rows: list[tuple]  # (language, negatives, concept)
+    method: str
+    view: object  # None (lr), the feature group (predefined) or the latent size (udm)
+    vae_seed: int | None
+    fold: int
+    test_ids: np.ndarray  # sorted
+    probs: np.ndarray  # K x n_test
 
 
 @dataclass
@@ -101,9 +117,15 @@ def check_settings(settings: Sequence[Mapping]) -> list[dict]:
         dims = [int(x) for x in s.get("latent_dims", [])] if "udm" in methods else []
         if "udm" in methods and not dims:
             raise InputError(None, "method 'udm' needs at least one latent_dims entry", where=f"settings[{i}]")
+        if len(set(methods)) < len(methods) or len(set(dims)) < len(dims):
+            raise InputError(None, "a method or latent_dims entry is listed twice", where=f"settings[{i}]")
         out.append(
             {"language": str(s["language"]), "negatives": str(s["negatives"]), "methods": methods, "latent_dims": dims}
         )
+    # a classifier's key must be unique: the predictions are laid out per classifier
+    pairs = [(s["language"], s["negatives"]) for s in out]
+    if len(set(pairs)) < len(pairs):
+        raise InputError(None, "a (language, negatives) setting is listed twice")
     return out
 
 
@@ -151,8 +173,33 @@ def _standardized(train: np.ndarray, test: np.ndarray) -> tuple[np.ndarray, np.n
     return scaler.transform(train).astype(np.float64), scaler.transform(test).astype(np.float64), scaler
 
 
+class _EmbeddingParts:
+    """One latent size's embedding table split once into its (fold, VAE seed)
+    parts, so that a fold does not filter (and convert) the whole table."""
+
+    def __init__(self, emb: pd.DataFrame, latent_dim: int):
+        self.table = emb
+        # one UDM classifier per VAE seed of the table
+        self.seeds = sorted(int(k) for k in emb["vae_seed"].unique())
+        keys = {"fold": emb["fold"].astype(int).to_numpy(), "vae_seed": emb["vae_seed"].astype(int).to_numpy()}
+        if "latent_dim" in emb:
+            keys["latent_dim"] = emb["latent_dim"].astype(int).to_numpy()
+        self._positions = _positions_by(keys)
+        self._latent = (latent_dim,) if "latent_dim" in emb else ()
+
+    def rows(self, fold: int, vae_seed: int) -> pd.DataFrame:
+        pos = self._positions.get((fold, vae_seed, *self._latent), np.empty(0, dtype=np.int64))
+        return self.table.iloc[pos]
+
+
+def _positions_by(keys: Mapping[str, np.ndarray]) -> dict[tuple, np.ndarray]:
+    """Row positions (in table order) of every combination of the key columns' values."""
+    groups = pd.DataFrame(keys).groupby(list(keys), sort=False).indices
+    return {k if isinstance(k, tuple) else (k,): pos for k, pos in groups.items()}
+
+
 def _embedding_view(
-    emb: pd.DataFrame,
+    parts: _EmbeddingParts,
     fold: int,
     latent_dim: int,
     vae_seed: int,
@@ -165,9 +212,7 @@ def _embedding_view(
     [mu, sigma] (the paper) or mu alone (`classifier.embedding`), standardized
     with the training rows' statistics unless `classifier.standardize_embedding`
     is off; and that standardization."""
-    rows = emb[(emb["fold"].astype(int) == fold) & (emb["vae_seed"].astype(int) == vae_seed)]
-    if "latent_dim" in rows:
-        rows = rows[rows["latent_dim"].astype(int) == latent_dim]
+    rows = parts.rows(fold, vae_seed)
     mu = [c for c in rows.columns if c.startswith("mu__")]
     sigma = [c for c in rows.columns if c.startswith("sigma__")]
     if len(mu) != latent_dim or len(sigma) != latent_dim:
@@ -196,11 +241,13 @@ def _category_lookup(categories: pd.DataFrame, source: str) -> dict[tuple[str, s
     return dict(zip(keys, cats["category"].astype(str)))
 
 
-def _fit_predict(Xtr: np.ndarray, Xte: np.ndarray, batch: _Batch, params: dict) -> tuple[np.ndarray, ...]:
-    """Probabilities (K x n_test) of one batch of concepts sharing Xtr/Xte,
-    and the fitted coefficients (K x d) and intercepts (K)."""
-    pos = np.stack(batch.pos)
-    included = pos | np.stack(batch.neg)
+def _fit_predict(
+    Xtr: np.ndarray, Xte: np.ndarray, pos: np.ndarray, neg: np.ndarray, params: dict
+) -> tuple[np.ndarray, ...]:
+    """Probabilities (K x n_test) of one batch of concepts sharing Xtr/Xte (its
+    positive and negative masks over the training rows, K x n_train), and the
+    fitted coefficients (K x d) and intercepts (K)."""
+    included = pos | neg
     Y = pos.astype(np.float64)
     S = class_weights(Y, included, params["class_weight"])
     extra = {k: params[k] for k in ("max_iter", "tol") if params[k] is not None}
@@ -211,11 +258,42 @@ def _fit_predict(Xtr: np.ndarray, Xte: np.ndarray, batch: _Batch, params: dict) 
     return predict_proba(Xte, coef, intercept), coef, intercept
 
 
+def _split(columns: Mapping[str, np.ndarray], keys: Mapping[str, np.ndarray]) -> dict[tuple, dict[str, np.ndarray]]:
+    """`columns` split by the values of the `keys` columns, row order kept."""
+    return {k: {name: c[pos] for name, c in columns.items()} for k, pos in _positions_by(keys).items()}
+
+
+def _training_labels(lab: pd.DataFrame) -> dict[tuple, dict[str, np.ndarray]]:
+    """One language's training-side labels per (fold,), as arrays: converted
+    once for the job instead of once per fold and setting."""
+    lab = lab[lab["split"].astype(str) == "train"]
+    columns = {
+        "concept": lab["concept"].astype(str).to_numpy(),
+        "instance": lab["instance_id"].astype(str).to_numpy(),
+        "positive": lab["label"].astype(int).to_numpy() == 1,
+        "mentions": lab["n_mentions"].fillna(0).astype(int).to_numpy(),
+    }
+    return _split(columns, {"fold": lab["fold"].astype(int).to_numpy()})
+
+
+def _selected_negatives(neg: pd.DataFrame) -> dict[tuple, dict[str, np.ndarray]]:
+    """One language's selected negatives per (fold, strategy), as arrays."""
+    neg = neg[neg["selected"].astype(bool)]
+    columns = {"concept": neg["concept"].astype(str).to_numpy(), "instance": neg["instance_id"].astype(str).to_numpy()}
+    return _split(
+        columns, {"fold": neg["fold"].astype(int).to_numpy(), "strategy": neg["strategy"].astype(str).to_numpy()}
+    )
+
+
+def _no_rows(*names: str) -> dict[str, np.ndarray]:
+    return {name: np.empty(0, dtype=object) for name in names}
+
+
 def _fold_tasks(
     fold: int,
     settings: list[dict],
-    labels: Mapping[str, pd.DataFrame],
-    negatives: Mapping[str, pd.DataFrame],
+    labels: Mapping[str, dict[tuple, dict[str, np.ndarray]]],
+    negatives: Mapping[str, dict[tuple, dict[str, np.ndarray]]],
     train_instances: np.ndarray,
     cats: dict,
     groups: Mapping[str, list[str]],
@@ -227,7 +305,8 @@ def _fold_tasks(
     Concepts are those with training labels in this fold (in sorted order); a
     concept's positives are its label-1 training instances, its negatives the
     selected ones of the setting's strategy.  Masks over the training rows come
-    from one (concept x instance) table per setting."""
+    from one (concept x instance) table per setting.  `labels` and `negatives`
+    are per language, from `_training_labels` and `_selected_negatives`."""
     batches: dict[tuple, _Batch] = {}
     summary: list[dict] = []
     row_instances, row_code = np.unique(train_instances.astype(str), return_inverse=True)
@@ -235,28 +314,22 @@ def _fold_tasks(
         lang, strategy = s["language"], s["negatives"]
         if lang not in labels or lang not in negatives:
             raise InputError(None, f"no labels/negatives given for language '{lang}'")
-        lab = labels[lang]
-        lab = lab[(lab["fold"].astype(int) == fold) & (lab["split"].astype(str) == "train")]
-        neg = negatives[lang]
-        neg = neg[
-            (neg["fold"].astype(int) == fold) & (neg["strategy"].astype(str) == strategy) & neg["selected"].astype(bool)
-        ]
-        concepts, lab_concept = np.unique(lab["concept"].astype(str).to_numpy(), return_inverse=True)
+        lab = labels[lang].get((fold,), _no_rows("concept", "instance", "positive", "mentions"))
+        neg = negatives[lang].get((fold, strategy), _no_rows("concept", "instance"))
+        concepts, lab_concept = np.unique(lab["concept"], return_inverse=True)
         if len(concepts) == 0:
             continue
         # instances: those with training rows first (codes 0..R-1), then any others
-        lab_inst = lab["instance_id"].astype(str).to_numpy()
-        neg_inst = neg["instance_id"].astype(str).to_numpy()
+        lab_inst, neg_inst = lab["instance"], neg["instance"]
         instances = np.concatenate([row_instances, np.setdiff1d(np.union1d(lab_inst, neg_inst), row_instances)])
-        code = {inst: i for i, inst in enumerate(instances)}
+        code = pd.Index(instances)
         positive = np.zeros((len(concepts), len(instances)), dtype=bool)
-        is_pos = lab["label"].astype(int).to_numpy() == 1
-        positive[lab_concept[is_pos], [code[i] for i in lab_inst[is_pos]]] = True
+        is_pos = lab["positive"]
+        positive[lab_concept[is_pos], code.get_indexer(lab_inst[is_pos])] = True
         negative = np.zeros_like(positive)
-        concept_code = {c: k for k, c in enumerate(concepts.tolist())}
-        neg_concept = np.array([concept_code.get(c, -1) for c in neg["concept"].astype(str)], dtype=int)
+        neg_concept = pd.Index(concepts).get_indexer(neg["concept"])
         known = neg_concept >= 0  # negatives of concepts without training labels play no part
-        negative[neg_concept[known], [code[i] for i in neg_inst[known]]] = True
+        negative[neg_concept[known], code.get_indexer(neg_inst[known])] = True
         both = positive & negative
         if both.any():
             c, i = np.argwhere(both)[0]
@@ -267,9 +340,7 @@ def _fold_tasks(
             )
         pos_masks, neg_masks = positive[:, row_code], negative[:, row_code]
         n_pos_instances = positive[:, : len(row_instances)].sum(axis=1)
-        mentions = np.bincount(
-            lab_concept, weights=lab["n_mentions"].fillna(0).astype(int).to_numpy(), minlength=len(concepts)
-        )
+        mentions = np.bincount(lab_concept, weights=lab["mentions"], minlength=len(concepts))
         for k, concept in enumerate(concepts.tolist()):
             pos_mask, neg_mask = pos_masks[k], neg_masks[k]
             category = cats.get((lang, concept))
@@ -347,13 +418,17 @@ def train_and_predict(
     columns = feature_columns(features, groups, _src(sources, "features"))
     all_columns = [c for cols in columns.values() for c in cols]
     cats = _category_lookup(categories, _src(sources, "concept_categories"))
+    train_labels = {lang: _training_labels(lab) for lang, lab in labels.items()}
+    selected = {lang: _selected_negatives(neg) for lang, neg in negatives.items()}
+    embedding_parts: dict[int, _EmbeddingParts] = {}  # split when first needed
     inst_of = dict(zip(images["image_id"].astype(str), images["instance_id"].astype(str)))
     fold_of = dict(zip(folds["instance_id"].astype(str), folds["fold"].astype(int)))
     feat = features.reset_index(drop=True)
     Xall = feat[all_columns].to_numpy(dtype=np.float64)
     col_pos = {c: i for i, c in enumerate(all_columns)}
 
-    predictions, summaries = [], []
+    scores: list[_Scores] = []
+    summaries: list[dict] = []
     fits: list[Fit] = []
     scalings: list[Scaling] = []
     # both solvers' products and factorizations are BLAS / LAPACK: the job's threads
@@ -375,7 +450,7 @@ def train_and_predict(
                 raise InputError(None, f"fold {fold}: {len(train_ids)} training and {len(test_ids)} test images")
 
             batches, summary = _fold_tasks(
-                fold, settings, labels, negatives, train_inst, cats, columns, params, sources
+                fold, settings, train_labels, selected, train_inst, cats, columns, params, sources
             )
             summaries.extend(summary)
             if not batches:
@@ -386,6 +461,7 @@ def train_and_predict(
             scalings.append(Scaling(fold, FEATURES_INPUT, None, None, all_columns, scaler.mean_, scaler.scale_))
             for method, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
                 batch = batches[(method, view)]
+                pos, neg = np.stack(batch.pos), np.stack(batch.neg)
                 if method == "lr":
                     inputs = {None: (Xtr_all, Xte_all)}
                 elif method == "predefined":
@@ -395,24 +471,26 @@ def train_and_predict(
                 else:
                     if view not in embeddings:
                         raise InputError(None, f"no embeddings given for latent_dim {view}")
-                    emb, where = embeddings[view], _src(sources, f"embeddings[{view}]")
+                    if view not in embedding_parts:
+                        embedding_parts[view] = _EmbeddingParts(embeddings[view], view)
+                    parts, where = embedding_parts[view], _src(sources, f"embeddings[{view}]")
                     # one UDM classifier per VAE seed, each scored on the same test images
                     inputs = {}
-                    for k in sorted(emb["vae_seed"].unique()):
-                        Xtr, Xte, scaling = _embedding_view(emb, fold, view, int(k), train_ids, test_ids, where, params)
-                        inputs[int(k)] = (Xtr, Xte)
+                    for k in parts.seeds:
+                        Xtr, Xte, scaling = _embedding_view(parts, fold, view, k, train_ids, test_ids, where, params)
+                        inputs[k] = (Xtr, Xte)
                         scalings.append(scaling)
                 for vae_seed, (Xtr, Xte) in inputs.items():
-                    probs, coef, intercept = _fit_predict(Xtr, Xte, batch, params)
-                    predictions.append(_long_predictions(batch, probs, test_ids, method, view, vae_seed, fold))
+                    probs, coef, intercept = _fit_predict(Xtr, Xte, pos, neg, params)
+                    scores.append(_Scores(batch.rows, method, view, vae_seed, fold, test_ids, probs))
                     if return_models:
-                        n_pos, n_neg = np.stack(batch.pos).sum(axis=1), np.stack(batch.neg).sum(axis=1)
+                        n_pos, n_neg = pos.sum(axis=1), neg.sum(axis=1)
                         own = view_columns if method == "predefined" else None
                         fits.append(Fit(batch.rows, method, view, vae_seed, fold, coef, intercept, n_pos, n_neg, own))
     finally:
         limits.restore_original_limits()
 
-    out = (_predictions_frame(predictions, feature_set, fraction), _summary_frame(summaries, feature_set, fraction))
+    out = (_predictions_frame(scores, feature_set, fraction), _summary_frame(summaries, feature_set, fraction))
     if not return_models:
         return out
     classifiers = classifier_frame(
@@ -421,47 +499,62 @@ def train_and_predict(
     return (*out, classifiers, standardization_frame(scalings, feature_set=feature_set, fraction=fraction))
 
 
-def _long_predictions(
-    batch: _Batch, probs: np.ndarray, test_ids: np.ndarray, method: str, view, vae_seed: int | None, fold: int
-) -> pd.DataFrame:
-    K, n = probs.shape
-    rows = np.array(batch.rows, dtype=object).reshape(K, 3)
+def _predictions_frame(scores: list[_Scores], feature_set: str, fraction: float) -> pd.DataFrame:
+    """The ``predictions`` artifact in its row order, built in that order: the
+    classifiers sorted by their key, each followed by its test images (sorted),
+    is the order of sorting every row by the artifact's keys (the image is the
+    last key), at the cost of sorting the classifiers only."""
+    if not scores:
+        empty = pd.DataFrame({c: [] for c in PREDICTION_COLUMNS if c not in ("features", "fraction")})
+        out = pd.DataFrame(
+            {
+                **classifier_keys(empty, feature_set, fraction),
+                "image_id": empty["image_id"].astype("str"),
+                "probability": empty["probability"].astype("float32"),
+            }
+        )
+        return order_table(out, "predictions")
+    keys = pd.DataFrame(classifier_keys(_classifier_rows(scores), feature_set, fraction))
+    order = keys.sort_values(CLASSIFIER_KEYS, kind="mergesort", na_position="first").index.to_numpy()
+    K = np.array([len(s.rows) for s in scores])
+    n_test = np.array([len(s.test_ids) for s in scores])
+    block = np.repeat(np.arange(len(scores)), K)  # each classifier's solver call
+    row = np.arange(K.sum()) - np.repeat(np.cumsum(K) - K, K)  # and its row in that call's probabilities
+    length = n_test[block][order]
+    prob_start = (np.cumsum(K * n_test) - K * n_test)[block] + row * n_test[block]
+    id_start = (np.cumsum(n_test) - n_test)[block]
+    out = keys.take(np.repeat(order, length)).reset_index(drop=True)
+    test_ids = pd.Series(np.concatenate([s.test_ids for s in scores]), dtype="str")
+    out["image_id"] = test_ids.take(_ranges(id_start[order], length)).reset_index(drop=True)
+    probabilities = np.concatenate([s.probs.reshape(-1) for s in scores])
+    out["probability"] = probabilities[_ranges(prob_start[order], length)].astype("float32")
+    return out[list(PREDICTION_COLUMNS)]
+
+
+def _classifier_rows(scores: list[_Scores]) -> pd.DataFrame:
+    """One row per classifier of `scores`: its key columns, untyped."""
+
+    def each(value) -> np.ndarray:
+        return np.array([value(s) for s in scores for _ in s.rows], dtype=object)
+
+    rows = np.array([r for s in scores for r in s.rows], dtype=object).reshape(-1, 3)
     return pd.DataFrame(
         {
-            "language": np.repeat(rows[:, 0], n),
-            "negatives": np.repeat(rows[:, 1], n),
-            "fold": fold,
-            "concept": np.repeat(rows[:, 2], n),
-            "method": method,
-            "latent_dim": view if method == "udm" else None,
-            "vae_seed": vae_seed,
-            "image_id": np.tile(test_ids, K),
-            "probability": probs.reshape(-1),
+            "language": rows[:, 0],
+            "negatives": rows[:, 1],
+            "fold": each(lambda s: s.fold).astype(int),
+            "concept": rows[:, 2],
+            "method": each(lambda s: s.method),
+            "latent_dim": each(lambda s: s.view if s.method == "udm" else None),
+            "vae_seed": each(lambda s: s.vae_seed),
         }
     )
 
 
-def _predictions_frame(parts: list[pd.DataFrame], feature_set: str, fraction: float) -> pd.DataFrame:
-    columns = [
-        "language",
-        "negatives",
-        "fold",
-        "concept",
-        "method",
-        "latent_dim",
-        "vae_seed",
-        "image_id",
-        "probability",
-    ]
-    df = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame({c: [] for c in columns})
-    out = pd.DataFrame(
-        {
-            **classifier_keys(df, feature_set, fraction),
-            "image_id": df["image_id"].astype("str"),
-            "probability": df["probability"].astype("float32"),
-        }
-    )
-    return order_table(out, "predictions")
+def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """The ranges [start, start + length) one after another, as one index array."""
+    ends = np.cumsum(lengths)
+    return np.repeat(starts - (ends - lengths), lengths) + np.arange(ends[-1] if len(ends) else 0)
 
 
 def _summary_frame(rows: list[dict], feature_set: str, fraction: float) -> pd.DataFrame:
@@ -484,3 +577,25 @@ def _summary_frame(rows: list[dict], feature_set: str, fraction: float) -> pd.Da
         }
     )
     return df[list(SUMMARY_COLUMNS)].sort_values(list(SUMMARY_KEYS), kind="mergesort").reset_index(drop=True)
+
+
+def concat_predictions(frames: Sequence[pd.DataFrame]) -> pd.DataFrame:
+    """`train_and_predict` predictions of several runs (training fractions) in
+    the artifact's row order without sorting millions of rows: each frame is
+    in that order, so it is runs of one (language, features, negatives,
+    fraction), which only need ordering among themselves.  A run key found in
+    two frames would leave the result unsorted; `write_table` sorts anyway."""
+    setting = PREDICTION_KEYS[: PREDICTION_KEYS.index("fraction") + 1]
+    runs = [(key, part) for frame in frames for key, part in _runs_of(frame, setting)]
+    if not runs:
+        return pd.concat(frames, ignore_index=True)
+    return pd.concat([part for _, part in sorted(runs, key=lambda run: run[0])], ignore_index=True)
+
+
+def _runs_of(frame: pd.DataFrame, columns: Sequence[str]) -> list[tuple[tuple, pd.DataFrame]]:
+    """The runs of consecutive rows with equal `columns` in `frame`, each with those values."""
+    change = np.zeros(len(frame), dtype=bool)  # row i starts a run
+    for c in columns:
+        change |= frame[c].ne(frame[c].shift()).to_numpy(dtype=bool)  # vectorized, also on Arrow strings
+    bounds = [*np.flatnonzero(change).tolist(), len(frame)]
+    return [(tuple(frame[c].iat[a] for c in columns), frame.iloc[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]

@@ -19,7 +19,7 @@ log = logging.getLogger(__name__)
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.features.combine import combine_feature_tables
-    from udm.models.classify import train_and_predict
+    from udm.models.classify import concat_predictions, train_and_predict
     from udm.text.tokenize import normalize_categories
 
     paths = as_paths(inputs["features"])
@@ -72,7 +72,8 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         summaries.append(summary)
         classifiers.append(models)
         standardization.append(scaling)
-    write_table(pd.concat(predictions, ignore_index=True), outputs["predictions"], "predictions")
+    # in the artifact's order already: write_table's sort then moves no row
+    write_table(concat_predictions(predictions), outputs["predictions"], "predictions")
     write_table(pd.concat(summaries, ignore_index=True), outputs["summary"], "classifier_summary")
     write_table(pd.concat(classifiers, ignore_index=True), outputs["classifiers"], "classifiers")
     write_table(pd.concat(standardization, ignore_index=True), outputs["standardization"], "standardization")
