@@ -18,8 +18,8 @@ Preprocessing, and why:
   photos: with (127, 128) the flower photo's top-1 class is "daisy" (0.28), with
   ImageNet mean/std daisy is not top-1 (0.10 at best).
 
-Inference is in eval mode under torch.inference_mode, batched, with
-torch.set_num_threads(threads); the result is deterministic on a given machine and
+Inference is in eval mode under torch.inference_mode, batched, on one thread
+(torch.set_num_threads(1)); the result is deterministic on a given machine and
 batch size (other batch sizes differ by ~1e-6, float rounding).  Small batches are
 faster on this CPU (1 thread: ~27 ms/image at batch 4, ~60 ms at batch 32: the
 activations of big batches fall out of cache), hence the default of 4.
