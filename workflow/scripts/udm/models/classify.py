@@ -199,7 +199,7 @@ def _positions_by(keys: Mapping[str, np.ndarray]) -> dict[tuple, np.ndarray]:
 
 
 def _embedding_view(
-    parts: _EmbeddingParts,
+    emb: pd.DataFrame | _EmbeddingParts,
     fold: int,
     latent_dim: int,
     vae_seed: int,
@@ -212,6 +212,7 @@ def _embedding_view(
     [mu, sigma] (the paper) or mu alone (`classifier.embedding`), standardized
     with the training rows' statistics unless `classifier.standardize_embedding`
     is off; and that standardization."""
+    parts = emb if isinstance(emb, _EmbeddingParts) else _EmbeddingParts(emb, latent_dim)
     rows = parts.rows(fold, vae_seed)
     mu = [c for c in rows.columns if c.startswith("mu__")]
     sigma = [c for c in rows.columns if c.startswith("sigma__")]
@@ -241,7 +242,12 @@ def _category_lookup(categories: pd.DataFrame, source: str) -> dict[tuple[str, s
     return dict(zip(keys, cats["category"].astype(str)))
 
 
-def _fit_predict(
+def _fit_predict(Xtr: np.ndarray, Xte: np.ndarray, batch: _Batch, params: dict) -> tuple[np.ndarray, ...]:
+    """`_fit_masks` of a batch's masks."""
+    return _fit_masks(Xtr, Xte, np.stack(batch.pos), np.stack(batch.neg), params)
+
+
+def _fit_masks(
     Xtr: np.ndarray, Xte: np.ndarray, pos: np.ndarray, neg: np.ndarray, params: dict
 ) -> tuple[np.ndarray, ...]:
     """Probabilities (K x n_test) of one batch of concepts sharing Xtr/Xte (its
@@ -290,6 +296,23 @@ def _no_rows(*names: str) -> dict[str, np.ndarray]:
 
 
 def _fold_tasks(
+    fold: int,
+    settings: list[dict],
+    labels: Mapping[str, pd.DataFrame],
+    negatives: Mapping[str, pd.DataFrame],
+    train_instances: np.ndarray,
+    cats: dict,
+    groups: Mapping[str, list[str]],
+    params: dict,
+    sources: Mapping[str, str] | None,
+) -> tuple[dict[tuple, _Batch], list[dict]]:
+    """`_fold_training_sets` from the labels and negatives tables per language."""
+    train_labels = {lang: _training_labels(lab) for lang, lab in labels.items()}
+    selected = {lang: _selected_negatives(neg) for lang, neg in negatives.items()}
+    return _fold_training_sets(fold, settings, train_labels, selected, train_instances, cats, groups, params, sources)
+
+
+def _fold_training_sets(
     fold: int,
     settings: list[dict],
     labels: Mapping[str, dict[tuple, dict[str, np.ndarray]]],
@@ -449,7 +472,7 @@ def train_and_predict(
             if len(train_ids) == 0 or len(test_ids) == 0:
                 raise InputError(None, f"fold {fold}: {len(train_ids)} training and {len(test_ids)} test images")
 
-            batches, summary = _fold_tasks(
+            batches, summary = _fold_training_sets(
                 fold, settings, train_labels, selected, train_inst, cats, columns, params, sources
             )
             summaries.extend(summary)
@@ -481,7 +504,7 @@ def train_and_predict(
                         inputs[k] = (Xtr, Xte)
                         scalings.append(scaling)
                 for vae_seed, (Xtr, Xte) in inputs.items():
-                    probs, coef, intercept = _fit_predict(Xtr, Xte, pos, neg, params)
+                    probs, coef, intercept = _fit_masks(Xtr, Xte, pos, neg, params)
                     scores.append(_Scores(batch.rows, method, view, vae_seed, fold, test_ids, probs))
                     if return_models:
                         n_pos, n_neg = pos.sum(axis=1), neg.sum(axis=1)
