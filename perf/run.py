@@ -270,7 +270,8 @@ def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:
     vae = jobs[jobs["rule"] == "pretrain_vae"]
     n_models = 0
     for loss in (workdir / "results").glob("*/embeddings/*/*/latent*_loss.parquet"):
-        n_models += pd.read_parquet(loss, columns=["fold"])["fold"].nunique()
+        # one VAE per (fold, seed) in each latent size's loss file
+        n_models += len(pd.read_parquet(loss, columns=["fold", "vae_seed"]).drop_duplicates())
     print(
         f"{n_models} VAEs in {len(vae)} jobs: {vae['work_seconds'].sum() / max(n_models, 1):.2f} s of training per VAE "
         f"(job wall incl. start-up {vae['seconds'].sum() / max(n_models, 1):.2f} s per VAE)"
