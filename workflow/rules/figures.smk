@@ -24,7 +24,8 @@ rule plot_figure:
         "logs/{dataset}/benchmarks/plot_figure/{experiment}_{figure}.tsv"
     threads: 1
     resources:
-        mem_mb=2000,
+        # 1.9 GB measured on the UW-300 shape (the probability matrix reads every prediction)
+        mem_mb=4000,
         runtime=5,
     params:
         experiment=figure_params,
