@@ -10,6 +10,8 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
+from udm.core.arrow_memory import use_retaining_pool
+
 
 def setup_logging(log_path: str | None) -> None:
     handlers: list[logging.Handler] = [logging.StreamHandler(sys.stderr)]
@@ -33,6 +35,7 @@ def run(smk: Any, main: Callable[..., Any], **kwargs: Any) -> Any:
     """
     log = smk.log[0] if len(smk.log) else None
     setup_logging(log)
+    use_retaining_pool()
     logger = logging.getLogger(smk.rule)
     from udm.core.errors import DiskFullError, InputError
 
