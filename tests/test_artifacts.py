@@ -110,3 +110,52 @@ rulelog.run(smk, main)
     assert "ERROR (rule make_tables): results/d/tables/t.csv: No space left on device" in result.stderr
     assert "Traceback" not in result.stderr
     assert "No space left on device" in (tmp_path / "job.log").read_text()
+
+
+def _random_keyed_frame(rng, n: int) -> pd.DataFrame:
+    """Few distinct values per key (many ties), nulls in the nullable keys."""
+    import numpy as np
+
+    latent = pd.array(rng.choice([12, 50, 100], n), dtype="Int16")
+    latent[rng.random(n) < 0.3] = pd.NA
+    score = rng.choice([0.5, 1.0, np.nan], n)
+    return pd.DataFrame(
+        {
+            "word": pd.Series(rng.choice(["blue", "box", "é", "Zed", ""], n), dtype="str"),
+            "latent": latent,
+            "score": score,
+            "flag": rng.random(n) < 0.5,
+            "name": np.array(rng.choice(["a", "b", "c"], n), dtype=object),
+            "value": rng.random(n),
+        }
+    )
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_key_order_check_agrees_with_sorting(seed):
+    import numpy as np
+
+    from udm.core.artifacts import in_key_order
+
+    rng = np.random.default_rng(seed)
+    df = _random_keyed_frame(rng, int(rng.integers(0, 40)))
+    keys = list(rng.permutation(["word", "latent", "score", "flag", "name"])[: int(rng.integers(1, 6))])
+    ordered = df.sort_values(keys, kind="mergesort", na_position="first").reset_index(drop=True)
+    assert in_key_order(ordered, keys)
+    # unsorted exactly when sorting would move a row
+    moved = not df.reset_index(drop=True).equals(ordered)
+    assert in_key_order(df, keys) is not moved
+
+
+def test_order_table_of_a_sorted_frame_is_that_frame():
+    import numpy as np
+
+    df = _random_keyed_frame(np.random.default_rng(1), 500).rename(
+        columns={"word": "language", "name": "token", "value": "category"}
+    )
+    df["category"] = df["category"].astype(str)
+    ordered = artifacts.order_table(df, "concept_categories")
+    assert ordered.equals(artifacts.order_table(ordered, "concept_categories"))
+    assert ordered.equals(
+        df[ordered.columns].sort_values(["language", "token"], kind="mergesort").reset_index(drop=True)
+    )

@@ -18,8 +18,10 @@ import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from udm.core.errors import DiskFullError
@@ -241,8 +243,40 @@ def order_table(df: pd.DataFrame, artifact: str) -> pd.DataFrame:
         raise ArtifactError(f"{artifact}: missing columns {missing}")
     extra = [c for c in df.columns if c not in columns]
     out = df[list(columns) + extra]
-    out = out.sort_values(list(keys), kind="mergesort", na_position="first")
+    if not in_key_order(out, keys):
+        out = out.sort_values(list(keys), kind="mergesort", na_position="first")
     return out.reset_index(drop=True)
+
+
+def in_key_order(df: pd.DataFrame, keys: Sequence[str]) -> bool:
+    """Whether the rows are sorted by `keys` (nulls first) already, so that a
+    stable sort would move none.  One pass over adjacent rows, key by key: much
+    cheaper than sorting the multi-million-row tables that are built in order."""
+    n = len(df)
+    tied = np.ones(max(n - 1, 0), dtype=bool)  # row i equals row i + 1 on the keys so far
+    for key in keys:
+        if not tied.any():
+            break
+        try:
+            less, equal = _adjacent_order(pa.Array.from_pandas(df[key]), n)
+        except (pa.ArrowNotImplementedError, pa.ArrowInvalid, pa.ArrowTypeError, TypeError):
+            return False  # a type Arrow does not order like pandas (categories): sort
+        if (tied & ~(less | equal)).any():
+            return False
+        tied &= equal
+    return True
+
+
+def _adjacent_order(column: pa.Array | pa.ChunkedArray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(row i < row i + 1, row i == row i + 1) for i < n - 1, nulls first and equal to each other."""
+    if pa.types.is_dictionary(column.type):
+        raise pa.ArrowNotImplementedError("categories sort by their order, not their values")
+    before, after = column.slice(0, n - 1), column.slice(1)
+    null_before = before.is_null().to_numpy(zero_copy_only=False)
+    null_after = after.is_null().to_numpy(zero_copy_only=False)
+    less = pc.fill_null(pc.less(before, after), False).to_numpy(zero_copy_only=False)
+    equal = pc.fill_null(pc.equal(before, after), False).to_numpy(zero_copy_only=False)
+    return less | (null_before & ~null_after), equal | (null_before & null_after)
 
 
 def write_table(

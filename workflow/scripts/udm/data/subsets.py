@@ -9,6 +9,8 @@ touched.  Concepts and negatives are then recomputed from what is kept.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pandas as pd
 
@@ -57,4 +59,20 @@ def fold_training_images(
 def at_fraction(df: pd.DataFrame, fraction: float) -> pd.DataFrame:
     """The rows of a labels or negatives artifact at one training fraction,
     without the fraction column."""
-    return df[np.isclose(df["fraction"].astype(float), fraction)].drop(columns="fraction").reset_index(drop=True)
+    return by_fraction(df)(fraction)
+
+
+def by_fraction(df: pd.DataFrame) -> Callable[[float], pd.DataFrame]:
+    """`at_fraction` of a labels or negatives artifact for each fraction asked,
+    the table grouped by fraction once instead of scanned once per fraction."""
+    parts = df.groupby("fraction", sort=False).indices
+    empty = df.iloc[:0].drop(columns="fraction")
+
+    def at(fraction: float) -> pd.DataFrame:
+        found = [pos for value, pos in parts.items() if np.isclose(float(value), fraction)]
+        if not found:
+            return empty.reset_index(drop=True)
+        pos = np.sort(np.concatenate(found))
+        return df.iloc[pos].drop(columns="fraction").reset_index(drop=True)
+
+    return at

@@ -63,11 +63,21 @@ class _Scores:
 
 @dataclass
 class _Batch:
-    """Concepts that share one input matrix (a method and its view of the data)."""
+    """Concepts that share one input matrix (a method and its view of the data),
+    gathered one block of concepts (of one setting) at a time."""
 
     rows: list[tuple] = field(default_factory=list)  # (language, negatives, concept)
-    pos: list[np.ndarray] = field(default_factory=list)  # boolean masks over training rows
-    neg: list[np.ndarray] = field(default_factory=list)
+    pos_blocks: list[np.ndarray] = field(default_factory=list)  # boolean masks over training rows, one per concept
+    neg_blocks: list[np.ndarray] = field(default_factory=list)
+
+    def add(self, rows: list[tuple], pos: np.ndarray, neg: np.ndarray) -> None:
+        self.rows.extend(rows)
+        self.pos_blocks.append(pos)
+        self.neg_blocks.append(neg)
+
+    def masks(self) -> tuple[np.ndarray, np.ndarray]:
+        """(positives, negatives): K x n_train boolean masks, in `rows` order."""
+        return np.concatenate(self.pos_blocks), np.concatenate(self.neg_blocks)
 
 
 def _src(sources: Mapping[str, str] | None, name: str) -> str:
@@ -173,9 +183,10 @@ def _standardized(train: np.ndarray, test: np.ndarray) -> tuple[np.ndarray, np.n
     return scaler.transform(train).astype(np.float64), scaler.transform(test).astype(np.float64), scaler
 
 
-class _EmbeddingParts:
+class EmbeddingParts:
     """One latent size's embedding table split once into its (fold, VAE seed)
-    parts, so that a fold does not filter (and convert) the whole table."""
+    parts, so that a fold does not filter (and convert) the whole table; a job
+    passes the same parts to every training fraction that reads the table."""
 
     def __init__(self, emb: pd.DataFrame, latent_dim: int):
         self.table = emb
@@ -186,10 +197,13 @@ class _EmbeddingParts:
             keys["latent_dim"] = emb["latent_dim"].astype(int).to_numpy()
         self._positions = _positions_by(keys)
         self._latent = (latent_dim,) if "latent_dim" in emb else ()
+        self._parts: dict[tuple[int, int], pd.DataFrame] = {}
 
     def rows(self, fold: int, vae_seed: int) -> pd.DataFrame:
-        pos = self._positions.get((fold, vae_seed, *self._latent), np.empty(0, dtype=np.int64))
-        return self.table.iloc[pos]
+        if (fold, vae_seed) not in self._parts:
+            pos = self._positions.get((fold, vae_seed, *self._latent), np.empty(0, dtype=np.int64))
+            self._parts[(fold, vae_seed)] = self.table.iloc[pos]
+        return self._parts[(fold, vae_seed)]
 
 
 def _positions_by(keys: Mapping[str, np.ndarray]) -> dict[tuple, np.ndarray]:
@@ -199,7 +213,7 @@ def _positions_by(keys: Mapping[str, np.ndarray]) -> dict[tuple, np.ndarray]:
 
 
 def _embedding_view(
-    emb: pd.DataFrame | _EmbeddingParts,
+    emb: pd.DataFrame | EmbeddingParts,
     fold: int,
     latent_dim: int,
     vae_seed: int,
@@ -212,7 +226,7 @@ def _embedding_view(
     [mu, sigma] (the paper) or mu alone (`classifier.embedding`), standardized
     with the training rows' statistics unless `classifier.standardize_embedding`
     is off; and that standardization."""
-    parts = emb if isinstance(emb, _EmbeddingParts) else _EmbeddingParts(emb, latent_dim)
+    parts = emb if isinstance(emb, EmbeddingParts) else EmbeddingParts(emb, latent_dim)
     rows = parts.rows(fold, vae_seed)
     mu = [c for c in rows.columns if c.startswith("mu__")]
     sigma = [c for c in rows.columns if c.startswith("sigma__")]
@@ -244,7 +258,7 @@ def _category_lookup(categories: pd.DataFrame, source: str) -> dict[tuple[str, s
 
 def _fit_predict(Xtr: np.ndarray, Xte: np.ndarray, batch: _Batch, params: dict) -> tuple[np.ndarray, ...]:
     """`_fit_masks` of a batch's masks."""
-    return _fit_masks(Xtr, Xte, np.stack(batch.pos), np.stack(batch.neg), params)
+    return _fit_masks(Xtr, Xte, *batch.masks(), params)
 
 
 def _fit_masks(
@@ -305,7 +319,7 @@ def _fold_tasks(
     groups: Mapping[str, list[str]],
     params: dict,
     sources: Mapping[str, str] | None,
-) -> tuple[dict[tuple, _Batch], list[dict]]:
+) -> tuple[dict[tuple, _Batch], list[pd.DataFrame]]:
     """`_fold_training_sets` from the labels and negatives tables per language."""
     train_labels = {lang: _training_labels(lab) for lang, lab in labels.items()}
     selected = {lang: _selected_negatives(neg) for lang, neg in negatives.items()}
@@ -322,7 +336,7 @@ def _fold_training_sets(
     groups: Mapping[str, list[str]],
     params: dict,
     sources: Mapping[str, str] | None,
-) -> tuple[dict[tuple, _Batch], list[dict]]:
+) -> tuple[dict[tuple, _Batch], list[pd.DataFrame]]:
     """Training sets of every (setting, concept) of one fold, grouped by input view.
 
     Concepts are those with training labels in this fold (in sorted order); a
@@ -331,7 +345,7 @@ def _fold_training_sets(
     from one (concept x instance) table per setting.  `labels` and `negatives`
     are per language, from `_training_labels` and `_selected_negatives`."""
     batches: dict[tuple, _Batch] = {}
-    summary: list[dict] = []
+    summary: list[pd.DataFrame] = []
     row_instances, row_code = np.unique(train_instances.astype(str), return_inverse=True)
     for s in settings:
         lang, strategy = s["language"], s["negatives"]
@@ -362,44 +376,44 @@ def _fold_training_sets(
                 where=f"fold {fold}, strategy {strategy}, concept '{concepts[c]}'",
             )
         pos_masks, neg_masks = positive[:, row_code], negative[:, row_code]
-        n_pos_instances = positive[:, : len(row_instances)].sum(axis=1)
-        mentions = np.bincount(lab_concept, weights=lab["mentions"], minlength=len(concepts))
-        for k, concept in enumerate(concepts.tolist()):
-            pos_mask, neg_mask = pos_masks[k], neg_masks[k]
-            category = cats.get((lang, concept))
-            group = params["category_groups"].get(category) if category else None
-            available = bool(group and group_view(groups, group))
-            trained = bool(pos_mask.any() and neg_mask.any())
-            summary.append(
+        n_pos, n_neg = pos_masks.sum(axis=1), neg_masks.sum(axis=1)
+        category = [cats.get((lang, concept)) for concept in concepts.tolist()]
+        group = [params["category_groups"].get(c) if c else None for c in category]
+        available = np.array([bool(g and group_view(groups, g)) for g in group], dtype=bool)
+        trained = (n_pos > 0) & (n_neg > 0)
+        summary.append(
+            pd.DataFrame(
                 {
                     "language": lang,
                     "negatives": strategy,
                     "fold": fold,
-                    "concept": concept,
+                    "concept": concepts,
                     "category": category,
-                    "n_train_pos": int(pos_mask.sum()),
-                    "n_train_neg": int(neg_mask.sum()),
-                    "n_pos_instances": int(n_pos_instances[k]),
-                    "n_train_mentions": int(mentions[k]),
+                    "n_train_pos": n_pos,
+                    "n_train_neg": n_neg,
+                    "n_pos_instances": positive[:, : len(row_instances)].sum(axis=1),
+                    "n_train_mentions": np.bincount(lab_concept, weights=lab["mentions"], minlength=len(concepts)),
                     "predefined_available": available,
                     "trained": trained,
                 }
             )
-            if not trained:
-                continue
-            keys = []
-            for method in s["methods"]:
-                if method == "lr":
-                    keys.append(("lr", None))
-                elif method == "predefined" and available:
-                    keys.append(("predefined", group))
-                elif method == "udm":
-                    keys.extend(("udm", dim) for dim in s["latent_dims"])
-            for key in keys:
-                b = batches.setdefault(key, _Batch())
-                b.rows.append((lang, strategy, concept))
-                b.pos.append(pos_mask)
-                b.neg.append(neg_mask)
+        )
+        # each method's concepts, in concept order: lr and udm take every trained
+        # concept, predefined those whose category has a feature group, per group
+        views: dict[tuple, np.ndarray] = {}
+        for method in s["methods"]:
+            if method == "lr":
+                views[("lr", None)] = trained
+            elif method == "predefined":
+                for g in dict.fromkeys(g for g, ok in zip(group, trained & available) if ok):
+                    views[("predefined", g)] = trained & available & (np.array(group, dtype=object) == g)
+            elif method == "udm":
+                views.update({("udm", dim): trained for dim in s["latent_dims"]})
+        for key, chosen in views.items():
+            if chosen.any():
+                keep = np.flatnonzero(chosen)
+                rows = [(lang, strategy, c) for c in concepts[keep].tolist()]
+                batches.setdefault(key, _Batch()).add(rows, pos_masks[keep], neg_masks[keep])
     return batches, summary
 
 
@@ -407,7 +421,7 @@ def train_and_predict(
     *,
     features: pd.DataFrame,
     groups: Mapping[str, int],
-    embeddings: Mapping[int, pd.DataFrame],
+    embeddings: Mapping[int, pd.DataFrame | EmbeddingParts],
     images: pd.DataFrame,
     folds: pd.DataFrame,
     labels: Mapping[str, pd.DataFrame],
@@ -443,7 +457,7 @@ def train_and_predict(
     cats = _category_lookup(categories, _src(sources, "concept_categories"))
     train_labels = {lang: _training_labels(lab) for lang, lab in labels.items()}
     selected = {lang: _selected_negatives(neg) for lang, neg in negatives.items()}
-    embedding_parts: dict[int, _EmbeddingParts] = {}  # split when first needed
+    embedding_parts: dict[int, EmbeddingParts] = {}  # split when first needed
     inst_of = dict(zip(images["image_id"].astype(str), images["instance_id"].astype(str)))
     fold_of = dict(zip(folds["instance_id"].astype(str), folds["fold"].astype(int)))
     feat = features.reset_index(drop=True)
@@ -451,7 +465,7 @@ def train_and_predict(
     col_pos = {c: i for i, c in enumerate(all_columns)}
 
     scores: list[_Scores] = []
-    summaries: list[dict] = []
+    summaries: list[pd.DataFrame] = []
     fits: list[Fit] = []
     scalings: list[Scaling] = []
     # both solvers' products and factorizations are BLAS / LAPACK: the job's threads
@@ -484,7 +498,7 @@ def train_and_predict(
             scalings.append(Scaling(fold, FEATURES_INPUT, None, None, all_columns, scaler.mean_, scaler.scale_))
             for method, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
                 batch = batches[(method, view)]
-                pos, neg = np.stack(batch.pos), np.stack(batch.neg)
+                pos, neg = batch.masks()
                 if method == "lr":
                     inputs = {None: (Xtr_all, Xte_all)}
                 elif method == "predefined":
@@ -495,7 +509,10 @@ def train_and_predict(
                     if view not in embeddings:
                         raise InputError(None, f"no embeddings given for latent_dim {view}")
                     if view not in embedding_parts:
-                        embedding_parts[view] = _EmbeddingParts(embeddings[view], view)
+                        given = embeddings[view]
+                        embedding_parts[view] = (
+                            given if isinstance(given, EmbeddingParts) else EmbeddingParts(given, view)
+                        )
                     parts, where = embedding_parts[view], _src(sources, f"embeddings[{view}]")
                     # one UDM classifier per VAE seed, each scored on the same test images
                     inputs = {}
@@ -580,8 +597,10 @@ def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     return np.repeat(starts - (ends - lengths), lengths) + np.arange(ends[-1] if len(ends) else 0)
 
 
-def _summary_frame(rows: list[dict], feature_set: str, fraction: float) -> pd.DataFrame:
-    df = pd.DataFrame(rows, columns=[c for c in SUMMARY_COLUMNS if c not in ("features", "fraction")])
+def _summary_frame(parts: list[pd.DataFrame], feature_set: str, fraction: float) -> pd.DataFrame:
+    """The ``classifier_summary`` artifact of `_fold_training_sets`' summary parts."""
+    columns = [c for c in SUMMARY_COLUMNS if c not in ("features", "fraction")]
+    df = pd.concat(parts, ignore_index=True)[columns] if parts else pd.DataFrame(columns=columns)
     df["features"] = pd.Series([feature_set] * len(df), dtype="str")
     df["fraction"] = np.full(len(df), float(fraction))
     df = df.astype(

@@ -100,7 +100,8 @@ def train_final_classifiers(
                     )
                     inputs[k] = Z
                     scalings.append(scaling)
-            n_pos, n_neg = np.stack(batch.pos).sum(axis=1), np.stack(batch.neg).sum(axis=1)
+            pos, neg = batch.masks()
+            n_pos, n_neg = pos.sum(axis=1), neg.sum(axis=1)
             for vae_seed, Xtr in inputs.items():
                 _, coef, intercept = _fit_predict(Xtr, Xtr[:0], batch, params)
                 own = view_columns(columns, view) if method == "predefined" else None

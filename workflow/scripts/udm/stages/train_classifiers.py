@@ -12,14 +12,14 @@ import pandas as pd
 
 from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
 from udm.core.vocab import label_fraction
-from udm.data.subsets import at_fraction, fold_training_images
+from udm.data.subsets import by_fraction, fold_training_images
 
 log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.features.combine import combine_feature_tables
-    from udm.models.classify import concat_predictions, train_and_predict
+    from udm.models.classify import EmbeddingParts, concat_predictions, train_and_predict
     from udm.text.tokenize import normalize_categories
 
     paths = as_paths(inputs["features"])
@@ -32,6 +32,9 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     all_labels = {Path(p).stem: read_table(p, "labels") for p in as_paths(inputs["labels"])}
     all_negatives = {Path(p).stem: read_table(p, "negatives") for p in as_paths(inputs["negatives"])}
     with_features = images[images["image_id"].isin(features["image_id"])]
+    labels_at = {lang: by_fraction(table) for lang, table in all_labels.items()}
+    negatives_at = {lang: by_fraction(table) for lang, table in all_negatives.items()}
+    embeddings = {}  # read and split once: the training fractions share their VAEs' files
     predictions, summaries, classifiers, standardization = [], [], [], []
     for i, run in enumerate(params["runs"], start=1):
         pct, settings = run["pct"], run["settings"]
@@ -40,17 +43,19 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         fraction = label_fraction(pct)
         languages = sorted({s["language"] for s in settings})
         latents = sorted({L for s in settings for L in s["latent_dims"]})
+        files = {L: embedding_file(inputs["embeddings"], run["vae_subset"], L) for L in latents}
         embeddings = {
-            L: read_table(embedding_file(inputs["embeddings"], run["vae_subset"], L), "embeddings") for L in latents
+            f: embeddings[f] if f in embeddings else EmbeddingParts(read_table(f, "embeddings"), L)
+            for L, f in files.items()
         }
         pred, summary, models, scaling = train_and_predict(
             features=features,
             groups=groups,
-            embeddings=embeddings,
+            embeddings={L: embeddings[f] for L, f in files.items()},
             images=images,
             folds=folds,
-            labels={lang: at_fraction(all_labels[lang], fraction) for lang in languages},
-            negatives={lang: at_fraction(all_negatives[lang], fraction) for lang in languages},
+            labels={lang: labels_at[lang](fraction) for lang in languages},
+            negatives={lang: negatives_at[lang](fraction) for lang in languages},
             categories=categories,
             train_image_ids=fold_training_images(with_features, folds, fraction, params["seed"]),
             settings=settings,
