@@ -32,8 +32,15 @@ def _stratified_keep(items: pd.DataFrame, id_column: str, fraction: float, *seed
 
 def training_images(images: pd.DataFrame, folds: pd.DataFrame, fold: int, fraction: float, seed: int) -> np.ndarray:
     """Image ids used for training in `fold` at `fraction` (sorted)."""
-    train = images.merge(folds[["instance_id", "class", "fold"]], on="instance_id")
-    train = train[train["fold"] != fold]
+    return _training_images(_with_folds(images, folds), fold, fraction, seed)
+
+
+def _with_folds(images: pd.DataFrame, folds: pd.DataFrame) -> pd.DataFrame:
+    return images.merge(folds[["instance_id", "class", "fold"]], on="instance_id")
+
+
+def _training_images(merged: pd.DataFrame, fold: int, fraction: float, seed: int) -> np.ndarray:
+    train = merged[merged["fold"] != fold]
     return _stratified_keep(train, "image_id", fraction, seed, "subset-images", fold, fraction_label(fraction))
 
 
@@ -53,7 +60,8 @@ def fold_training_images(
     images: pd.DataFrame, folds: pd.DataFrame, fraction: float, seed: int
 ) -> dict[int, np.ndarray]:
     """Per fold, the training image ids kept at `fraction`."""
-    return {int(k): training_images(images, folds, int(k), fraction, seed) for k in sorted(folds["fold"].unique())}
+    merged = _with_folds(images, folds)
+    return {int(k): _training_images(merged, int(k), fraction, seed) for k in sorted(folds["fold"].unique())}
 
 
 def at_fraction(df: pd.DataFrame, fraction: float) -> pd.DataFrame:

@@ -17,11 +17,14 @@ side of the labels is not even read here.
 from __future__ import annotations
 
 import re
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.compute as pc
 from threadpoolctl import threadpool_limits
 
 from udm.core.artifacts import SCHEMAS, order_table
@@ -46,6 +49,17 @@ SUMMARY_COLUMNS, SUMMARY_KEYS = SCHEMAS["classifier_summary"]
 PREDICTION_COLUMNS, PREDICTION_KEYS = SCHEMAS["predictions"]
 # a classifier's key: a prediction's, without the image
 CLASSIFIER_KEYS = [k for k in PREDICTION_KEYS if k != "image_id"]
+
+
+@dataclass
+class _SolverClock:
+    """Seconds this process spent inside the solver calls: a job logs which share
+    of its time the fits are and which the work around them."""
+
+    seconds: float = 0.0
+
+
+SOLVER_CLOCK = _SolverClock()
 
 
 @dataclass
@@ -271,10 +285,10 @@ def _fit_masks(
     Y = pos.astype(np.float64)
     S = class_weights(Y, included, params["class_weight"])
     extra = {k: params[k] for k in ("max_iter", "tol") if params[k] is not None}
-    if params["solver"] == "batched":
-        coef, intercept = fit_logistic_batched(Xtr, Y, S, C=float(params["C"]), **extra)
-    else:
-        coef, intercept = fit_logistic_sklearn(Xtr, Y, S, C=float(params["C"]), **extra)
+    fit = fit_logistic_batched if params["solver"] == "batched" else fit_logistic_sklearn
+    start = time.perf_counter()
+    coef, intercept = fit(Xtr, Y, S, C=float(params["C"]), **extra)
+    SOLVER_CLOCK.seconds += time.perf_counter() - start
     return predict_proba(Xte, coef, intercept), coef, intercept
 
 
@@ -636,8 +650,12 @@ def concat_predictions(frames: Sequence[pd.DataFrame]) -> pd.DataFrame:
 
 def _runs_of(frame: pd.DataFrame, columns: Sequence[str]) -> list[tuple[tuple, pd.DataFrame]]:
     """The runs of consecutive rows with equal `columns` in `frame`, each with those values."""
-    change = np.zeros(len(frame), dtype=bool)  # row i starts a run
+    n = len(frame)
+    change = np.zeros(n, dtype=bool)  # row i starts a run
+    change[:1] = True
     for c in columns:
-        change |= frame[c].ne(frame[c].shift()).to_numpy(dtype=bool)  # vectorized, also on Arrow strings
-    bounds = [*np.flatnonzero(change).tolist(), len(frame)]
+        values = pa.Array.from_pandas(frame[c])  # Arrow compares strings without converting them
+        differs = pc.fill_null(pc.not_equal(values.slice(0, n - 1), values.slice(1)), True)
+        change[1:] |= differs.to_numpy(zero_copy_only=False)
+    bounds = [*np.flatnonzero(change).tolist(), n]
     return [(tuple(frame[c].iat[a] for c in columns), frame.iloc[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]

@@ -17,9 +17,14 @@ from udm.data.subsets import by_fraction, fold_training_images
 log = logging.getLogger(__name__)
 
 
+# the job's last line, read by perf/run.py
+SOLVER_SHARE_LINE = "solver %.2f s, reading, preparing, predicting and writing around it %.2f s (%.0f%% of the job)"
+
+
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    job_start = time.perf_counter()
     from udm.features.combine import combine_feature_tables
-    from udm.models.classify import EmbeddingParts, concat_predictions, train_and_predict
+    from udm.models.classify import SOLVER_CLOCK, EmbeddingParts, concat_predictions, train_and_predict
     from udm.text.tokenize import normalize_categories
 
     paths = as_paths(inputs["features"])
@@ -82,6 +87,8 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     write_table(pd.concat(summaries, ignore_index=True), outputs["summary"], "classifier_summary")
     write_table(pd.concat(classifiers, ignore_index=True), outputs["classifiers"], "classifiers")
     write_table(pd.concat(standardization, ignore_index=True), outputs["standardization"], "standardization")
+    total, fits = time.perf_counter() - job_start, SOLVER_CLOCK.seconds
+    log.info(SOLVER_SHARE_LINE, fits, total - fits, 100 * (total - fits) / total)
 
 
 def describe_setting(setting: dict) -> str:
