@@ -329,6 +329,7 @@ def scaling(scales: list[int], base: Path) -> None:
             rows.append({"scale": scale, "stage": rule, "seconds": r["seconds"], "peak_rss_mb": r["rss"]})
         rows.append({"scale": scale, "stage": "WALL", "seconds": wall, "peak_rss_mb": float("nan")})
         print(f"-- {scale}x ({72 * scale} instances): wall {wall:.1f} s", flush=True)
+        print_solver_shares(work, f"   {scale}x")
     table = pd.DataFrame(rows)
     seconds = table.pivot_table(index="stage", columns="scale", values="seconds")
     # growth per step of the scale (4x data per step with the default scales)
@@ -359,6 +360,7 @@ def real_shape(base: Path, repeat: int = 1) -> None:
         print(f"run {i}: wall {walls[-1]:.1f} s; {compile_note(work)}", flush=True)
     print(f"real-data-shaped run wall time: {spread(walls)}")
     print_stage_runs(runs, walls)
+    print_solver_shares(base / "uw300_1", "\nrun 1")
 
 
 def spread(walls: list[float]) -> str:
@@ -379,6 +381,34 @@ def compile_note(workdir: Path) -> str:
     compiled = "compiling the classifier solver" in text
     took = f"{m.group(1)} s" if m else "?"
     return f"solver {'compiled' if compiled else 'loaded from the cache'} in {took} (compile_solver job)"
+
+
+def solver_shares(workdir: Path) -> pd.DataFrame:
+    """Each train_classifiers job's last log line: seconds in the solver calls and
+    around them (reading, training sets, prediction frames, writing)."""
+    pattern = re.compile(r"solver ([0-9.]+) s, reading, preparing, predicting and writing around it ([0-9.]+) s")
+    rows = []
+    for log in sorted((workdir / "logs").glob("*/train_classifiers/*.log")):
+        m = pattern.search(log.read_text())
+        if m:
+            solver, around = float(m.group(1)), float(m.group(2))
+            job = f"{log.parent.parent.name}/{log.stem}"
+            rows.append(
+                {"job": job, "solver s": solver, "around s": around, "around share": around / (solver + around)}
+            )
+    return pd.DataFrame(rows)
+
+
+def print_solver_shares(workdir: Path, title: str) -> None:
+    shares = solver_shares(workdir)
+    if shares.empty:
+        return
+    total = shares[["solver s", "around s"]].sum()
+    print(
+        f"{title}: the classifier jobs' work around the solver is {total['around s'] / total.sum():.0%} of their "
+        f"time ({total['around s']:.1f} of {total.sum():.1f} s)"
+    )
+    print(shares.round({"solver s": 2, "around s": 2, "around share": 2}).to_string(index=False))
 
 
 def print_stage_runs(runs: dict[str, pd.DataFrame], walls: list[float]) -> None:
@@ -407,6 +437,7 @@ def cold_runs(base: Path, repeat: int, fresh_solver_cache: bool) -> Path:
     print(f"cold run wall time: {spread(walls)}")
     print(f"no-op rerun wall time: {spread(noops)}")
     print_stage_runs(runs, walls)
+    print_solver_shares(base / "cold1", "\nrun 1")
     return base / "cold1"
 
 

@@ -298,7 +298,7 @@ def test_predictions_round_trip_as_artifact(baseline, tmp_path):
 
 
 def test_the_jobs_thread_limit_covers_the_solvers_blas():
-    """train_and_predict limits BLAS to the job's threads with threadpoolctl,
+    """train_and_predict limits BLAS to one thread per solver call with threadpoolctl,
     which only reaches libraries already loaded: importing the driver must load
     every BLAS the solver uses (scipy's, for the compiled Newton solver).  A
     fresh interpreter, so that no other test has loaded them first."""
@@ -350,3 +350,12 @@ def test_a_setting_listed_twice_is_rejected():
     twice = {**args["settings"][1], "methods": ["lr", "lr"]}
     with pytest.raises(InputError, match="listed twice"):
         train_and_predict(**{**args, "settings": [twice]})
+
+
+def test_two_threads_fit_exactly_what_one_thread_fits(baseline):
+    """Threads fit several solver calls at once; each call is independent and its
+    BLAS stays on one thread, so nothing may change, bit for bit."""
+    pred, summary = baseline
+    pred2, summary2 = run(threads=2)
+    assert pred2.equals(pred)
+    assert summary2.equals(summary)

@@ -36,7 +36,8 @@ rule train_classifiers:
         "logs/{dataset}/train_classifiers/{fs}.log",
     benchmark:
         "logs/{dataset}/benchmarks/train_classifiers/{fs}.tsv"
-    threads: 1
+    # several solver calls at once, with the same results as one thread
+    threads: 2
     resources:
         mem_mb=4000,
         runtime=60,

@@ -19,6 +19,7 @@ from __future__ import annotations
 import re
 import time
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -53,8 +54,8 @@ CLASSIFIER_KEYS = [k for k in PREDICTION_KEYS if k != "image_id"]
 
 @dataclass
 class _SolverClock:
-    """Seconds this process spent inside the solver calls: a job logs which share
-    of its time the fits are and which the work around them."""
+    """Seconds this process spent fitting (the solver calls, wall time): a job
+    logs which share of its time the fits are and which the work around them."""
 
     seconds: float = 0.0
 
@@ -286,10 +287,40 @@ def _fit_masks(
     S = class_weights(Y, included, params["class_weight"])
     extra = {k: params[k] for k in ("max_iter", "tol") if params[k] is not None}
     fit = fit_logistic_batched if params["solver"] == "batched" else fit_logistic_sklearn
-    start = time.perf_counter()
     coef, intercept = fit(Xtr, Y, S, C=float(params["C"]), **extra)
-    SOLVER_CLOCK.seconds += time.perf_counter() - start
     return predict_proba(Xte, coef, intercept), coef, intercept
+
+
+@dataclass
+class _Task:
+    """One solver call of a fold: a batch's concepts on one input matrix."""
+
+    rows: list[tuple]
+    method: str
+    view: object
+    vae_seed: int | None
+    own: list[str] | None  # the predefined view's columns
+    Xtr: np.ndarray
+    Xte: np.ndarray
+    pos: np.ndarray
+    neg: np.ndarray
+
+
+def _fit_tasks(tasks: list[_Task], params: dict, threads: int) -> list[tuple[np.ndarray, ...]]:
+    """`_fit_masks` of every task, in order, on up to `threads` threads (the
+    compiled solver releases the GIL; every call is independent of the others)."""
+    start = time.perf_counter()
+
+    def fit(task: _Task) -> tuple[np.ndarray, ...]:
+        return _fit_masks(task.Xtr, task.Xte, task.pos, task.neg, params)
+
+    if threads <= 1 or len(tasks) < 2:
+        results = [fit(task) for task in tasks]
+    else:
+        with ThreadPoolExecutor(max_workers=int(threads)) as pool:
+            results = list(pool.map(fit, tasks))
+    SOLVER_CLOCK.seconds += time.perf_counter() - start
+    return results
 
 
 def _split(columns: Mapping[str, np.ndarray], keys: Mapping[str, np.ndarray]) -> dict[tuple, dict[str, np.ndarray]]:
@@ -482,8 +513,9 @@ def train_and_predict(
     summaries: list[pd.DataFrame] = []
     fits: list[Fit] = []
     scalings: list[Scaling] = []
-    # both solvers' products and factorizations are BLAS / LAPACK: the job's threads
-    limits = threadpool_limits(max(1, int(threads)))
+    # the job's threads fit several batches at once (`_fit_tasks`), each call's
+    # BLAS / LAPACK on one thread: the results do not depend on the thread count
+    limits = threadpool_limits(1)
     try:
         for fold in sorted(int(f) for f in train_image_ids):
             train_ids = np.sort(np.asarray(train_image_ids[fold], dtype=str))
@@ -510,6 +542,7 @@ def train_and_predict(
             te = _rows(feat, test_ids, f"fold {fold} test", _src(sources, "features"))
             Xtr_all, Xte_all, scaler = _standardized(Xall[tr], Xall[te])
             scalings.append(Scaling(fold, FEATURES_INPUT, None, None, all_columns, scaler.mean_, scaler.scale_))
+            tasks: list[_Task] = []  # the fold's solver calls, fitted together below
             for method, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
                 batch = batches[(method, view)]
                 pos, neg = batch.masks()
@@ -534,13 +567,27 @@ def train_and_predict(
                         Xtr, Xte, scaling = _embedding_view(parts, fold, view, k, train_ids, test_ids, where, params)
                         inputs[k] = (Xtr, Xte)
                         scalings.append(scaling)
+                own = view_columns if method == "predefined" else None
                 for vae_seed, (Xtr, Xte) in inputs.items():
-                    probs, coef, intercept = _fit_masks(Xtr, Xte, pos, neg, params)
-                    scores.append(_Scores(batch.rows, method, view, vae_seed, fold, test_ids, probs))
-                    if return_models:
-                        n_pos, n_neg = pos.sum(axis=1), neg.sum(axis=1)
-                        own = view_columns if method == "predefined" else None
-                        fits.append(Fit(batch.rows, method, view, vae_seed, fold, coef, intercept, n_pos, n_neg, own))
+                    tasks.append(_Task(batch.rows, method, view, vae_seed, own, Xtr, Xte, pos, neg))
+            for task, (probs, coef, intercept) in zip(tasks, _fit_tasks(tasks, params, threads)):
+                scores.append(_Scores(task.rows, task.method, task.view, task.vae_seed, fold, test_ids, probs))
+                if return_models:
+                    n_pos, n_neg = task.pos.sum(axis=1), task.neg.sum(axis=1)
+                    fits.append(
+                        Fit(
+                            task.rows,
+                            task.method,
+                            task.view,
+                            task.vae_seed,
+                            fold,
+                            coef,
+                            intercept,
+                            n_pos,
+                            n_neg,
+                            task.own,
+                        )
+                    )
     finally:
         limits.restore_original_limits()
 
