@@ -4,6 +4,7 @@ import math
 import os
 import subprocess
 import sys
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +13,7 @@ import pytest
 
 from udm.core.artifacts import write_table
 from udm.core.errors import InputError
+from udm.core.workers import unit_map
 from udm.data.folds import assign_folds
 from udm.text.negatives import labels_and_negatives, n_selected, select_negatives
 from udm.text.pvdm import train_paragraph_vectors
@@ -296,3 +298,51 @@ def test_closest_words_count_positive_instances():
     assert words["red"] == words["yellow"] == words["green"] == 4
     assert [k for _, k in ranked] == sorted(words.values(), reverse=True)
     assert closest_words(tokens, min_mentions=5, n=3) == [("banana", 0), ("bright", 0), ("cube", 0)]
+
+
+@pytest.fixture(scope="module")
+def two_workers():
+    with unit_map(2) as map_units:
+        yield map_units
+
+
+@pytest.mark.parametrize("fraction", [1.0, 0.5])
+def test_folds_in_worker_processes_give_the_tables_made_here(fraction, two_workers):
+    """Two workers, one fold's PV-DM at a time each: the same labels, negatives
+    and paragraph vectors, bit for bit and in the same row order."""
+    desc, folds = make_dataset()
+    tokens = tokenize_descriptions(desc, "en")
+    run = partial(
+        labels_and_negatives,
+        tokens,
+        folds,
+        desc,
+        fraction,
+        11,
+        label_params=LABELS,
+        pvdm_params=PV,
+        keep_fraction=0.5,
+        strategies=["all", "pvdm"],
+    )
+    here, pooled = run(), run(map_units=two_workers)
+    for a, b in zip(here, pooled):
+        assert a.equals(b) and (a.dtypes == b.dtypes).all()
+    np.testing.assert_array_equal(np.stack(here[2]["vector"]), np.stack(pooled[2]["vector"]))
+
+
+def test_a_bad_label_setting_found_in_a_worker_is_the_same_input_error(two_workers):
+    desc, folds = make_dataset()
+    tokens = tokenize_descriptions(desc, "en")
+    with pytest.raises(InputError, match="labels.min_mentions must be at least 1"):
+        labels_and_negatives(
+            tokens,
+            folds,
+            desc,
+            1.0,
+            11,
+            label_params={**LABELS, "min_mentions": 0},
+            pvdm_params=PV,
+            keep_fraction=0.5,
+            strategies=["all", "pvdm"],
+            map_units=two_workers,
+        )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -10,6 +12,7 @@ import torch
 from udm.core.artifacts import read_table, write_table
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
+from udm.core.workers import unit_map
 from udm.models.pretraining import load_fold_vae, pretrain_fold_vaes
 from udm.models.standardize import Standardizer
 from udm.models.vae import VAE, embed, fit_vae, init_vae, vae_loss
@@ -140,7 +143,7 @@ def test_non_finite_training_rows_are_rejected():
 def test_driver_outputs_follow_the_artifact_schemas(tmp_path):
     table = feature_table()
     folds = two_folds(table)
-    embeddings, losses, states = pretrain_fold_vaes(table, folds, latent_dims=[2, 3], params=FAST, seed=11, threads=1)
+    embeddings, losses, states = pretrain_fold_vaes(table, folds, latent_dims=[2, 3], params=FAST, seed=11)
     assert sorted(embeddings) == [2, 3]
     Z = embeddings[3]
     assert list(Z.columns[:5]) == ["fold", "latent_dim", "vae_seed", "image_id", "train"]
@@ -165,7 +168,7 @@ def test_driver_outputs_follow_the_artifact_schemas(tmp_path):
 
 def test_saved_state_rebuilds_the_embedding(tmp_path):
     table = feature_table()
-    embeddings, _, states = pretrain_fold_vaes(table, two_folds(table), latent_dims=[2], params=FAST, seed=3, threads=1)
+    embeddings, _, states = pretrain_fold_vaes(table, two_folds(table), latent_dims=[2], params=FAST, seed=3)
     torch.save(states, tmp_path / "vae.pt")
     model, scaler = load_fold_vae(torch.load(tmp_path / "vae.pt")[(1, 2, 0)])
     X = table.sort_values("image_id")[[c for c in table.columns if "__" in c]].to_numpy()
@@ -177,7 +180,7 @@ def test_saved_state_rebuilds_the_embedding(tmp_path):
 def test_driver_uses_the_documented_seed():
     table = feature_table()
     folds = two_folds(table)
-    _, _, states = pretrain_fold_vaes(table, folds, latent_dims=[2], params=FAST, seed=9, threads=1)
+    _, _, states = pretrain_fold_vaes(table, folds, latent_dims=[2], params=FAST, seed=9)
     assert states[(1, 2, 0)]["seed"] == derive_seed(9, "vae", 1, 2)
 
 
@@ -190,10 +193,8 @@ def test_no_leakage_from_the_test_fold():
     noise = np.random.default_rng(7).normal(5.0, 3.0, size=(int(test_rows.sum()), len(feature_columns)))
     changed.loc[test_rows, feature_columns] = noise.astype(np.float32)
     changed = changed.sample(frac=1.0, random_state=3)  # row order must not matter either
-    emb_a, loss_a, states_a = pretrain_fold_vaes(table, {0: folds[0]}, latent_dims=[2], params=FAST, seed=1, threads=1)
-    emb_b, loss_b, states_b = pretrain_fold_vaes(
-        changed, {0: folds[0]}, latent_dims=[2], params=FAST, seed=1, threads=1
-    )
+    emb_a, loss_a, states_a = pretrain_fold_vaes(table, {0: folds[0]}, latent_dims=[2], params=FAST, seed=1)
+    emb_b, loss_b, states_b = pretrain_fold_vaes(changed, {0: folds[0]}, latent_dims=[2], params=FAST, seed=1)
     a, b = states_a[(0, 2, 0)], states_b[(0, 2, 0)]
     assert torch.equal(a["mean"], b["mean"]) and torch.equal(a["scale"], b["scale"])
     assert a["model"].keys() == b["model"].keys()
@@ -210,9 +211,7 @@ def test_constant_and_zero_columns_give_no_nan():
     table = feature_table()
     table["color__0"] = np.float32(0.0)
     table["shape__3"] = np.float32(4.2)
-    embeddings, losses, states = pretrain_fold_vaes(
-        table, two_folds(table), latent_dims=[2], params=FAST, seed=0, threads=1
-    )
+    embeddings, losses, states = pretrain_fold_vaes(table, two_folds(table), latent_dims=[2], params=FAST, seed=0)
     Z = embeddings[2]
     assert np.isfinite(Z.iloc[:, 5:].to_numpy()).all()
     assert np.isfinite(losses["loss"]).all()
@@ -225,24 +224,24 @@ def test_driver_rejects_bad_input():
     table = feature_table()
     folds = two_folds(table)
     with pytest.raises(ValueError, match="latent_dim"):
-        pretrain_fold_vaes(table, folds, latent_dims=[0], params=FAST, seed=0, threads=1)
+        pretrain_fold_vaes(table, folds, latent_dims=[0], params=FAST, seed=0)
     with pytest.raises(ValueError, match="learning_rate"):
-        pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "learning_rate": -1.0}, seed=0, threads=1)
+        pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "learning_rate": -1.0}, seed=0)
     with pytest.raises(InputError, match="expected exactly"):
-        pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "epoch": 3}, seed=0, threads=1)
+        pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "epoch": 3}, seed=0)
     with pytest.raises(InputError, match="not in the feature table"):
-        pretrain_fold_vaes(table, {0: np.array(["nope_1_1"])}, latent_dims=[2], params=FAST, seed=0, threads=1)
+        pretrain_fold_vaes(table, {0: np.array(["nope_1_1"])}, latent_dims=[2], params=FAST, seed=0)
     broken = table.copy()
     broken.loc[3, "shape__1"] = np.inf
     with pytest.raises(InputError, match="obj_0_1_3"):
-        pretrain_fold_vaes(broken, folds, latent_dims=[2], params=FAST, seed=0, threads=1, source="x.parquet")
+        pretrain_fold_vaes(broken, folds, latent_dims=[2], params=FAST, seed=0, source="x.parquet")
 
 
 def test_several_seeds_give_independent_vaes_on_the_same_images():
     table = feature_table()
     folds = two_folds(table)
-    one, _, _ = pretrain_fold_vaes(table, folds, latent_dims=[2], params=FAST, seed=4, threads=1)
-    three, losses, states = pretrain_fold_vaes(table, folds, latent_dims=[2], params=FAST, seed=4, threads=1, n_seeds=3)
+    one, _, _ = pretrain_fold_vaes(table, folds, latent_dims=[2], params=FAST, seed=4)
+    three, losses, states = pretrain_fold_vaes(table, folds, latent_dims=[2], params=FAST, seed=4, n_seeds=3)
     Z = three[2]
     assert sorted(Z["vae_seed"].unique()) == [0, 1, 2] and sorted(losses["vae_seed"].unique()) == [0, 1, 2]
     assert len(states) == 2 * 3
@@ -262,9 +261,33 @@ def test_training_reports_the_loss_every_few_epochs(caplog):
     table = feature_table()
     folds = two_folds(table)
     with caplog.at_level("INFO", logger="udm.models.vae"):
-        pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "epochs": 10}, seed=3, threads=1)
+        pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "epochs": 10}, seed=3)
     lines = [r.getMessage() for r in caplog.records]
     first = [m for m in lines if m.startswith("VAE 1 of 2 (fold 0, latent 2, seed 0, ")]
     assert [m.split(": epoch ")[1].split(",")[0] for m in first] == ["1/10", "2/10", "4/10", "6/10", "8/10", "10/10"]
     assert all("loss" in m and "per image" in m for m in first)
     assert any(m.startswith("VAE 2 of 2 (fold 1, latent 2, seed 0, ") for m in lines)
+
+
+def test_vaes_in_worker_processes_are_the_vaes_trained_here():
+    """Two workers, each VAE on one thread as here: the same embeddings, losses
+    and saved tensors, bit for bit and in the same order."""
+    table = feature_table()
+    folds = two_folds(table)
+    run = partial(pretrain_fold_vaes, table, folds, latent_dims=[2, 3], params=FAST, seed=11, n_seeds=2)
+    here = run()
+    with unit_map(2) as map_units:
+        pooled = run(map_units=map_units)
+    for latent in (2, 3):
+        assert here[0][latent].equals(pooled[0][latent]) and (here[0][latent].dtypes == pooled[0][latent].dtypes).all()
+    assert here[1].equals(pooled[1])
+    assert list(here[2]) == list(pooled[2])
+    for key, state in here[2].items():
+        other = pooled[2][key]
+        assert state.keys() == other.keys() and list(state["model"]) == list(other["model"])
+        for name, tensor in state["model"].items():
+            assert tensor.dtype == other["model"][name].dtype and torch.equal(tensor, other["model"][name]), name
+        assert torch.equal(state["mean"], other["mean"]) and torch.equal(state["scale"], other["scale"])
+        assert {k: v for k, v in state.items() if k not in ("model", "mean", "scale")} == {
+            k: v for k, v in other.items() if k not in ("model", "mean", "scale")
+        }

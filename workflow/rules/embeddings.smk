@@ -15,7 +15,9 @@ rule pretrain_vae:
         "logs/{dataset}/pretrain_vae/{fs}.log",
     benchmark:
         "logs/{dataset}/benchmarks/pretrain_vae/{fs}.tsv"
-    threads: 1
+    # worker processes, each training one VAE at a time on one thread: the same
+    # VAEs whatever the threads (Snakemake caps them at --cores)
+    threads: 2
     resources:
         mem_mb=3000,
         runtime=60,

@@ -16,7 +16,9 @@ rule select_negatives:
         "logs/{dataset}/select_negatives/{lang}.log",
     benchmark:
         "logs/{dataset}/benchmarks/select_negatives/{lang}.tsv"
-    threads: 1
+    # worker processes, each one (fraction, fold) at a time on one thread (PV-DM
+    # with one gensim worker): the same tables whatever the threads
+    threads: 2
     resources:
         mem_mb=2000,
         runtime=15,

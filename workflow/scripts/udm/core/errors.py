@@ -23,6 +23,11 @@ class InputError(ValueError):
             location += f":{where}"
         super().__init__(f"{location}: {problem}")
 
+    def __reduce__(self):
+        # rebuilt from its parts (the default passes the message alone to
+        # __init__ and fails): an error in a worker process reaches the job as is
+        return type(self), (self.path, self.problem, self.where)
+
 
 class DiskFullError(OSError):
     """No space left on the device while writing `filename` (see
@@ -30,6 +35,9 @@ class DiskFullError(OSError):
 
     def __init__(self, path: str | os.PathLike):
         super().__init__(errno.ENOSPC, "No space left on device", str(path))
+
+    def __reduce__(self):
+        return type(self), (self.filename,)
 
     def __str__(self) -> str:
         return f"{self.filename}: No space left on device (nothing half-written was kept; free space and rerun)"

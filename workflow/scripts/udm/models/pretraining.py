@@ -9,6 +9,7 @@ rows either); test images are only embedded with the finished model.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -16,6 +17,7 @@ import torch
 
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
+from udm.core.workers import UnitMap, in_process
 from udm.models.standardize import Standardizer
 from udm.models.vae import VAE, check_vae_params, embed, fit_vae
 
@@ -25,6 +27,9 @@ ID_COLUMNS = ("image_id", "instance_id")
 PARAM_KEYS = ("hidden_units", "epochs", "batch_size", "learning_rate", "weight_decay")
 # config keys of the vae section that say which VAEs to train, not how
 PLAN_KEYS = ("pretrain_on", "n_seeds")
+# every VAE trains on one torch thread, whatever the job's cores (which go to
+# worker processes instead): a float sum's result depends on how it is split
+VAE_THREADS = 1
 
 
 def vae_params(params: Mapping[str, object]) -> dict[str, object]:
@@ -117,6 +122,52 @@ def loss_frame(fold: int, latent_dim: int, vae_seed: int, losses: list[float]) -
     )
 
 
+@dataclass(frozen=True)
+class VAEUnit:
+    """One VAE to train: its fold's images (standardized with the training rows'
+    statistics), which of them train it, and its seed."""
+
+    fold: int
+    latent_dim: int
+    vae_seed: int
+    torch_seed: int
+    label: str
+    X: np.ndarray
+    train: np.ndarray
+    settings: Mapping[str, object]
+
+
+@dataclass(frozen=True)
+class TrainedVAE:
+    """A `VAEUnit`'s result: the weights as arrays (they pickle from a worker
+    process without torch's shared-memory tensors), the loss of each epoch and
+    the embedding Z of every image."""
+
+    weights: dict[str, np.ndarray]
+    losses: list[float]
+    Z: np.ndarray
+
+
+def fit_and_embed(unit: VAEUnit) -> TrainedVAE:
+    """Train one VAE on its training rows and embed every image."""
+    model, losses = fit_vae(
+        unit.X[unit.train],
+        latent_dim=unit.latent_dim,
+        seed=unit.torch_seed,
+        threads=VAE_THREADS,
+        label=unit.label,
+        **unit.settings,
+    )
+    weights = {name: v.detach().numpy().copy() for name, v in model.state_dict().items()}
+    return TrainedVAE(weights, losses, embed(model, unit.X))
+
+
+def vae_seed(seed: int, fold: int, latent: int, k: int) -> int:
+    """The torch seed of the k-th VAE of (fold, latent size); seed 0 keeps the
+    single-VAE derivation, so n_seeds=1 is the old run."""
+    return derive_seed(seed, "vae", fold, latent) if k == 0 else derive_seed(seed, "vae", fold, latent, k)
+
+
 def pretrain_fold_vaes(
     features: pd.DataFrame,
     train_image_ids: Mapping[int, np.ndarray],
@@ -124,9 +175,9 @@ def pretrain_fold_vaes(
     latent_dims: list[int],
     params: Mapping[str, object],
     seed: int,
-    threads: int,
     n_seeds: int = 1,
     source: str = "features",
+    map_units: UnitMap = in_process,
 ) -> tuple[dict[int, pd.DataFrame], pd.DataFrame, dict]:
     """Fit `n_seeds` independently seeded VAEs per (fold, latent size) and embed
     every image with each (VAE training is noisy: the seeds show how much).
@@ -134,6 +185,8 @@ def pretrain_fold_vaes(
     Returns ({latent_dim: embeddings table over all folds and seeds}, per-epoch
     losses, {(fold, latent_dim, vae_seed): {"model": state_dict, "mean", "scale",
     ...}} for torch.save). `source` names the feature table in error messages.
+    The VAEs are trained through `map_units` (`udm.core.workers.unit_map`: in
+    this process, or over worker processes with the same results).
     """
     settings = vae_params(params)
     if not latent_dims:
@@ -141,42 +194,58 @@ def pretrain_fold_vaes(
     if not train_image_ids:
         raise ValueError("train_image_ids must name at least one fold")
     for latent in latent_dims:
-        check_vae_params(latent_dim=latent, threads=threads)
+        check_vae_params(latent_dim=latent)
     image_ids, X, columns = feature_matrix(features, source)
-    n_vaes, done = len(train_image_ids) * len(latent_dims) * n_seeds, 0
+    units, scalers = _vae_units(image_ids, X, train_image_ids, latent_dims, settings, seed, n_seeds, source)
+    trained = map_units(fit_and_embed, units)
     embeddings: dict[int, list[pd.DataFrame]] = {int(L): [] for L in latent_dims}
     losses: list[pd.DataFrame] = []
-    states: dict[tuple[int, int], dict] = {}
-    for fold in sorted(int(k) for k in train_image_ids):
-        train = _training_mask(image_ids, train_image_ids[fold], fold, source)
-        scaler = Standardizer().fit(X[train])
-        Xs = scaler.transform(X)
-        for latent in latent_dims:
-            latent = int(latent)
-            for k in range(n_seeds):
-                # seed 0 keeps the single-VAE derivation, so n_seeds=1 is the old run
-                torch_seed = (
-                    derive_seed(seed, "vae", fold, latent) if k == 0 else derive_seed(seed, "vae", fold, latent, k)
-                )
-                done += 1
-                label = f"VAE {done} of {n_vaes} (fold {fold}, latent {latent}, seed {k}, {int(train.sum())} images)"
-                model, epoch_losses = fit_vae(
-                    Xs[train], latent_dim=latent, seed=torch_seed, threads=threads, label=label, **settings
-                )
-                embeddings[latent].append(embedding_frame(fold, latent, k, image_ids, train, embed(model, Xs)))
-                losses.append(loss_frame(fold, latent, k, epoch_losses))
-                states[(fold, latent, k)] = {
-                    "model": {name: v.detach().clone() for name, v in model.state_dict().items()},
-                    "mean": torch.from_numpy(scaler.mean_.copy()),
-                    "scale": torch.from_numpy(scaler.scale_.copy()),
-                    "feature_columns": list(columns),
-                    "n_features": len(columns),
-                    "latent_dim": latent,
-                    "hidden_units": int(settings["hidden_units"]),
-                    "seed": torch_seed,
-                }
+    states: dict[tuple[int, int, int], dict] = {}
+    for unit, result in zip(units, trained):
+        fold, latent, k = unit.fold, unit.latent_dim, unit.vae_seed
+        embeddings[latent].append(embedding_frame(fold, latent, k, image_ids, unit.train, result.Z))
+        losses.append(loss_frame(fold, latent, k, result.losses))
+        scaler = scalers[fold]
+        states[(fold, latent, k)] = {
+            "model": {name: torch.from_numpy(w) for name, w in result.weights.items()},
+            "mean": torch.from_numpy(scaler.mean_.copy()),
+            "scale": torch.from_numpy(scaler.scale_.copy()),
+            "feature_columns": list(columns),
+            "n_features": len(columns),
+            "latent_dim": latent,
+            "hidden_units": int(settings["hidden_units"]),
+            "seed": unit.torch_seed,
+        }
     tables = {L: pd.concat(frames, ignore_index=True) for L, frames in embeddings.items()}
     return tables, pd.concat(losses, ignore_index=True), states
+
+
+def _vae_units(
+    image_ids: np.ndarray,
+    X: np.ndarray,
+    train_image_ids: Mapping[int, np.ndarray],
+    latent_dims: list[int],
+    settings: Mapping[str, object],
+    seed: int,
+    n_seeds: int,
+    source: str,
+) -> tuple[list[VAEUnit], dict[int, Standardizer]]:
+    """Every VAE of the job in training order (fold, latent size, seed), and each
+    fold's standardizer. Every fold's training ids are checked here, before any
+    VAE is trained."""
+    n_vaes = len(train_image_ids) * len(latent_dims) * n_seeds
+    units: list[VAEUnit] = []
+    scalers: dict[int, Standardizer] = {}
+    for fold in sorted(int(k) for k in train_image_ids):
+        train = _training_mask(image_ids, train_image_ids[fold], fold, source)
+        scalers[fold] = Standardizer().fit(X[train])
+        Xs = scalers[fold].transform(X)
+        for latent in (int(L) for L in latent_dims):
+            for k in range(n_seeds):
+                number = len(units) + 1
+                label = f"VAE {number} of {n_vaes} (fold {fold}, latent {latent}, seed {k}, {int(train.sum())} images)"
+                units.append(VAEUnit(fold, latent, k, vae_seed(seed, fold, latent, k), label, Xs, train, settings))
+    return units, scalers
 
 
 def load_fold_vae(state: Mapping[str, object]) -> tuple[VAE, Standardizer]:

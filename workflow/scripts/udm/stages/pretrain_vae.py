@@ -17,6 +17,7 @@ log = logging.getLogger(__name__)
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     import torch
 
+    from udm.core.workers import unit_map
     from udm.features.combine import combine_feature_tables
     from udm.models.pretraining import pretrain_fold_vaes
 
@@ -26,33 +27,38 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     images = images[images["image_id"].isin(features["image_id"])]
     folds = read_table(inputs["folds"], "folds")
     n_seeds = params["vae"]["n_seeds"]
-    for run in params["runs"]:
-        subset, latents = run["subset"], run["latent_dims"]
-        # "all": every training-fold image (the paper); else the labelled fraction's images
-        fraction = 1.0 if subset == ALL_TRAINING else label_fraction(subset)
-        train_ids = fold_training_images(images, folds, fraction, params["seed"])
-        embeddings, losses, states = pretrain_fold_vaes(
-            features,
-            train_ids,
-            latent_dims=latents,
-            params=params["vae"],
-            seed=params["seed"],
-            threads=threads,
-            n_seeds=n_seeds,
-        )
-        for latent in latents:
-            write_table(
-                embeddings[latent],
-                embedding_file(outputs["embeddings"], subset, latent),
-                "embeddings",
-                metadata={"latent_dim": latent},
+    # the job's threads go to worker processes, each training one VAE at a time
+    # on one thread: the same VAEs, whatever the threads
+    with unit_map(threads) as map_units:
+        for run in params["runs"]:
+            subset, latents = run["subset"], run["latent_dims"]
+            # "all": every training-fold image (the paper); else the labelled fraction's images
+            fraction = 1.0 if subset == ALL_TRAINING else label_fraction(subset)
+            train_ids = fold_training_images(images, folds, fraction, params["seed"])
+            embeddings, losses, states = pretrain_fold_vaes(
+                features,
+                train_ids,
+                latent_dims=latents,
+                params=params["vae"],
+                seed=params["seed"],
+                map_units=map_units,
+                n_seeds=n_seeds,
             )
-            write_table(
-                losses[losses["latent_dim"] == latent],
-                embedding_file(outputs["embeddings"], subset, latent, "_loss"),
-                "vae_loss",
+            for latent in latents:
+                write_table(
+                    embeddings[latent],
+                    embedding_file(outputs["embeddings"], subset, latent),
+                    "embeddings",
+                    metadata={"latent_dim": latent},
+                )
+                write_table(
+                    losses[losses["latent_dim"] == latent],
+                    embedding_file(outputs["embeddings"], subset, latent, "_loss"),
+                    "vae_loss",
+                )
+                model = Path(outputs["models"]) / subset / f"latent{latent}.pt"
+                with atomic_write(model) as tmp:
+                    torch.save({k: v for k, v in states.items() if k[1] == latent}, tmp)
+            log.info(
+                "%s: %d VAEs (%d folds x latent %s x %d seeds)", subset, len(states), len(train_ids), latents, n_seeds
             )
-            model = Path(outputs["models"]) / subset / f"latent{latent}.pt"
-            with atomic_write(model) as tmp:
-                torch.save({k: v for k, v in states.items() if k[1] == latent}, tmp)
-        log.info("%s: %d VAEs (%d folds x latent %s x %d seeds)", subset, len(states), len(train_ids), latents, n_seeds)

@@ -15,7 +15,8 @@ log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
-    from udm.text.negatives import labels_and_negatives
+    from udm.core.workers import unit_map
+    from udm.text.negatives import labels_and_negatives_by_fraction
 
     language = wildcards["lang"]
     tokens = read_table(inputs["tokens"], "tokens")
@@ -23,25 +24,29 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     descriptions = descriptions[descriptions["language"] == language]
     folds = read_table(inputs["folds"], "folds")
     all_labels, all_negatives, all_vectors = [], [], []
-    for fraction in params["fractions"]:
-        labels, negatives, vectors = labels_and_negatives(
+    # the job's threads go to worker processes, each one (fraction, fold) at a
+    # time on one thread: the same tables, whatever the threads
+    with unit_map(threads) as map_units:
+        per_fraction = labels_and_negatives_by_fraction(
             tokens,
             folds,
             descriptions,
-            fraction,
+            params["fractions"],
             params["seed"],
             label_params=params["labels"],
             pvdm_params=params["negatives"]["pvdm"],
             keep_fraction=params["negatives"]["keep_fraction"],
             strategies=params["strategies"],
+            map_units=map_units,
         )
-        for frame in (labels, negatives, vectors):
-            frame.insert(0, "fraction", np.float32(fraction))
-        n_concepts = labels.groupby("fold")["concept"].nunique().to_dict()
-        log.info("%s %s: concepts per fold %s", language, fraction_label(fraction), n_concepts)
-        all_labels.append(labels)
-        all_negatives.append(negatives)
-        all_vectors.append(vectors)
+        for fraction, (labels, negatives, vectors) in zip(params["fractions"], per_fraction):
+            for frame in (labels, negatives, vectors):
+                frame.insert(0, "fraction", np.float32(fraction))
+            n_concepts = labels.groupby("fold")["concept"].nunique().to_dict()
+            log.info("%s %s: concepts per fold %s", language, fraction_label(fraction), n_concepts)
+            all_labels.append(labels)
+            all_negatives.append(negatives)
+            all_vectors.append(vectors)
     # fractions come in increasing order and write_table's sort is stable, so
     # rows of equal keys stay ordered by fraction
     write_table(pd.concat(all_labels, ignore_index=True), outputs["labels"], "labels")

@@ -16,6 +16,7 @@ log = logging.getLogger(__name__)
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     import torch
 
+    from udm.core.workers import unit_map
     from udm.features.combine import combine_feature_tables
     from udm.models.final import train_final_classifiers
     from udm.models.pretraining import pretrain_fold_vaes
@@ -35,15 +36,16 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     if "udm" in settings["methods"]:
         # the VAE sees every image with features; nothing is held out
         all_images = {FINAL_FOLD: features["image_id"].astype(str).to_numpy()}
-        tables, losses, states = pretrain_fold_vaes(
-            features,
-            all_images,
-            latent_dims=[latent],
-            params=params["vae"],
-            seed=params["seed"],
-            threads=threads,
-            n_seeds=settings["n_seeds"],
-        )
+        with unit_map(threads) as map_units:  # one VAE per worker process at a time
+            tables, losses, states = pretrain_fold_vaes(
+                features,
+                all_images,
+                latent_dims=[latent],
+                params=params["vae"],
+                seed=params["seed"],
+                n_seeds=settings["n_seeds"],
+                map_units=map_units,
+            )
         embeddings = {latent: tables[latent]}
         final_loss = losses.sort_values("epoch").groupby("vae_seed")["loss"].last().round(3).to_dict()
         log.info(

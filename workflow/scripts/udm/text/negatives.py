@@ -18,7 +18,8 @@ labels table; this module only covers the training side.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from functools import partial
 
 import numpy as np
 import pandas as pd
@@ -26,6 +27,7 @@ import pandas as pd
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
 from udm.core.vocab import fraction_column, fraction_label
+from udm.core.workers import UnitMap, in_process
 from udm.data.subsets import training_descriptions
 from udm.text.labels import build_fold_labels, no_concept_message
 from udm.text.pvdm import train_paragraph_vectors
@@ -140,6 +142,7 @@ def labels_and_negatives(
     pvdm_params: Mapping[str, object],
     keep_fraction: float,
     strategies: Sequence[str],
+    map_units: UnitMap = in_process,
 ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(labels, negatives, paragraph_vectors) of every fold for one language's
     tokens at one training fraction.
@@ -148,43 +151,123 @@ def labels_and_negatives(
     (needed to draw the fraction's kept training descriptions).  PV-DM is trained
     per fold on the kept training documents only, with seed
     ``derive_seed(seed, "pvdm", language, fold, fraction_label(fraction))``, and
-    skipped when "pvdm" is not among `strategies`.
+    skipped when "pvdm" is not among `strategies`.  The folds are independent:
+    they go through `map_units` (`udm.core.workers.unit_map`: in this process, or
+    over worker processes with the same results).
     """
+    (tables,) = labels_and_negatives_by_fraction(
+        tokens,
+        folds,
+        descriptions,
+        [fraction],
+        seed,
+        label_params=label_params,
+        pvdm_params=pvdm_params,
+        keep_fraction=keep_fraction,
+        strategies=strategies,
+        map_units=map_units,
+    )
+    return tables
+
+
+def labels_and_negatives_by_fraction(
+    tokens: pd.DataFrame,
+    folds: pd.DataFrame,
+    descriptions: pd.DataFrame,
+    fractions: Sequence[float],
+    seed: int,
+    *,
+    label_params: Mapping[str, object],
+    pvdm_params: Mapping[str, object],
+    keep_fraction: float,
+    strategies: Sequence[str],
+    map_units: UnitMap = in_process,
+) -> Iterator[tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]]:
+    """`labels_and_negatives` at each of `fractions` in turn.  Every (fraction,
+    fold) goes to `map_units` at once, so workers never wait for a fraction's
+    last fold; the tables and any error come in the order of one fraction at a
+    time."""
     unknown = [s for s in strategies if s not in STRATEGIES]
     if unknown:
         raise InputError(None, f"unknown negatives strategy {unknown[0]!r}; allowed: {list(STRATEGIES)}")
-    if not 0.0 < fraction <= 1.0:
-        raise InputError(None, f"training fraction must be in (0, 1], got {fraction}")
+    for fraction in fractions:
+        if not 0.0 < fraction <= 1.0:
+            raise InputError(None, f"training fraction must be in (0, 1], got {fraction}")
     languages = descriptions["language"].unique() if "language" in descriptions else []
     if len(languages) != 1:
         raise InputError(None, f"expected descriptions of exactly one language, got {sorted(map(str, languages))}")
     language = str(languages[0])
-    label_parts, negative_parts, vector_parts, train_by_fold = [], [], [], {}
-    for fold in sorted(int(f) for f in folds["fold"].unique()):
-        kept = None if fraction >= 1.0 else training_descriptions(descriptions, folds, fold, fraction, seed)
-        labels = build_fold_labels(tokens, folds, fold, kept, **label_params)
-        label_parts.append(labels)
-        train_by_fold[fold] = _kept_train_tokens(tokens, folds, fold, kept)
-        vectors = None
-        if "pvdm" in strategies:
-            train_tokens = train_by_fold[fold]
-            vectors = train_paragraph_vectors(
-                train_tokens,
-                sorted(train_tokens["instance_id"].astype(str).unique()),
-                seed=derive_seed(seed, "pvdm", language, fold, fraction_label(fraction)),
-                **pvdm_params,
+    fold_ids = sorted(int(f) for f in folds["fold"].unique())
+    one_fold = partial(
+        fold_labels_and_negatives,
+        tokens=tokens,
+        folds=folds,
+        descriptions=descriptions,
+        seed=seed,
+        language=language,
+        label_params=label_params,
+        pvdm_params=pvdm_params,
+        keep_fraction=keep_fraction,
+        strategies=list(strategies),
+    )
+    per_fold = iter(map_units(one_fold, [(fraction, fold) for fraction in fractions for fold in fold_ids]))
+    for fraction in fractions:
+        parts = [next(per_fold) for _ in fold_ids]
+        labels = pd.concat([fold_labels for fold_labels, _, _ in parts], ignore_index=True)
+        if labels.empty:  # every table of this slice would be empty: say why instead
+            train_by_fold = {
+                fold: _kept_train_tokens(tokens, folds, fold, _kept(descriptions, folds, fold, fraction, seed))
+                for fold in fold_ids
+            }
+            raise InputError(
+                None, no_concept_message(language, fraction_column(fraction), train_by_fold, **label_params)
             )
-            vectors.insert(0, "fold", np.int16(fold))
-            vector_parts.append(vectors)
-        for strategy in strategies:
-            negative_parts.append(select_negatives(labels, vectors, strategy=strategy, keep_fraction=keep_fraction))
-    labels = pd.concat(label_parts, ignore_index=True)
-    if labels.empty:  # every table of this slice would be empty: say why instead
-        raise InputError(None, no_concept_message(language, fraction_column(fraction), train_by_fold, **label_params))
-    negatives = pd.concat(negative_parts, ignore_index=True) if negative_parts else _empty_negatives()
-    vectors = pd.concat(vector_parts, ignore_index=True) if vector_parts else _empty_vectors()
-    vectors["fold"] = vectors["fold"].astype("int16")
+        negative_parts = [part for _, fold_negatives, _ in parts for part in fold_negatives]
+        vector_parts = [fold_vectors for _, _, fold_vectors in parts if fold_vectors is not None]
+        negatives = pd.concat(negative_parts, ignore_index=True) if negative_parts else _empty_negatives()
+        vectors = pd.concat(vector_parts, ignore_index=True) if vector_parts else _empty_vectors()
+        vectors["fold"] = vectors["fold"].astype("int16")
+        yield labels, negatives, vectors
+
+
+def fold_labels_and_negatives(
+    fraction_and_fold: tuple[float, int],
+    *,
+    tokens: pd.DataFrame,
+    folds: pd.DataFrame,
+    descriptions: pd.DataFrame,
+    seed: int,
+    language: str,
+    label_params: Mapping[str, object],
+    pvdm_params: Mapping[str, object],
+    keep_fraction: float,
+    strategies: list[str],
+) -> tuple[pd.DataFrame, list[pd.DataFrame], pd.DataFrame | None]:
+    """One fold of `labels_and_negatives` at one fraction: its labels, its
+    negatives of each strategy (in `strategies` order) and its paragraph vectors
+    (None without the pvdm strategy)."""
+    fraction, fold = fraction_and_fold
+    kept = _kept(descriptions, folds, fold, fraction, seed)
+    labels = build_fold_labels(tokens, folds, fold, kept, **label_params)
+    vectors = None
+    if "pvdm" in strategies:
+        train_tokens = _kept_train_tokens(tokens, folds, fold, kept)
+        vectors = train_paragraph_vectors(
+            train_tokens,
+            sorted(train_tokens["instance_id"].astype(str).unique()),
+            seed=derive_seed(seed, "pvdm", language, fold, fraction_label(fraction)),
+            **pvdm_params,
+        )
+        vectors.insert(0, "fold", np.int16(fold))
+    negatives = [
+        select_negatives(labels, vectors, strategy=strategy, keep_fraction=keep_fraction) for strategy in strategies
+    ]
     return labels, negatives, vectors
+
+
+def _kept(descriptions: pd.DataFrame, folds: pd.DataFrame, fold: int, fraction: float, seed: int):
+    """The fold's kept training descriptions at `fraction`; None for all of them."""
+    return None if fraction >= 1.0 else training_descriptions(descriptions, folds, fold, fraction, seed)
 
 
 def _kept_train_tokens(tokens: pd.DataFrame, folds: pd.DataFrame, fold: int, kept) -> pd.DataFrame:
