@@ -15,6 +15,12 @@ each in whichever space is smaller:
   unpenalized intercept is handled by a Schur complement.
 * primal (n > d): the exact (d+1) x (d+1) Hessian from the concept's rows.
 
+Problems with many rows and many columns, where the primal Hessian's n d^2
+dominates, go instead to `udm.models.newton_cg`: truncated Newton whose
+Newton systems are solved by conjugate gradients for all those concepts at
+once (GEMMs over the shared X, linear in the rows); `newton_paths` says which
+concepts take which path.
+
 Newton systems are factored in float32 (in float64 where that does not solve
 the system to a relative residual of 1e-3) while gradients, objectives and the
 line search stay in float64.  Every step is Chebyshev's third-order step, which
@@ -37,6 +43,7 @@ import numpy as np
 # imported here, not on first use: it loads scipy's BLAS, which the callers'
 # threadpoolctl limits only cover if it is loaded before they are set
 from udm.models import newton
+from udm.models import newton_cg as truncated_newton
 
 log = logging.getLogger(__name__)
 
@@ -45,6 +52,17 @@ _THIRD_ORDER = True
 # G = X X^T serves the dual concepts' Gram blocks up to this many entries
 # (256 MB); beyond it each block is formed from the concept's rows
 MAX_GRAM_ENTRIES = 2**25
+# Newton-CG takes the primal concepts of a call with at least CG_MIN_COLUMNS
+# columns and at least CG_MIN_ROW_SHARE of X's rows (its products cover all of
+# them), if there are at least CG_MIN_CONCEPTS such concepts (they share the
+# products).  Measured on one busy core (perf/large_primal.py, 3865 rows, half per
+# concept, 260 concepts): it is 1.4x faster at 202-256 columns, 2.4x at 384, 2.6x
+# at 703; at 703 columns 1.3x with 16 concepts, 3x with 32; 1.6x at a quarter of
+# the rows.  256, not ~200: the default pipeline's primal problems (<= 201
+# columns) keep the direct path's results bit for bit.
+CG_MIN_COLUMNS = 256
+CG_MIN_CONCEPTS = 32
+CG_MIN_ROW_SHARE = 0.25
 
 
 def solver_is_compiled() -> bool:
@@ -143,6 +161,27 @@ def predict_proba(X: np.ndarray, coef: np.ndarray, intercept: np.ndarray) -> np.
         return 1.0 / (1.0 + np.exp(-m))
 
 
+def newton_paths(
+    n_rows: np.ndarray, n_columns: int, n_total_rows: int, space: str = "auto", newton_cg: bool | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Which path solves each concept, from its number of rows (weight > 0):
+    masks (dual, cg) over the concepts; the others are solved by the direct
+    primal Newton.  ``newton_cg`` None applies the module's rule (CG_MIN_*) when
+    ``space`` is "auto" (an explicit space keeps the direct solver), True sends
+    every primal concept to Newton-CG, False none."""
+    n_rows = np.asarray(n_rows)
+    dual = (n_rows <= n_columns) if space == "auto" else np.full(len(n_rows), space == "dual")
+    primal = ~dual
+    if newton_cg is None and space != "auto":
+        cg = np.zeros_like(primal)
+    elif newton_cg is None:
+        wide = primal & (n_columns >= CG_MIN_COLUMNS) & (n_rows >= CG_MIN_ROW_SHARE * n_total_rows)
+        cg = wide if wide.sum() >= CG_MIN_CONCEPTS else np.zeros_like(wide)
+    else:
+        cg = primal & bool(newton_cg)
+    return dual, cg
+
+
 def fit_logistic_batched(
     X: np.ndarray,
     Y: np.ndarray,
@@ -152,6 +191,7 @@ def fit_logistic_batched(
     max_iter: int = 100,
     tol: float = 1e-6,
     space: Literal["auto", "dual", "primal"] = "auto",
+    newton_cg: bool | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Fit K logistic regressions on the shared X (N x d): returns coef (K x d)
     and intercept (K,), float64.
@@ -159,10 +199,13 @@ def fit_logistic_batched(
     Y (K x N) holds 0/1 labels, S (K x N) sample weights (0 = row not used by that
     concept).  Each concept needs a positive and a negative row of weight > 0.
     Rows of weight 0 do not enter the objective.  ``space="auto"`` solves a
-    concept in the dual when it has at most d rows, else in the primal.
-    ``tol`` bounds half the Newton decrement (an estimate of f - f*) relative
-    to max(1, |f|); a concept below it takes one last full (third-order) step,
-    which cubes that error.  Threads: BLAS's (threadpoolctl in the caller).
+    concept in the dual when it has at most d rows, else in the primal, by
+    Newton-CG where the problem is large enough (`newton_paths`; ``newton_cg``
+    True or False forces or forbids it).  ``tol`` bounds half the Newton
+    decrement (an estimate of f - f*) relative to max(1, |f|); a concept below
+    it takes one last full (third-order) step, which cubes that error
+    (Newton-CG: a second-order step from a stricter test, `udm.models.newton_cg`).
+    Threads: BLAS's (threadpoolctl in the caller).
     """
     X, Y, S = _check(X, Y, S)
     if C <= 0:
@@ -173,23 +216,18 @@ def fit_logistic_batched(
         raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
     N, d = X.shape
     K = Y.shape[0]
-    n_rows = (S > 0).sum(axis=1)
-    dual = (n_rows <= d) if space == "auto" else np.full(K, space == "dual")
-    G = X @ X.T if dual.any() and N * N <= MAX_GRAM_ENTRIES else np.empty((0, 0))
-    compiling, start = announce_compile(), time.perf_counter()
-    coef, intercept, converged, errors = newton.fit_concepts(
-        np.ascontiguousarray(X),
-        G,
-        np.ascontiguousarray(Y),
-        np.ascontiguousarray(S),
-        dual,
-        float(C),
-        float(tol),
-        int(max_iter),
-        bool(_THIRD_ORDER),
-    )
-    if compiling:
-        log.info("the classifier solver is compiled (%.0f s with its first fits)", time.perf_counter() - start)
+    dual, cg = newton_paths((S > 0).sum(axis=1), d, N, space, newton_cg)
+    direct = ~cg
+    coef, intercept = np.zeros((K, d)), np.zeros(K)
+    converged, errors = np.ones(K, bool), np.zeros(K, np.int64)
+    if direct.all():  # the usual case: no copies of Y and S
+        coef, intercept, converged, errors = _fit_direct(X, Y, S, dual, C, tol, max_iter)
+    elif direct.any():
+        coef[direct], intercept[direct], converged[direct], errors[direct] = _fit_direct(
+            X, Y[direct], S[direct], dual[direct], C, tol, max_iter
+        )
+    if cg.any():
+        coef[cg], intercept[cg], converged[cg] = truncated_newton.fit_concepts(X, Y[cg], S[cg], C, tol, max_iter)
     if errors.any():
         raise FloatingPointError(
             f"the Newton systems of concepts {np.flatnonzero(errors)[:10].tolist()} are not positive definite "
@@ -203,6 +241,28 @@ def fit_logistic_batched(
             stacklevel=2,
         )
     return coef, intercept
+
+
+def _fit_direct(X, Y, S, dual, C, tol, max_iter):
+    """The compiled direct Newton (`udm.models.newton`): coef, intercept,
+    converged and error flags."""
+    N = X.shape[0]
+    G = X @ X.T if dual.any() and N * N <= MAX_GRAM_ENTRIES else np.empty((0, 0))
+    compiling, start = announce_compile(), time.perf_counter()
+    result = newton.fit_concepts(
+        np.ascontiguousarray(X),
+        G,
+        np.ascontiguousarray(Y),
+        np.ascontiguousarray(S),
+        np.ascontiguousarray(dual),
+        float(C),
+        float(tol),
+        int(max_iter),
+        bool(_THIRD_ORDER),
+    )
+    if compiling:
+        log.info("the classifier solver is compiled (%.0f s with its first fits)", time.perf_counter() - start)
+    return result
 
 
 def fit_logistic_sklearn(
