@@ -49,14 +49,16 @@ set-resources:
   tokenize_descriptions:
     mem_mb: "800 * attempt"
     runtime: "10 * attempt"
+  # select_negatives and pretrain_vae run 2 worker processes (threads: 2,
+  # --cpus-per-task 2), each with its own copy of the libraries
   select_negatives:
-    mem_mb: "1100 * attempt"
+    mem_mb: "2000 * attempt"
     runtime: "15 * attempt"
   extract_features:
     mem_mb: "1100 * attempt"
     runtime: "40 * attempt"
   pretrain_vae:
-    mem_mb: "1300 * attempt"
+    mem_mb: "2300 * attempt"
     runtime: "35 * attempt"
   train_classifiers:
     mem_mb: "3300 * attempt"
