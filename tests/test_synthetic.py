@@ -278,6 +278,20 @@ def test_contact_sheet(tmp_path):
     assert sheet[14:142, 128:256].std() > 20
 
 
+@pytest.mark.parametrize("shape", [(480, 640), (128, 128), (97, 301), (20, 20)])
+def test_depth_tile_is_the_full_rendering_sampled(shape):
+    from udm.report.contact_sheet import TILE, depth_colormap
+
+    rng = np.random.default_rng(shape[0])
+    depth = rng.integers(600, 1100, size=shape).astype(np.uint16)  # object relief
+    depth[rng.random(shape) < 0.2] = 0  # missing
+    depth[rng.random(shape) < 0.3] = 2500  # background
+    full = cv2.resize(depth_colormap(depth), (TILE, TILE), interpolation=cv2.INTER_NEAREST)
+    np.testing.assert_array_equal(depth_colormap(depth, size=TILE), full)
+    empty = np.zeros(shape, np.uint16)
+    assert not depth_colormap(empty, size=TILE).any()
+
+
 @pytest.mark.parametrize("n", [1, 2, 3, 7, 8, 9, 16, 40])
 def test_pick_draws_exactly_what_generator_choice_draws(n):
     from udm.data.synthetic.annotators import _pick

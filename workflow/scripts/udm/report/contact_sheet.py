@@ -21,16 +21,23 @@ LABEL = 14
 NEAR_MM = 1200  # valid depth nearer than this is the object (see synthetic.render)
 
 
-def depth_colormap(depth: np.ndarray, near_mm: float = NEAR_MM) -> np.ndarray:
+def depth_colormap(depth: np.ndarray, near_mm: float = NEAR_MM, size: int | None = None) -> np.ndarray:
     """BGR rendering of a uint16 mm depth map: object relief stretched over the
-    colour map (near = red), background dark grey, missing black."""
+    colour map (near = red), background dark grey, missing black.  With `size`,
+    the rendering resized to size x size (nearest neighbour): the same pixels,
+    but only the sampled ones are coloured; the stretch still comes from the
+    whole object."""
     d = depth.astype(np.float32)
+    obj_all = (d > 0) & (d < near_mm)
+    lo_hi = np.percentile(d[obj_all], [2, 98]) if obj_all.any() else None
+    if size is not None:
+        d = cv2.resize(d, (size, size), interpolation=cv2.INTER_NEAREST)
     valid = d > 0
     obj = valid & (d < near_mm)
-    out = np.zeros(depth.shape + (3,), np.uint8)
+    out = np.zeros(d.shape + (3,), np.uint8)
     out[valid & ~obj] = 60
     if obj.any():
-        lo, hi = np.percentile(d[obj], [2, 98])
+        lo, hi = lo_hi
         scaled = np.clip((hi - d) / max(hi - lo, 1.0), 0, 1)
         colours = cv2.applyColorMap((scaled * 255).astype(np.uint8), cv2.COLORMAP_JET)
         out[obj] = colours[obj]
@@ -47,7 +54,7 @@ def _tile(rgb_path: str, depth_path: str | None, label: str) -> np.ndarray:
         depth = cv2.imread(depth_path, cv2.IMREAD_UNCHANGED)
         if depth is None:
             raise InputError(depth_path, "cannot read depth image")
-        depth_tile = cv2.resize(depth_colormap(depth), (TILE, TILE), interpolation=cv2.INTER_NEAREST)
+        depth_tile = depth_colormap(depth, size=TILE)
     tile = np.full((TILE + LABEL, 2 * TILE, 3), 255, np.uint8)
     tile[LABEL:, :TILE] = rgb
     tile[LABEL:, TILE:] = depth_tile
