@@ -180,12 +180,19 @@ def group_view(columns: Mapping[str, list[str]], spec: str) -> list[str]:
     return list(columns.get(group, []))[int(lo or 0) : int(hi) if hi else None]
 
 
-def _rows(table: pd.DataFrame, ids: np.ndarray, what: str, source: str) -> np.ndarray:
-    """Positions of `ids` in `table.image_id`; every id must be there exactly once."""
+def image_index(table: pd.DataFrame, source: str) -> pd.Index:
+    """`table.image_id` as an index, for `_rows`; every id must be there once."""
     index = pd.Index(table["image_id"].astype(str))
     if not index.is_unique:
         dup = index[index.duplicated()][0]
         raise InputError(source, f"image_id '{dup}' appears more than once")
+    return index
+
+
+def _rows(table: pd.DataFrame | pd.Index, ids: np.ndarray, what: str, source: str) -> np.ndarray:
+    """Positions of `ids` in `table.image_id` (or in its `image_index`, built
+    once for many calls); every id must be there exactly once."""
+    index = table if isinstance(table, pd.Index) else image_index(table, source)
     pos = index.get_indexer(ids)
     if (pos < 0).any():
         missing = ids[pos < 0]
@@ -213,12 +220,19 @@ class EmbeddingParts:
         self._positions = _positions_by(keys)
         self._latent = (latent_dim,) if "latent_dim" in emb else ()
         self._parts: dict[tuple[int, int], pd.DataFrame] = {}
+        self._indexes: dict[tuple[int, int], pd.Index] = {}
 
     def rows(self, fold: int, vae_seed: int) -> pd.DataFrame:
         if (fold, vae_seed) not in self._parts:
             pos = self._positions.get((fold, vae_seed, *self._latent), np.empty(0, dtype=np.int64))
             self._parts[(fold, vae_seed)] = self.table.iloc[pos]
         return self._parts[(fold, vae_seed)]
+
+    def index(self, fold: int, vae_seed: int, source: str) -> pd.Index:
+        """The `image_index` of `rows(fold, vae_seed)`."""
+        if (fold, vae_seed) not in self._indexes:
+            self._indexes[(fold, vae_seed)] = image_index(self.rows(fold, vae_seed), source)
+        return self._indexes[(fold, vae_seed)]
 
 
 def _positions_by(keys: Mapping[str, np.ndarray]) -> dict[tuple, np.ndarray]:
@@ -249,11 +263,12 @@ def _embedding_view(
         raise InputError(
             source, f"latent_dim {latent_dim}: expected {latent_dim} mu__/sigma__ columns, found {len(mu)}/{len(sigma)}"
         )
-    te = _rows(rows, test_ids, f"fold {fold} test", source)
+    index = parts.index(fold, vae_seed, source)
+    te = _rows(index, test_ids, f"fold {fold} test", source)
     if "train" in rows and rows["train"].to_numpy(dtype=bool)[te].any():
         bad = test_ids[rows["train"].to_numpy(dtype=bool)[te]][0]
         raise InputError(source, f"fold {fold}: test image '{bad}' is marked as a VAE training image")
-    tr = _rows(rows, train_ids, f"fold {fold} training", source)
+    tr = _rows(index, train_ids, f"fold {fold} training", source)
     names = mu + sigma if params["embedding"] == "mu_sigma" else mu
     Z = rows[names].to_numpy(dtype=np.float64)
     if not params["standardize_embedding"]:
@@ -328,30 +343,60 @@ def _split(columns: Mapping[str, np.ndarray], keys: Mapping[str, np.ndarray]) ->
     return {k: {name: c[pos] for name, c in columns.items()} for k, pos in _positions_by(keys).items()}
 
 
-def _training_labels(lab: pd.DataFrame) -> dict[tuple, dict[str, np.ndarray]]:
-    """One language's training-side labels per (fold,), as arrays: converted
-    once for the job instead of once per fold and setting."""
-    lab = lab[lab["split"].astype(str) == "train"]
-    columns = {
-        "concept": lab["concept"].astype(str).to_numpy(),
-        "instance": lab["instance_id"].astype(str).to_numpy(),
-        "positive": lab["label"].astype(int).to_numpy() == 1,
-        "mentions": lab["n_mentions"].fillna(0).astype(int).to_numpy(),
-    }
-    return _split(columns, {"fold": lab["fold"].astype(int).to_numpy()})
+@dataclass
+class _Codes:
+    """Integer codes of one job's instances and (per language) concepts: the
+    strings are hashed once per job, and a fold's training sets are built from
+    integers.  Codes are positions in sorted vocabularies, so sorting codes
+    sorts the strings."""
+
+    instances: np.ndarray  # sorted, unique
+    concepts: dict[str, np.ndarray]  # per language, sorted, unique
+
+    def instance(self, values: np.ndarray) -> np.ndarray:
+        return pd.Index(self.instances).get_indexer(values)
 
 
-def _selected_negatives(neg: pd.DataFrame) -> dict[tuple, dict[str, np.ndarray]]:
-    """One language's selected negatives per (fold, strategy), as arrays."""
-    neg = neg[neg["selected"].astype(bool)]
-    columns = {"concept": neg["concept"].astype(str).to_numpy(), "instance": neg["instance_id"].astype(str).to_numpy()}
-    return _split(
-        columns, {"fold": neg["fold"].astype(int).to_numpy(), "strategy": neg["strategy"].astype(str).to_numpy()}
+def _factorized(parts: Sequence[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The sorted vocabulary of the parts' strings and each part in its codes
+    (one hash pass over all of them; only the distinct values are sorted)."""
+    joined = np.concatenate([np.asarray(p, dtype=object) for p in parts]) if parts else np.empty(0, dtype=object)
+    codes, vocabulary = pd.factorize(joined, sort=True)
+    return np.asarray(vocabulary, dtype=object), np.split(codes, np.cumsum([len(p) for p in parts])[:-1])
+
+
+def _job_codes(
+    labels: Mapping[str, pd.DataFrame], negatives: Mapping[str, pd.DataFrame], instances: np.ndarray
+) -> tuple[_Codes, dict, dict]:
+    """The job's `_Codes` (over `instances` and every labelled or negative one),
+    and its training labels per (fold,) and selected negatives per (fold,
+    strategy), per language, as arrays in those codes."""
+    tables = [("labels", lang, t[t["split"].astype(str) == "train"]) for lang, t in labels.items()]
+    tables += [("negatives", lang, t[t["selected"].astype(bool)]) for lang, t in negatives.items()]
+    instance_vocabulary, instance_codes = _factorized(
+        [instances, *(t["instance_id"].astype(str).to_numpy() for _, _, t in tables)]
     )
+    concept_codes, concept_vocabulary = {}, {}
+    for lang in dict.fromkeys(lang for _, lang, _ in tables):
+        mine = [(kind, t) for kind, other, t in tables if other == lang]
+        concept_vocabulary[lang], codes = _factorized([t["concept"].astype(str).to_numpy() for _, t in mine])
+        concept_codes.update({(kind, lang): c for (kind, _), c in zip(mine, codes)})
+    train_labels, selected = {}, {}
+    for (kind, lang, t), instance in zip(tables, instance_codes[1:]):
+        columns = {"concept": concept_codes[(kind, lang)], "instance": instance}
+        if kind == "labels":
+            columns["positive"] = t["label"].astype(int).to_numpy() == 1
+            columns["mentions"] = t["n_mentions"].fillna(0).astype(int).to_numpy()
+            train_labels[lang] = _split(columns, {"fold": t["fold"].astype(int).to_numpy()})
+        else:
+            keys = {"fold": t["fold"].astype(int).to_numpy(), "strategy": t["strategy"].astype(str).to_numpy()}
+            selected[lang] = _split(columns, keys)
+    return _Codes(instance_vocabulary, concept_vocabulary), train_labels, selected
 
 
 def _no_rows(*names: str) -> dict[str, np.ndarray]:
-    return {name: np.empty(0, dtype=object) for name in names}
+    dtypes = {"positive": bool}
+    return {name: np.empty(0, dtype=dtypes.get(name, np.int64)) for name in names}
 
 
 def _fold_tasks(
@@ -366,14 +411,16 @@ def _fold_tasks(
     sources: Mapping[str, str] | None,
 ) -> tuple[dict[tuple, _Batch], list[pd.DataFrame]]:
     """`_fold_training_sets` from the labels and negatives tables per language."""
-    train_labels = {lang: _training_labels(lab) for lang, lab in labels.items()}
-    selected = {lang: _selected_negatives(neg) for lang, neg in negatives.items()}
-    return _fold_training_sets(fold, settings, train_labels, selected, train_instances, cats, groups, params, sources)
+    codes, train_labels, selected = _job_codes(labels, negatives, train_instances)
+    return _fold_training_sets(
+        fold, settings, codes, train_labels, selected, train_instances, cats, groups, params, sources
+    )
 
 
 def _fold_training_sets(
     fold: int,
     settings: list[dict],
+    codes: _Codes,
     labels: Mapping[str, dict[tuple, dict[str, np.ndarray]]],
     negatives: Mapping[str, dict[tuple, dict[str, np.ndarray]]],
     train_instances: np.ndarray,
@@ -387,37 +434,37 @@ def _fold_training_sets(
     Concepts are those with training labels in this fold (in sorted order); a
     concept's positives are its label-1 training instances, its negatives the
     selected ones of the setting's strategy.  Masks over the training rows come
-    from one (concept x instance) table per setting.  `labels` and `negatives`
-    are per language, from `_training_labels` and `_selected_negatives`."""
+    from one (concept x instance) table per setting, in the job's integer
+    `codes`.  `labels` and `negatives` are per language, from `_job_codes`."""
     batches: dict[tuple, _Batch] = {}
     summary: list[pd.DataFrame] = []
-    row_instances, row_code = np.unique(train_instances.astype(str), return_inverse=True)
+    row_code = codes.instance(np.asarray(train_instances, dtype=object))
+    row_instances = np.unique(row_code)  # the instances with training rows
     for s in settings:
         lang, strategy = s["language"], s["negatives"]
         if lang not in labels or lang not in negatives:
             raise InputError(None, f"no labels/negatives given for language '{lang}'")
         lab = labels[lang].get((fold,), _no_rows("concept", "instance", "positive", "mentions"))
         neg = negatives[lang].get((fold, strategy), _no_rows("concept", "instance"))
-        concepts, lab_concept = np.unique(lab["concept"], return_inverse=True)
-        if len(concepts) == 0:
+        concept_codes, lab_concept = np.unique(lab["concept"], return_inverse=True)
+        if len(concept_codes) == 0:
             continue
-        # instances: those with training rows first (codes 0..R-1), then any others
-        lab_inst, neg_inst = lab["instance"], neg["instance"]
-        instances = np.concatenate([row_instances, np.setdiff1d(np.union1d(lab_inst, neg_inst), row_instances)])
-        code = pd.Index(instances)
-        positive = np.zeros((len(concepts), len(instances)), dtype=bool)
+        concepts = codes.concepts[lang][concept_codes]
+        positive = np.zeros((len(concepts), len(codes.instances)), dtype=bool)
         is_pos = lab["positive"]
-        positive[lab_concept[is_pos], code.get_indexer(lab_inst[is_pos])] = True
+        positive[lab_concept[is_pos], lab["instance"][is_pos]] = True
         negative = np.zeros_like(positive)
-        neg_concept = pd.Index(concepts).get_indexer(neg["concept"])
+        position = np.full(len(codes.concepts[lang]), -1)
+        position[concept_codes] = np.arange(len(concept_codes))
+        neg_concept = position[neg["concept"]]
         known = neg_concept >= 0  # negatives of concepts without training labels play no part
-        negative[neg_concept[known], code.get_indexer(neg_inst[known])] = True
+        negative[neg_concept[known], neg["instance"][known]] = True
         both = positive & negative
         if both.any():
             c, i = np.argwhere(both)[0]
             raise InputError(
                 _src(sources, f"negatives[{lang}]"),
-                f"instance '{instances[i]}' is both a positive and a selected negative",
+                f"instance '{codes.instances[i]}' is both a positive and a selected negative",
                 where=f"fold {fold}, strategy {strategy}, concept '{concepts[c]}'",
             )
         pos_masks, neg_masks = positive[:, row_code], negative[:, row_code]
@@ -436,7 +483,7 @@ def _fold_training_sets(
                     "category": category,
                     "n_train_pos": n_pos,
                     "n_train_neg": n_neg,
-                    "n_pos_instances": positive[:, : len(row_instances)].sum(axis=1),
+                    "n_pos_instances": positive[:, row_instances].sum(axis=1),
                     "n_train_mentions": np.bincount(lab_concept, weights=lab["mentions"], minlength=len(concepts)),
                     "predefined_available": available,
                     "trained": trained,
@@ -500,12 +547,12 @@ def train_and_predict(
     columns = feature_columns(features, groups, _src(sources, "features"))
     all_columns = [c for cols in columns.values() for c in cols]
     cats = _category_lookup(categories, _src(sources, "concept_categories"))
-    train_labels = {lang: _training_labels(lab) for lang, lab in labels.items()}
-    selected = {lang: _selected_negatives(neg) for lang, neg in negatives.items()}
+    codes, train_labels, selected = _job_codes(labels, negatives, images["instance_id"].astype(str).to_numpy())
     embedding_parts: dict[int, EmbeddingParts] = {}  # split when first needed
     inst_of = dict(zip(images["image_id"].astype(str), images["instance_id"].astype(str)))
     fold_of = dict(zip(folds["instance_id"].astype(str), folds["fold"].astype(int)))
     feat = features.reset_index(drop=True)
+    feat_index = image_index(feat, _src(sources, "features"))
     Xall = feat[all_columns].to_numpy(dtype=np.float64)
     col_pos = {c: i for i, c in enumerate(all_columns)}
 
@@ -533,13 +580,13 @@ def train_and_predict(
                 raise InputError(None, f"fold {fold}: {len(train_ids)} training and {len(test_ids)} test images")
 
             batches, summary = _fold_training_sets(
-                fold, settings, train_labels, selected, train_inst, cats, columns, params, sources
+                fold, settings, codes, train_labels, selected, train_inst, cats, columns, params, sources
             )
             summaries.extend(summary)
             if not batches:
                 continue
-            tr = _rows(feat, train_ids, f"fold {fold} training", _src(sources, "features"))
-            te = _rows(feat, test_ids, f"fold {fold} test", _src(sources, "features"))
+            tr = _rows(feat_index, train_ids, f"fold {fold} training", _src(sources, "features"))
+            te = _rows(feat_index, test_ids, f"fold {fold} test", _src(sources, "features"))
             Xtr_all, Xte_all, scaler = _standardized(Xall[tr], Xall[te])
             scalings.append(Scaling(fold, FEATURES_INPUT, None, None, all_columns, scaler.mean_, scaler.scale_))
             tasks: list[_Task] = []  # the fold's solver calls, fitted together below
