@@ -49,6 +49,10 @@ sys.path.insert(0, str(REPO / "workflow" / "scripts"))
 sys.path.insert(0, str(REPO / "perf"))
 
 
+# Arguments every measured run passes on to Snakemake, e.g. --set-threads.
+SNAKEMAKE_EXTRA: list[str] = []
+
+
 def run_snakemake(workdir: Path, *args: str, env: dict[str, str] | None = None) -> float:
     cmd = [
         sys.executable,
@@ -60,6 +64,7 @@ def run_snakemake(workdir: Path, *args: str, env: dict[str, str] | None = None) 
         str(REPO / "Snakefile"),
         "--directory",
         str(workdir),
+        *SNAKEMAKE_EXTRA,
         *args,
     ]
     start = time.perf_counter()
@@ -461,7 +466,16 @@ def main() -> None:
         type=Path,
         help="only the solver comparison, on the artifacts of a finished default run in WORKDIR",
     )
+    ap.add_argument(
+        "--set-threads",
+        nargs="+",
+        default=[],
+        metavar="RULE=N",
+        help="passed on to every Snakemake run, to compare a rule's thread count",
+    )
     args = ap.parse_args()
+    if args.set_threads:
+        SNAKEMAKE_EXTRA.extend(["--set-threads", *args.set_threads])
     if args.solvers_only:
         for threads in (1, 2):
             classifier_figures(args.solvers_only, threads)

@@ -31,6 +31,14 @@ default-resources:
   # slurm_account: my_account
   # slurm_partition: cpu
 
+# On a cluster every job has its own CPUs, so the heavy rules' in-job
+# parallelism shortens them without costing other jobs a core (the rules say 1
+# for a 2-core workstation): 2 worker processes or solver threads, same results.
+set-threads:
+  select_negatives: 2
+  pretrain_vae: 2
+  train_classifiers: 2
+
 # Per rule, from measured peaks (profiles/slurm/README.md, "How the numbers
 # were measured"): mem_mb = 1.25 x the job's peak memory over the default run
 # and the 16x data, + 450 MB for the two Snakemake processes that every SLURM job

@@ -15,9 +15,11 @@ rule pretrain_vae:
         "logs/{dataset}/pretrain_vae/{fs}.log",
     benchmark:
         "logs/{dataset}/benchmarks/pretrain_vae/{fs}.tsv"
-    # worker processes, each training one VAE at a time on one thread: the same
-    # VAEs whatever the threads (Snakemake caps them at --cores)
-    threads: 2
+    # threads > 1: worker processes, each training one VAE at a time on one
+    # thread, with the same VAEs. One thread here: on 2 cores the default run
+    # packs better with single-thread jobs (325 s against 403 s cold, perf/run.py
+    # --set-threads); the SLURM profile gives 2
+    threads: 1
     resources:
         mem_mb=3000,
         runtime=60,

@@ -16,9 +16,10 @@ rule select_negatives:
         "logs/{dataset}/select_negatives/{lang}.log",
     benchmark:
         "logs/{dataset}/benchmarks/select_negatives/{lang}.tsv"
-    # worker processes, each one (fraction, fold) at a time on one thread (PV-DM
-    # with one gensim worker): the same tables whatever the threads
-    threads: 2
+    # threads > 1: worker processes, each one (fraction, fold) at a time on one
+    # thread (PV-DM with one gensim worker), with the same tables; one thread
+    # here as for pretrain_vae (embeddings.smk), 2 in the SLURM profile
+    threads: 1
     resources:
         mem_mb=2000,
         runtime=15,

@@ -36,8 +36,9 @@ rule train_classifiers:
         "logs/{dataset}/train_classifiers/{fs}.log",
     benchmark:
         "logs/{dataset}/benchmarks/train_classifiers/{fs}.tsv"
-    # several solver calls at once, with the same results as one thread
-    threads: 2
+    # threads > 1 fit several solver calls at once, with the same results; one
+    # thread here as for pretrain_vae (embeddings.smk), 2 in the SLURM profile
+    threads: 1
     resources:
         mem_mb=4000,
         runtime=60,
