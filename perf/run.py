@@ -467,6 +467,11 @@ def main() -> None:
         help="only the solver comparison, on the artifacts of a finished default run in WORKDIR",
     )
     ap.add_argument(
+        "--skip-solver-comparison",
+        action="store_true",
+        help="leave out the batched-solver against scikit-learn timings (several minutes)",
+    )
+    ap.add_argument(
         "--set-threads",
         nargs="+",
         default=[],
@@ -488,9 +493,10 @@ def main() -> None:
     if not args.scaling_only:
         print("== cold default run (every experiment) and no-op rerun ==", flush=True)
         cold = cold_runs(base, args.repeat, args.fresh_solver_cache)
-        print("\n== classifiers: batched solver vs scikit-learn, same process ==")
-        for threads in (1, 2):
-            classifier_figures(cold, threads)
+        if not args.skip_solver_comparison:
+            print("\n== classifiers: batched solver vs scikit-learn, same process ==")
+            for threads in (1, 2):
+                classifier_figures(cold, threads)
         print("\n== VAE ==")
         vae_figures(job_records(cold), cold)
     if not args.scaling_only and not args.skip_real_shape:
