@@ -7,7 +7,7 @@ import pytest
 
 from udm.core.artifacts import order_table
 from udm.core.errors import InputError
-from udm.evaluation.protocol import binary_metrics, evaluate, image_pools, micro_f1, sample_trials
+from udm.evaluation.protocol import _dense_rank, binary_metrics, evaluate, image_pools, micro_f1, sample_trials
 
 SETTING = {"language": "en", "features": "classical", "negatives": "all", "fraction": 1.0}
 
@@ -237,3 +237,12 @@ def test_second_probability_for_an_image_is_an_error_naming_the_row():
     preds = pd.concat([preds, preds.iloc[[3]]], ignore_index=True)  # c_1_1 again, from the same classifier
     with pytest.raises(InputError, match=r"row 8: second probability for image .c_1_1."):
         evaluate(preds, {"en": HAND_LABELS}, HAND_IMAGES, make_summary(preds), dataset="toy", seed=1)
+
+
+@pytest.mark.parametrize("n, k", [(0, 1), (1, 1), (10, 3), (100_000, 50), (200_000, 5_000)])
+def test_dense_rank_is_numpys_unique_inverse(n, k):
+    rng = np.random.default_rng(n)
+    distinct = rng.integers(-(2**41), 2**41, size=k)
+    values = distinct[rng.integers(0, k, size=n)] if n else np.empty(0, dtype=np.int64)
+    expected = np.unique(values, return_inverse=True)[1].astype(np.int64).ravel()
+    np.testing.assert_array_equal(_dense_rank(values), expected)

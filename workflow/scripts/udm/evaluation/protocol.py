@@ -327,8 +327,15 @@ def _group_codes(df: pd.DataFrame, columns: list[str]) -> np.ndarray:
         codes, uniques = pd.factorize(df[column], use_na_sentinel=False)
         code = code * (len(uniques) + 1) + codes
         if code.size and code.max() > 2**40:  # keep the mixed radix far from overflow
-            code = np.unique(code, return_inverse=True)[1].astype(np.int64)
-    return np.unique(code, return_inverse=True)[1].astype(np.int64).ravel()
+            code = _dense_rank(code)
+    return _dense_rank(code)
+
+
+def _dense_rank(values: np.ndarray) -> np.ndarray:
+    """Each value's position among the sorted distinct values: what
+    `np.unique(values, return_inverse=True)[1]` gives, by hashing the values
+    and sorting only the distinct ones (millions of rows, a few thousand groups)."""
+    return pd.factorize(values, sort=True)[0].astype(np.int64)
 
 
 # ---------------------------------------------------------------- checks and joins
