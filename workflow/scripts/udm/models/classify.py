@@ -21,6 +21,7 @@ import time
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import pandas as pd
@@ -353,8 +354,12 @@ class _Codes:
     instances: np.ndarray  # sorted, unique
     concepts: dict[str, np.ndarray]  # per language, sorted, unique
 
+    @cached_property
+    def _instance_index(self) -> pd.Index:
+        return pd.Index(self.instances)
+
     def instance(self, values: np.ndarray) -> np.ndarray:
-        return pd.Index(self.instances).get_indexer(values)
+        return self._instance_index.get_indexer(values)
 
 
 def _factorized(parts: Sequence[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
