@@ -338,7 +338,7 @@ def test_concat_predictions_orders_runs_of_several_fractions():
         kept = {f: ids[:: int(1 / fraction)] for f, ids in args["train_image_ids"].items()}
         pred, _ = train_and_predict(**{**args, "train_image_ids": kept, "fraction": fraction})
         parts.append(pred)
-    merged = concat_predictions(parts)
+    merged = concat_predictions(parts).to_pandas()
     assert not merged.equals(pd.concat(parts, ignore_index=True))  # the runs did move
     assert merged.equals(order_table(pd.concat(parts, ignore_index=True), "predictions"))
 

@@ -18,7 +18,6 @@ import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
@@ -237,61 +236,83 @@ class ArtifactError(ValueError):
 def order_table(df: pd.DataFrame, artifact: str) -> pd.DataFrame:
     """Fixed column order (schema columns first, extra columns after, in the
     order given) and rows sorted by the schema's keys."""
-    columns, keys = SCHEMAS[artifact]
-    missing = [c for c in columns if c not in df.columns]
-    if missing:
-        raise ArtifactError(f"{artifact}: missing columns {missing}")
-    extra = [c for c in df.columns if c not in columns]
-    out = df[list(columns) + extra]
-    if not in_key_order(out, keys):
-        out = out.sort_values(list(keys), kind="mergesort", na_position="first")
+    out = _schema_columns(df, artifact)
+    if not in_key_order(out, SCHEMAS[artifact][1]):
+        out = _sorted(out, artifact)
     return out.reset_index(drop=True)
 
 
-def in_key_order(df: pd.DataFrame, keys: Sequence[str]) -> bool:
+def _schema_columns(df: pd.DataFrame | pa.Table, artifact: str) -> pd.DataFrame | pa.Table:
+    columns = SCHEMAS[artifact][0]
+    names = df.column_names if isinstance(df, pa.Table) else list(df.columns)
+    missing = [c for c in columns if c not in names]
+    if missing:
+        raise ArtifactError(f"{artifact}: missing columns {missing}")
+    order = list(columns) + [c for c in names if c not in columns]
+    return df.select(order) if isinstance(df, pa.Table) else df[order]
+
+
+def _sorted(df: pd.DataFrame, artifact: str) -> pd.DataFrame:
+    return df.sort_values(list(SCHEMAS[artifact][1]), kind="mergesort", na_position="first")
+
+
+def in_key_order(df: pd.DataFrame | pa.Table, keys: Sequence[str]) -> bool:
     """Whether the rows are sorted by `keys` (nulls first) already, so that a
-    stable sort would move none.  One pass over adjacent rows, key by key: much
-    cheaper than sorting the multi-million-row tables that are built in order."""
-    n = len(df)
-    tied = np.ones(max(n - 1, 0), dtype=bool)  # row i equals row i + 1 on the keys so far
+    stable sort would move none.  One pass over adjacent rows, key by key, in
+    Arrow bitmaps: much cheaper than sorting the multi-million-row tables that
+    are built in order.  A pandas frame is converted column by column."""
+    n = df.num_rows if isinstance(df, pa.Table) else len(df)
+    if n < 2:
+        return True
+    tied = None  # row i equals row i + 1 on the keys so far; None: all do
     for key in keys:
-        if not tied.any():
-            break
         try:
-            less, equal = _adjacent_order(pa.Array.from_pandas(df[key]), n)
+            column = df.column(key) if isinstance(df, pa.Table) else pa.Array.from_pandas(df[key])
+            greater, equal = _adjacent_order(column, n)
         except (pa.ArrowNotImplementedError, pa.ArrowInvalid, pa.ArrowTypeError, TypeError):
             return False  # a type Arrow does not order like pandas (categories): sort
-        if (tied & ~(less | equal)).any():
+        if pc.any(greater if tied is None else pc.and_(tied, greater)).as_py():
             return False
-        tied &= equal
+        tied = equal if tied is None else pc.and_(tied, equal)
+        if not pc.any(tied).as_py():
+            break
     return True
 
 
-def _adjacent_order(column: pa.Array | pa.ChunkedArray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(row i < row i + 1, row i == row i + 1) for i < n - 1, nulls first and equal to each other."""
+def _adjacent_order(column: pa.Array | pa.ChunkedArray, n: int) -> tuple[pa.ChunkedArray, pa.ChunkedArray]:
+    """(row i > row i + 1, row i == row i + 1) for i < n - 1 as Arrow booleans,
+    nulls first and equal to each other."""
     if pa.types.is_dictionary(column.type):
         raise pa.ArrowNotImplementedError("categories sort by their order, not their values")
     before, after = column.slice(0, n - 1), column.slice(1)
-    null_before = before.is_null().to_numpy(zero_copy_only=False)
-    null_after = after.is_null().to_numpy(zero_copy_only=False)
-    less = pc.fill_null(pc.less(before, after), False).to_numpy(zero_copy_only=False)
-    equal = pc.fill_null(pc.equal(before, after), False).to_numpy(zero_copy_only=False)
-    return less | (null_before & ~null_after), equal | (null_before & null_after)
+    greater, equal = pc.greater(before, after), pc.equal(before, after)
+    if column.null_count == 0:
+        return greater, equal
+    null_before, null_after = pc.is_null(before), pc.is_null(after)
+    greater = pc.or_(pc.fill_null(greater, False), pc.and_(pc.invert(null_before), null_after))
+    equal = pc.or_(pc.fill_null(equal, False), pc.and_(null_before, null_after))
+    return greater, equal
 
 
 def write_table(
-    df: pd.DataFrame,
+    df: pd.DataFrame | pa.Table,
     path: str | os.PathLike,
     artifact: str,
     metadata: Mapping[str, object] | None = None,
 ) -> None:
-    """Write `df` as the named artifact: ordered, sorted, atomic, deterministic.
+    """Write `df` (a frame, or an Arrow table converted from one) as the named
+    artifact: ordered, sorted, atomic, deterministic.
 
     `metadata` (JSON-serialisable) is stored in the Parquet schema under the key
     ``udm`` and read back by `read_metadata`.
     """
-    out = order_table(df, artifact)
-    table = pa.Table.from_pandas(out, preserve_index=False)
+    # the order is checked on the Arrow table that is written: one conversion
+    if isinstance(df, pa.Table):
+        table = _schema_columns(df, artifact)
+    else:
+        table = pa.Table.from_pandas(_schema_columns(df, artifact), preserve_index=False)
+    if not in_key_order(table, SCHEMAS[artifact][1]):
+        table = pa.Table.from_pandas(_sorted(table.to_pandas(), artifact), preserve_index=False)
     meta = dict(table.schema.metadata or {})
     meta.pop(b"pandas", None)  # pandas metadata embeds library versions
     meta[b"udm"] = json.dumps({"artifact": artifact, **(metadata or {})}, sort_keys=True).encode()
@@ -301,7 +322,14 @@ def write_table(
 
 def write_parquet_atomic(table: pa.Table, path: str | os.PathLike) -> None:
     with atomic_write(path) as tmp:
-        pq.write_table(table, tmp, compression="zstd")
+        pq.write_table(table, tmp, compression="zstd", use_dictionary=dictionary_columns(table))
+
+
+def dictionary_columns(table: pa.Table) -> list[str]:
+    """The columns worth dictionary-encoding: all but floating point ones, whose
+    values rarely repeat (3x slower to write a probability column with a
+    dictionary, and a larger file)."""
+    return [f.name for f in table.schema if not pa.types.is_floating(f.type)]
 
 
 def current_umask() -> int:

@@ -734,27 +734,32 @@ def _summary_frame(parts: list[pd.DataFrame], feature_set: str, fraction: float)
     return df[list(SUMMARY_COLUMNS)].sort_values(list(SUMMARY_KEYS), kind="mergesort").reset_index(drop=True)
 
 
-def concat_predictions(frames: Sequence[pd.DataFrame]) -> pd.DataFrame:
-    """`train_and_predict` predictions of several runs (training fractions) in
-    the artifact's row order without sorting millions of rows: each frame is
-    in that order, so it is runs of one (language, features, negatives,
-    fraction), which only need ordering among themselves.  A run key found in
-    two frames would leave the result unsorted; `write_table` sorts anyway."""
+def concat_predictions(frames: Sequence[pd.DataFrame]) -> pa.Table:
+    """`train_and_predict` predictions of several runs (training fractions) as
+    one Arrow table in the artifact's row order, without sorting millions of
+    rows or copying them: each frame is in that order, so it is runs of one
+    (language, features, negatives, fraction), which only need ordering among
+    themselves, and Arrow concatenates slices without copying.  A run key found
+    in two frames would leave the result unsorted; `write_table` sorts anyway."""
     setting = PREDICTION_KEYS[: PREDICTION_KEYS.index("fraction") + 1]
-    runs = [(key, part) for frame in frames for key, part in _runs_of(frame, setting)]
+    tables = [pa.Table.from_pandas(frame, preserve_index=False) for frame in frames]
+    runs = [(key, part) for table in tables for key, part in _runs_of(table, setting)]
     if not runs:
-        return pd.concat(frames, ignore_index=True)
-    return pd.concat([part for _, part in sorted(runs, key=lambda run: run[0])], ignore_index=True)
+        return pa.concat_tables(tables) if tables else pa.table({})
+    return pa.concat_tables([part for _, part in sorted(runs, key=lambda run: run[0])])
 
 
-def _runs_of(frame: pd.DataFrame, columns: Sequence[str]) -> list[tuple[tuple, pd.DataFrame]]:
-    """The runs of consecutive rows with equal `columns` in `frame`, each with those values."""
-    n = len(frame)
+def _runs_of(table: pa.Table, columns: Sequence[str]) -> list[tuple[tuple, pa.Table]]:
+    """The runs of consecutive rows with equal `columns` in `table`, each with those values."""
+    n = table.num_rows
     change = np.zeros(n, dtype=bool)  # row i starts a run
     change[:1] = True
     for c in columns:
-        values = pa.Array.from_pandas(frame[c])  # Arrow compares strings without converting them
+        values = table.column(c)
         differs = pc.fill_null(pc.not_equal(values.slice(0, n - 1), values.slice(1)), True)
         change[1:] |= differs.to_numpy(zero_copy_only=False)
     bounds = [*np.flatnonzero(change).tolist(), n]
-    return [(tuple(frame[c].iat[a] for c in columns), frame.iloc[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]
+    return [
+        (tuple(table.column(c)[a].as_py() for c in columns), table.slice(a, b - a))
+        for a, b in zip(bounds[:-1], bounds[1:])
+    ]
