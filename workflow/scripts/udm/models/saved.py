@@ -96,33 +96,8 @@ def classifier_frame(
     """The ``classifiers`` artifact rows of `fits` (`categories` maps
     (language, concept) to its category; `vae_subset` is the folder of the VAEs
     the UDM classifiers read)."""
-    parts = []
-    for fit in fits:
-        rows = np.array(fit.rows, dtype=object).reshape(-1, 3)
-        K = len(rows)
-        udm = fit.method == "udm"
-        parts.append(
-            pd.DataFrame(
-                {
-                    "language": rows[:, 0],
-                    "negatives": rows[:, 1],
-                    "fold": np.full(K, fit.fold),
-                    "concept": rows[:, 2],
-                    "method": fit.method,
-                    "latent_dim": [fit.view if udm else None] * K,
-                    "vae_seed": [fit.vae_seed if udm else None] * K,
-                    "category": [categories.get((str(r[0]), str(r[2]))) for r in rows],
-                    "group": [fit.view if fit.method == "predefined" else None] * K,
-                    "columns": [list(fit.columns) if fit.columns is not None else None] * K,
-                    "vae_subset": [vae_subset if udm else None] * K,
-                    "n_train_pos": np.asarray(fit.n_pos),
-                    "n_train_neg": np.asarray(fit.n_neg),
-                    "intercept": np.asarray(fit.intercept, dtype=np.float64),
-                    "coef": list(np.asarray(fit.coef, dtype=np.float64)),
-                }
-            )
-        )
-    df = pd.concat(parts, ignore_index=True) if parts else _empty_classifiers()
+    # one column per field over all fits (a frame per fit costs more than its rows)
+    df = _fit_columns(fits, categories, vae_subset) if fits else _empty_classifiers()
     out = pd.DataFrame(
         {
             **classifier_keys(df, feature_set, fraction),
@@ -137,6 +112,38 @@ def classifier_frame(
         }
     )
     return order_table(out, "classifiers")
+
+
+def _fit_columns(fits: Sequence[Fit], categories: Mapping[tuple[str, str], str], vae_subset) -> pd.DataFrame:
+    """The untyped ``classifiers`` columns of `fits`, a row per classifier in fit order."""
+    K = np.array([len(fit.rows) for fit in fits])
+    rows = np.array([r for fit in fits for r in fit.rows], dtype=object).reshape(-1, 3)
+
+    def per_fit(value) -> np.ndarray:
+        values = np.empty(len(fits), dtype=object)  # filled, not built: `columns` holds lists
+        values[:] = [value(fit) for fit in fits]
+        return np.repeat(values, K)
+
+    udm = per_fit(lambda fit: fit.method == "udm").astype(bool)
+    return pd.DataFrame(
+        {
+            "language": rows[:, 0],
+            "negatives": rows[:, 1],
+            "fold": np.repeat([fit.fold for fit in fits], K),
+            "concept": rows[:, 2],
+            "method": per_fit(lambda fit: fit.method),
+            "latent_dim": per_fit(lambda fit: fit.view if fit.method == "udm" else None),
+            "vae_seed": per_fit(lambda fit: fit.vae_seed if fit.method == "udm" else None),
+            "category": [categories.get((str(r[0]), str(r[2]))) for r in rows],
+            "group": per_fit(lambda fit: fit.view if fit.method == "predefined" else None),
+            "columns": per_fit(lambda fit: list(fit.columns) if fit.columns is not None else None),
+            "vae_subset": np.where(udm, vae_subset, None),
+            "n_train_pos": np.concatenate([np.asarray(fit.n_pos) for fit in fits]),
+            "n_train_neg": np.concatenate([np.asarray(fit.n_neg) for fit in fits]),
+            "intercept": np.concatenate([np.asarray(fit.intercept, dtype=np.float64) for fit in fits]),
+            "coef": [row for fit in fits for row in np.asarray(fit.coef, dtype=np.float64)],
+        }
+    )
 
 
 def _empty_classifiers() -> pd.DataFrame:
