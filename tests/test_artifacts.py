@@ -159,3 +159,53 @@ def test_order_table_of_a_sorted_frame_is_that_frame():
     assert ordered.equals(
         df[ordered.columns].sort_values(["language", "token"], kind="mergesort").reset_index(drop=True)
     )
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_an_arrow_table_is_written_like_its_frame(tmp_path, seed):
+    """write_table takes a frame or its Arrow table (unsorted or sorted) and
+    writes the same artifact; the key check runs on the Arrow columns."""
+    import numpy as np
+    import pyarrow as pa
+
+    df = _random_keyed_frame(np.random.default_rng(seed), 300).rename(
+        columns={"word": "language", "name": "token", "value": "category"}
+    )
+    df["category"] = df["category"].astype(str)
+    write_table(df, tmp_path / "frame.parquet", "concept_categories")
+    write_table(pa.Table.from_pandas(df, preserve_index=False), tmp_path / "arrow.parquet", "concept_categories")
+    from_frame = artifacts.read_table(tmp_path / "frame.parquet", "concept_categories")
+    assert from_frame.equals(artifacts.read_table(tmp_path / "arrow.parquet", "concept_categories"))
+    assert from_frame.equals(artifacts.order_table(df, "concept_categories"))
+
+
+def test_floats_are_written_without_a_dictionary(tmp_path):
+    """Floats rarely repeat: a dictionary only costs time. Other columns keep one."""
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    rng = np.random.default_rng(0)
+    n = 200
+    df = pd.DataFrame(
+        {
+            "features": pd.Series(["kernel"] * n, dtype="str"),
+            "fraction": rng.random(n),
+            "fold": pd.Series(np.arange(n) % 4, dtype="int16"),
+            "input": pd.Series(["features"] * n, dtype="str"),
+            "latent_dim": pd.array([None] * n, dtype="Int16"),
+            "vae_seed": pd.array([None] * n, dtype="Int16"),
+            "columns": [["a", "b"]] * n,
+            "mean": [rng.random(2) for _ in range(n)],
+            "scale": [rng.random(2) for _ in range(n)],
+        }
+    ).sort_values(["fraction", "fold"], ignore_index=True)
+    write_table(df, tmp_path / "s.parquet", "standardization")
+    meta = pq.ParquetFile(tmp_path / "s.parquet").metadata.row_group(0)
+    encodings = {meta.column(i).path_in_schema: meta.column(i).encodings for i in range(meta.num_columns)}
+    assert "RLE_DICTIONARY" in encodings["input"]
+    assert "RLE_DICTIONARY" in encodings["columns.list.element"]
+    assert "RLE_DICTIONARY" not in encodings["fraction"]
+    assert "RLE_DICTIONARY" not in encodings["mean.list.element"]
+    back = artifacts.read_table(tmp_path / "s.parquet", "standardization")
+    assert back[["features", "fraction", "fold", "input"]].equals(df[["features", "fraction", "fold", "input"]])
+    assert all(np.array_equal(a, b) for a, b in zip(back["mean"], df["mean"]))

@@ -326,10 +326,18 @@ def write_parquet_atomic(table: pa.Table, path: str | os.PathLike) -> None:
 
 
 def dictionary_columns(table: pa.Table) -> list[str]:
-    """The columns worth dictionary-encoding: all but floating point ones, whose
-    values rarely repeat (3x slower to write a probability column with a
-    dictionary, and a larger file)."""
-    return [f.name for f in table.schema if not pa.types.is_floating(f.type)]
+    """The Parquet column paths worth dictionary-encoding: all but floating point
+    ones, whose values rarely repeat (a probability column takes 3x longer to
+    write with a dictionary, and the file is larger).  A list column's values
+    are the path ``<name>.list.element``."""
+    paths = []
+    for field in table.schema:
+        path, type_ = field.name, field.type
+        while pa.types.is_list(type_) or pa.types.is_large_list(type_):
+            path, type_ = f"{path}.list.element", type_.value_type
+        if not pa.types.is_floating(type_):
+            paths.append(path)
+    return paths
 
 
 def current_umask() -> int:
