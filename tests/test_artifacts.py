@@ -209,3 +209,32 @@ def test_floats_are_written_without_a_dictionary(tmp_path):
     back = artifacts.read_table(tmp_path / "s.parquet", "standardization")
     assert back[["features", "fraction", "fold", "input"]].equals(df[["features", "fraction", "fold", "input"]])
     assert all(np.array_equal(a, b) for a, b in zip(back["mean"], df["mean"]))
+
+
+def test_reading_some_rows_is_selecting_them_after_reading_all(tmp_path):
+    """`rows` filters before converting: equal values, None for null, and
+    floats that YAML and Parquet spell differently (0.1 + 0.2 against 0.3)."""
+    import numpy as np
+
+    from udm.report.tables import select
+
+    rng = np.random.default_rng(3)
+    n = 400
+    latent = pd.array(rng.choice([12, 50], n), dtype="Int16")
+    latent[rng.random(n) < 0.4] = pd.NA
+    df = pd.DataFrame(
+        {
+            "fold": pd.Series(rng.integers(0, 3, n), dtype="int16"),
+            "latent_dim": latent,
+            "vae_seed": pd.array(rng.choice([0, 1], n), dtype="Int16"),
+            "image_id": pd.Series([f"i{i:03d}" for i in range(n)], dtype="str"),
+            "train": rng.choice([0.1 + 0.2, 0.7], n),
+        }
+    )
+    write_table(df, tmp_path / "e.parquet", "embeddings")
+    everything = artifacts.read_table(tmp_path / "e.parquet", "embeddings")
+    for rows in ({"latent_dim": 50, "train": 0.3}, {"latent_dim": None, "fold": 1}, {"fold": 9}):
+        some = artifacts.read_table(tmp_path / "e.parquet", "embeddings", rows=rows)
+        expected = select(everything, **rows).reset_index(drop=True)
+        assert len(some) == len(expected)
+        assert some["image_id"].tolist() == expected["image_id"].tolist()

@@ -368,9 +368,20 @@ def atomic_write(path: str | os.PathLike) -> Iterator[Path]:
         raise
 
 
-def read_table(path: str | os.PathLike, artifact: str, columns: Sequence[str] | None = None) -> pd.DataFrame:
-    """Read an artifact and check that its schema columns are present."""
-    table = pq.read_table(path, columns=list(columns) if columns else None)
+def read_table(
+    path: str | os.PathLike,
+    artifact: str,
+    columns: Sequence[str] | None = None,
+    rows: Mapping[str, object] | None = None,
+) -> pd.DataFrame:
+    """Read an artifact and check that its schema columns are present.
+
+    `rows` keeps only the rows whose column equals the value (None: is null;
+    floats within 1e-6, so that 0.1 from YAML finds 0.1 from Parquet), before
+    anything is converted: reading a slice of millions of rows costs the slice."""
+    table = pq.read_table(
+        path, columns=list(columns) if columns else None, filters=_row_filter(rows) if rows else None
+    )
     df = table.to_pandas()
     # without pandas metadata, integer columns with nulls come back as float:
     # restore them as nullable integers (e.g. latent_dim, null for baselines)
@@ -382,6 +393,22 @@ def read_table(path: str | os.PathLike, artifact: str, columns: Sequence[str] | 
     if missing:
         raise ArtifactError(f"{path}: not a valid '{artifact}' artifact, missing columns {missing}")
     return df
+
+
+def _row_filter(rows: Mapping[str, object]) -> pc.Expression:
+    conditions = []
+    for column, value in rows.items():
+        field = pc.field(column)
+        if value is None:
+            conditions.append(field.is_null())
+        elif isinstance(value, float):
+            conditions.append(pc.abs(pc.subtract(field, value)) < 1e-6)
+        else:
+            conditions.append(field == value)
+    condition = conditions[0]
+    for other in conditions[1:]:
+        condition = condition & other
+    return condition
 
 
 def read_metadata(path: str | os.PathLike) -> dict:

@@ -68,7 +68,7 @@ def experiment_figure(
         categories = (
             scores.dropna(subset=["category"]).drop_duplicates("concept").set_index("concept")["category"].to_dict()
         )
-        shown = {**first, "fraction": experiment["fractions"][0], "method": "udm", "latent_dim": latent}
+        shown = probability_matrix_setting(experiment)
         figures.plot_probability_matrix(
             seed_mean_predictions(select(predictions, **shown)),
             images,
@@ -83,6 +83,19 @@ def experiment_figure(
         figures.plot_vae_loss(losses, png, pdf)
     else:
         raise ValueError(f"unknown figure {figure!r}")
+
+
+def probability_matrix_setting(experiment: dict) -> dict:
+    """The predictions the probability matrix shows: UDM at the reference latent
+    size, the experiment's first language, features, negatives and fraction."""
+    return {
+        "language": experiment["languages"][0],
+        "features": experiment["features"][0],
+        "negatives": experiment["negatives"][0],
+        "fraction": float(experiment["fractions"][0]),
+        "method": "udm",
+        "latent_dim": reference_latent(experiment["latent_dims"]),
+    }
 
 
 def seed_mean_predictions(predictions: pd.DataFrame) -> pd.DataFrame:

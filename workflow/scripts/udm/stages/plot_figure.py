@@ -10,13 +10,15 @@ from udm.text.labels import test_labels
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
-    from udm.report.experiment_figures import experiment_figure
+    from udm.report.experiment_figures import experiment_figure, probability_matrix_setting
 
     experiment = params["experiment"]
     extra = {}
     if "predictions" in inputs:
+        # only the rows the matrix shows: a real dataset's predictions are millions of rows
+        shown = probability_matrix_setting(experiment)
         extra["predictions"] = pd.concat(
-            [read_table(p, "predictions") for p in as_paths(inputs["predictions"])], ignore_index=True
+            [read_table(p, "predictions", rows=shown) for p in as_paths(inputs["predictions"])], ignore_index=True
         )
         extra["test_labels"] = test_labels(read_table(as_paths(inputs["labels"])[0], "labels"))
         extra["images"] = read_table(inputs["images"], "images")
