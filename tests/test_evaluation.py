@@ -7,7 +7,7 @@ import pytest
 
 from udm.core.artifacts import order_table
 from udm.core.errors import InputError
-from udm.evaluation.protocol import _dense_rank, binary_metrics, evaluate, image_pools, micro_f1, sample_trials
+from udm.evaluation.protocol import _all_group_codes, _dense_rank, _group_codes, _take_rows, binary_metrics, evaluate, image_pools, micro_f1, sample_trials
 
 SETTING = {"language": "en", "features": "classical", "negatives": "all", "fraction": 1.0}
 
@@ -246,3 +246,53 @@ def test_dense_rank_is_numpys_unique_inverse(n, k):
     values = distinct[rng.integers(0, k, size=n)] if n else np.empty(0, dtype=np.int64)
     expected = np.unique(values, return_inverse=True)[1].astype(np.int64).ravel()
     np.testing.assert_array_equal(_dense_rank(values), expected)
+
+
+def _keyed_rows(rng, n: int) -> pd.DataFrame:
+    latent = pd.array(rng.choice([12, 50], n), dtype="Int16")
+    latent[rng.random(n) < 0.3] = pd.NA
+    return pd.DataFrame(
+        {
+            "method": pd.Series(rng.choice(["lr", "udm", "predefined"], n), dtype="str"),
+            "latent_dim": latent,
+            "concept": pd.Series(rng.choice(["red", "box", "é"], n), dtype="str"),
+            "image_id": pd.Series([f"i{i:05d}" for i in range(n)], dtype="str"),
+        }
+    )
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_group_codes_of_runs_are_those_of_every_row(tmp_path, seed):
+    """Sorted (each group one run) or not, read back in many Arrow chunks: the
+    codes and each code's first row are those of coding every row."""
+    from udm.core.artifacts import read_table, write_table
+
+    rng = np.random.default_rng(seed)
+    keys = ["method", "latent_dim", "concept"]
+    df = _keyed_rows(rng, int(rng.integers(1, 3000)))
+    if seed % 2:  # grouped, in the order of first appearance rather than sorted
+        df = df.iloc[np.argsort(_all_group_codes(df, keys), kind="stable")]
+    df = df.reset_index(drop=True)
+    path = tmp_path / "rows.parquet"
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), path, row_group_size=97)
+    df = pd.read_parquet(path)
+    code, first = _group_codes(df, keys)
+    expected = _all_group_codes(df, keys)
+    np.testing.assert_array_equal(code, expected)
+    np.testing.assert_array_equal(first, np.unique(expected, return_index=True)[1])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_take_rows_is_iloc(tmp_path, seed):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    rng = np.random.default_rng(seed)
+    df = _keyed_rows(rng, 1000)
+    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp_path / "r.parquet", row_group_size=64)
+    df = pd.read_parquet(tmp_path / "r.parquet")
+    positions = rng.integers(0, len(df), int(rng.integers(1, 300)))  # unsorted, with repeats
+    assert _take_rows(df, positions).equals(df.iloc[positions])

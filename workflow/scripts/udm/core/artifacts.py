@@ -18,6 +18,7 @@ import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
@@ -285,13 +286,37 @@ def _adjacent_order(column: pa.Array | pa.ChunkedArray, n: int) -> tuple[pa.Chun
     if pa.types.is_dictionary(column.type):
         raise pa.ArrowNotImplementedError("categories sort by their order, not their values")
     before, after = column.slice(0, n - 1), column.slice(1)
-    greater, equal = pc.greater(before, after), pc.equal(before, after)
+    greater = pc.greater(before, after)
+    if column.null_count:
+        greater = pc.or_(pc.fill_null(greater, False), pc.and_(pc.invert(pc.is_null(before)), pc.is_null(after)))
+    return greater, _adjacent_equal(column, n)
+
+
+def _adjacent_equal(column: pa.Array | pa.ChunkedArray, n: int) -> pa.ChunkedArray:
+    """row i == row i + 1 for i < n - 1, nulls equal to each other."""
+    before, after = column.slice(0, n - 1), column.slice(1)
+    equal = pc.equal(before, after)
     if column.null_count == 0:
-        return greater, equal
-    null_before, null_after = pc.is_null(before), pc.is_null(after)
-    greater = pc.or_(pc.fill_null(greater, False), pc.and_(pc.invert(null_before), null_after))
-    equal = pc.or_(pc.fill_null(equal, False), pc.and_(null_before, null_after))
-    return greater, equal
+        return equal
+    return pc.or_(pc.fill_null(equal, False), pc.and_(pc.is_null(before), pc.is_null(after)))
+
+
+def run_starts(df: pd.DataFrame | pa.Table, columns: Sequence[str]) -> np.ndarray:
+    """Whether each row starts a run of rows that are equal on `columns` (nulls
+    equal to each other): row 0, and every row that differs from the one before.
+    Arrow compares the strings without converting them."""
+    n = df.num_rows if isinstance(df, pa.Table) else len(df)
+    starts = np.ones(n, dtype=bool)
+    if n < 2:
+        return starts
+    tied = None
+    for c in columns:
+        column = df.column(c) if isinstance(df, pa.Table) else pa.Array.from_pandas(df[c])
+        equal = _adjacent_equal(column, n)
+        tied = equal if tied is None else pc.and_(tied, equal)
+    if tied is not None:
+        starts[1:] = ~tied.to_numpy(zero_copy_only=False)
+    return starts
 
 
 def write_table(

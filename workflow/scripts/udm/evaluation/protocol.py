@@ -17,8 +17,9 @@ from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 
-from udm.core.artifacts import SCHEMAS
+from udm.core.artifacts import SCHEMAS, run_starts
 from udm.core.errors import InputError
 from udm.core.seeds import rng
 from udm.core.vocab import METHODS
@@ -232,10 +233,9 @@ def evaluate(
     # Work on integer codes: gid = classifier (settings, method, fold, concept),
     # img = image, sid = sampled (language, fold, concept).  String joins on millions
     # of rows are what would make this slow.
-    gid = _group_codes(predictions, GROUP_KEYS)
-    n_groups = int(gid.max()) + 1 if len(gid) else 0
-    first_row = np.unique(gid, return_index=True)[1]
-    groups = predictions.iloc[first_row][GROUP_KEYS].reset_index(drop=True)
+    gid, first_row = _group_codes(predictions, GROUP_KEYS)
+    n_groups = len(first_row)
+    groups = _take_rows(predictions[GROUP_KEYS], first_row).reset_index(drop=True)
     img, img_ids = pd.factorize(predictions["image_id"])
     _check_unique_images(predictions, gid, img, len(img_ids))
 
@@ -320,8 +320,50 @@ def evaluate(
     return trials, scores, skipped
 
 
-def _group_codes(df: pd.DataFrame, columns: list[str]) -> np.ndarray:
-    """A dense int64 code per distinct combination of `columns` (NA is a value)."""
+def _group_codes(df: pd.DataFrame, columns: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """A dense int64 code per distinct combination of `columns` (NA is a value),
+    and the first row of each code.
+
+    Predictions come sorted by their keys, so each classifier's rows are one run:
+    then only the first row of each run is coded (a few thousand rows instead of
+    millions), with the same codes, as codes only depend on the order in which
+    combinations first appear."""
+    starts = run_starts(df, columns)
+    run_first = np.flatnonzero(starts)
+    if len(run_first) < len(df):
+        firsts = _take_rows(df[columns], run_first)
+        if not firsts.duplicated().any():  # no group in two runs
+            run_code = _all_group_codes(firsts, columns)
+            first_row = np.empty(len(run_first), dtype=np.int64)
+            first_row[run_code] = run_first
+            return run_code[np.cumsum(starts) - 1], first_row
+    code = _all_group_codes(df, columns)
+    return code, np.unique(code, return_index=True)[1]
+
+
+def _take_rows(df: pd.DataFrame, positions: np.ndarray) -> pd.DataFrame:
+    """`df.iloc[positions]`, a chunk of rows at a time: a Parquet-read string
+    column is many Arrow chunks, and taking a few rows from all of them at once
+    first copies the whole column into one."""
+    column = next((df[c] for c in df.columns if isinstance(df[c].dtype, pd.StringDtype)), None)
+    if column is None or len(positions) == 0:
+        return df.iloc[positions]
+    arrow = pa.Array.from_pandas(column)
+    lengths = [len(chunk) for chunk in arrow.chunks] if isinstance(arrow, pa.ChunkedArray) else [len(arrow)]
+    bounds = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+    order = np.argsort(positions, kind="stable")
+    ordered = positions[order]
+    cuts = np.searchsorted(ordered, bounds)
+    parts = [
+        df.iloc[a:b].iloc[ordered[lo:hi] - a]
+        for a, b, lo, hi in zip(bounds[:-1], bounds[1:], cuts[:-1], cuts[1:])
+        if hi > lo
+    ]
+    taken = pd.concat(parts) if len(parts) > 1 else parts[0]
+    return taken.iloc[np.argsort(order, kind="stable")]
+
+
+def _all_group_codes(df: pd.DataFrame, columns: list[str]) -> np.ndarray:
     code = np.zeros(len(df), dtype=np.int64)
     for column in columns:
         codes, uniques = pd.factorize(df[column], use_na_sentinel=False)

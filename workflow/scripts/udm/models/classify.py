@@ -29,7 +29,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 from threadpoolctl import threadpool_limits
 
-from udm.core.artifacts import SCHEMAS, order_table
+from udm.core.artifacts import SCHEMAS, order_table, run_starts
 from udm.core.errors import InputError
 from udm.core.vocab import METHODS
 from udm.models.logistic import class_weights, fit_logistic_batched, fit_logistic_sklearn, predict_proba
@@ -752,13 +752,7 @@ def concat_predictions(frames: Sequence[pd.DataFrame]) -> pa.Table:
 def _runs_of(table: pa.Table, columns: Sequence[str]) -> list[tuple[tuple, pa.Table]]:
     """The runs of consecutive rows with equal `columns` in `table`, each with those values."""
     n = table.num_rows
-    change = np.zeros(n, dtype=bool)  # row i starts a run
-    change[:1] = True
-    for c in columns:
-        values = table.column(c)
-        differs = pc.fill_null(pc.not_equal(values.slice(0, n - 1), values.slice(1)), True)
-        change[1:] |= differs.to_numpy(zero_copy_only=False)
-    bounds = [*np.flatnonzero(change).tolist(), n]
+    bounds = [*np.flatnonzero(run_starts(table, columns)).tolist(), n] if n else [0]
     return [
         (tuple(table.column(c)[a].as_py() for c in columns), table.slice(a, b - a))
         for a, b in zip(bounds[:-1], bounds[1:])
