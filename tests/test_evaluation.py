@@ -7,7 +7,17 @@ import pytest
 
 from udm.core.artifacts import order_table
 from udm.core.errors import InputError
-from udm.evaluation.protocol import _all_group_codes, _dense_rank, _group_codes, _take_rows, binary_metrics, evaluate, image_pools, micro_f1, sample_trials
+from udm.evaluation.protocol import (
+    _all_group_codes,
+    _dense_rank,
+    _group_codes,
+    _take_rows,
+    binary_metrics,
+    evaluate,
+    image_pools,
+    micro_f1,
+    sample_trials,
+)
 
 SETTING = {"language": "en", "features": "classical", "negatives": "all", "fraction": 1.0}
 
@@ -265,7 +275,6 @@ def _keyed_rows(rng, n: int) -> pd.DataFrame:
 def test_group_codes_of_runs_are_those_of_every_row(tmp_path, seed):
     """Sorted (each group one run) or not, read back in many Arrow chunks: the
     codes and each code's first row are those of coding every row."""
-    from udm.core.artifacts import read_table, write_table
 
     rng = np.random.default_rng(seed)
     keys = ["method", "latent_dim", "concept"]

@@ -404,9 +404,7 @@ def read_table(
     `rows` keeps only the rows whose column equals the value (None: is null;
     floats within 1e-6, so that 0.1 from YAML finds 0.1 from Parquet), before
     anything is converted: reading a slice of millions of rows costs the slice."""
-    table = pq.read_table(
-        path, columns=list(columns) if columns else None, filters=_row_filter(rows) if rows else None
-    )
+    table = pq.read_table(path, columns=list(columns) if columns else None, filters=_row_filter(rows) if rows else None)
     df = table.to_pandas()
     # without pandas metadata, integer columns with nulls come back as float:
     # restore them as nullable integers (e.g. latent_dim, null for baselines)

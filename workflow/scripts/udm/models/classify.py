@@ -26,7 +26,6 @@ from functools import cached_property
 import numpy as np
 import pandas as pd
 import pyarrow as pa
-import pyarrow.compute as pc
 from threadpoolctl import threadpool_limits
 
 from udm.core.artifacts import SCHEMAS, order_table, run_starts
