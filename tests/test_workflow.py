@@ -89,6 +89,20 @@ def test_default_config_dry_run_plans_every_stage():
     assert jobs["prepare_dataset"] == 2
 
 
+def classifier_threads(result: subprocess.CompletedProcess) -> set[int]:
+    """The threads of every train_classifiers job of a dry run (no line: 1)."""
+    blocks = (result.stdout + result.stderr).split("\nrule ")[1:]
+    jobs = [b for b in blocks if b.startswith("train_classifiers:")]
+    return {int(m.group(1)) if (m := re.search(r"\n\s+threads: (\d+)", b)) else 1 for b in jobs}
+
+
+def test_classifier_jobs_get_the_cores_no_other_classifier_job_needs(tmp_path):
+    """Four jobs on 2 cores: one thread each (they pack better). A lone job
+    (one feature set, as a real dataset's) gets both."""
+    assert classifier_threads(snakemake(REPO, "-n", "--forceall")) == {1}
+    assert classifier_threads(snakemake(tmp_path, "-n", configfile=TINY_CONFIG)) == {2}
+
+
 def test_tiny_run_produces_every_artifact(tiny_run):
     workdir, _ = tiny_run
     r = workdir / "results" / "tiny"

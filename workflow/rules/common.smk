@@ -100,6 +100,19 @@ def classifier_inputs(wc):
     return inputs
 
 
+# at most this many solver calls of one classifier job at once (memory: mem_mb)
+MAX_CLASSIFIER_THREADS = 4
+
+
+def classifier_threads(wc):
+    """The cores each classifier job can use without taking them from another:
+    1 when the configured classifier jobs outnumber the cores (one-thread jobs
+    pack better, README "Performance"), all of them to a lone job (a real
+    dataset with one feature set, which nothing can run beside)."""
+    n_jobs = sum(len(PLAN.feature_sets(run)) for run in PLAN.runs())
+    return max(1, min(MAX_CLASSIFIER_THREADS, workflow.cores // max(n_jobs, 1)))
+
+
 def evaluation_labels(wc):
     run = PLAN.labels_run(wc.dataset)
     return per_language(rules.select_negatives.output.labels, run, PLAN.label_languages(wc.dataset))

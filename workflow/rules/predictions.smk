@@ -36,9 +36,9 @@ rule train_classifiers:
         "logs/{dataset}/train_classifiers/{fs}.log",
     benchmark:
         "logs/{dataset}/benchmarks/train_classifiers/{fs}.tsv"
-    # threads > 1 fit several solver calls at once, with the same results; one
-    # thread here as for pretrain_vae (embeddings.smk), 2 in the SLURM profile
-    threads: 1
+    # threads > 1 fit several solver calls at once, with the same results: the
+    # cores that no other classifier job needs (common.smk); 2 in the SLURM profile
+    threads: classifier_threads
     resources:
         mem_mb=4000,
         runtime=60,
