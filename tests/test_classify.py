@@ -359,3 +359,32 @@ def test_two_threads_fit_exactly_what_one_thread_fits(baseline):
     pred2, summary2 = run(threads=2)
     assert pred2.equals(pred)
     assert summary2.equals(summary)
+
+
+def test_classifier_rows_of_fits_whose_column_lists_have_one_length():
+    """Every fit's `columns` list as one cell per classifier, even when numpy
+    could read the lists as a 2-D array (all of one length)."""
+    from udm.models.saved import Fit, classifier_frame
+
+    def fit(concepts, group, fold, columns):
+        k = len(concepts)
+        return Fit(
+            rows=[("en", "pvdm", c) for c in concepts],
+            method="predefined",
+            view=group,
+            vae_seed=None,
+            fold=fold,
+            coef=np.ones((k, 2)),
+            intercept=np.zeros(k),
+            n_pos=np.full(k, 3),
+            n_neg=np.full(k, 5),
+            columns=columns,
+        )
+
+    fits = [fit(["red", "box"], "color", 0, ["c0", "c1"]), fit(["cup"], "shape", 1, ["c2", "c3"])]
+    df = classifier_frame(fits, feature_set="kernel", fraction=1.0, categories={("en", "red"): "color"}, vae_subset=None)
+    by_concept = df.set_index("concept")
+    assert by_concept.loc["red", "columns"] == ["c0", "c1"]
+    assert by_concept.loc["cup", "columns"] == ["c2", "c3"]
+    assert by_concept.loc["cup", "group"] == "shape" and by_concept.loc["red", "category"] == "color"
+    assert df["fold"].tolist() == [0, 0, 1] and df["latent_dim"].isna().all()

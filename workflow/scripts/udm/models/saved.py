@@ -120,8 +120,9 @@ def _fit_columns(fits: Sequence[Fit], categories: Mapping[tuple[str, str], str],
     rows = np.array([r for fit in fits for r in fit.rows], dtype=object).reshape(-1, 3)
 
     def per_fit(value) -> np.ndarray:
-        values = np.empty(len(fits), dtype=object)  # filled, not built: `columns` holds lists
-        values[:] = [value(fit) for fit in fits]
+        values = np.empty(len(fits), dtype=object)  # one by one: numpy would unpack lists
+        for i, fit in enumerate(fits):
+            values[i] = value(fit)
         return np.repeat(values, K)
 
     udm = per_fit(lambda fit: fit.method == "udm").astype(bool)
