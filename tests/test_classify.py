@@ -382,7 +382,9 @@ def test_classifier_rows_of_fits_whose_column_lists_have_one_length():
         )
 
     fits = [fit(["red", "box"], "color", 0, ["c0", "c1"]), fit(["cup"], "shape", 1, ["c2", "c3"])]
-    df = classifier_frame(fits, feature_set="kernel", fraction=1.0, categories={("en", "red"): "color"}, vae_subset=None)
+    df = classifier_frame(
+        fits, feature_set="kernel", fraction=1.0, categories={("en", "red"): "color"}, vae_subset=None
+    )
     by_concept = df.set_index("concept")
     assert by_concept.loc["red", "columns"] == ["c0", "c1"]
     assert by_concept.loc["cup", "columns"] == ["c2", "c3"]
