@@ -751,7 +751,7 @@ def concat_predictions(frames: Sequence[pd.DataFrame]) -> pa.Table:
 def _runs_of(table: pa.Table, columns: Sequence[str]) -> list[tuple[tuple, pa.Table]]:
     """The runs of consecutive rows with equal `columns` in `table`, each with those values."""
     n = table.num_rows
-    bounds = [*np.flatnonzero(run_starts(table, columns)).tolist(), n] if n else [0]
+    bounds = [*np.flatnonzero(run_starts(table, columns)).tolist(), n]
     return [
         (tuple(table.column(c)[a].as_py() for c in columns), table.slice(a, b - a))
         for a, b in zip(bounds[:-1], bounds[1:])

@@ -26,11 +26,7 @@ def experiment_figure(
     """Draw `figure` for `experiment`; the probability matrix also needs the
     predictions, test labels and images (and the instances, to group the
     objects by class), the VAE loss figure the losses."""
-    first = {
-        "language": experiment["languages"][0],
-        "features": experiment["features"][0],
-        "negatives": experiment["negatives"][0],
-    }
+    first = first_setting(experiment)
     latent = reference_latent(experiment["latent_dims"])
     baselines = [m for m in BASELINES if m in experiment["methods"]]
     if figure == "f1_vs_labelled_examples":
@@ -85,13 +81,20 @@ def experiment_figure(
         raise ValueError(f"unknown figure {figure!r}")
 
 
-def probability_matrix_setting(experiment: dict) -> dict:
-    """The predictions the probability matrix shows: UDM at the reference latent
-    size, the experiment's first language, features, negatives and fraction."""
+def first_setting(experiment: dict) -> dict:
+    """The setting most figures show: the experiment's first language, features and negatives."""
     return {
         "language": experiment["languages"][0],
         "features": experiment["features"][0],
         "negatives": experiment["negatives"][0],
+    }
+
+
+def probability_matrix_setting(experiment: dict) -> dict:
+    """The predictions the probability matrix shows: UDM at the reference latent
+    size, the experiment's first language, features, negatives and fraction."""
+    return {
+        **first_setting(experiment),
         "fraction": float(experiment["fractions"][0]),
         "method": "udm",
         "latent_dim": reference_latent(experiment["latent_dims"]),
