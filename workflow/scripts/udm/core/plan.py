@@ -9,10 +9,11 @@ live here too, so a bad combination fails before any job runs, naming the key.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field, replace
 
 from udm.core.errors import InputError
-from udm.core.studies import VARIANTS, base_dataset, group_base, lr_changes, merged_config, predefined_runs, study_rows
+from udm.core.studies import VARIANTS, base_dataset, group_base, lr_changes, predefined_runs, study_rows
 from udm.core.vocab import BASE_FEATURE_SETS, FEATURE_GROUPS, feature_set_bases, fraction_label, fraction_percent
 
 
@@ -232,7 +233,8 @@ class Plan:
 
     def section(self, run: str, name: str) -> dict:
         """A config section as the run sees it (a variant's override merged in)."""
-        return merged_config(self.config, self.variant_overrides.get(run, {}))[name]
+        # a copy of that section only: building the DAG asks this hundreds of times
+        return {**copy.deepcopy(self.config[name]), **self.variant_overrides.get(run, {}).get(name, {})}
 
     def labels_run(self, run: str) -> str:
         """The run whose labels and negatives `run` reads (its own if it changes them)."""

@@ -17,7 +17,6 @@ factor `latent_dim` needs no variant: the dataset's own VAEs of that size serve.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 from udm.core.errors import InputError
@@ -69,13 +68,6 @@ def variant_run(dataset: str, key: str, value: object) -> str:
 def setting(config: dict, key: str) -> object:
     section, name = key.split(".", 1)
     return config[section][name]
-
-
-def merged_config(config: dict, overrides: dict[str, dict]) -> dict:
-    out = copy.deepcopy(config)
-    for section, values in overrides.items():
-        out[section] = {**out[section], **values}
-    return out
 
 
 def _fail(key: str, problem: str) -> None:

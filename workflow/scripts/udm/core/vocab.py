@@ -12,7 +12,9 @@ from pathlib import Path
 import yaml
 
 SCHEMA_PATH = Path(__file__).resolve().parents[3] / "schemas" / "config.schema.yaml"
-_SCHEMA = yaml.safe_load(SCHEMA_PATH.read_text(encoding="utf-8"))
+# libyaml's loader where installed: 8x faster, and every Snakemake start reads this
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_SCHEMA = yaml.load(SCHEMA_PATH.read_text(encoding="utf-8"), Loader=_LOADER)
 _EXPERIMENT = _SCHEMA["$defs"]["experiment"]["properties"]
 
 # the methods, in the order tables list them
