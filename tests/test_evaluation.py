@@ -7,11 +7,8 @@ import pytest
 
 from udm.core.artifacts import order_table
 from udm.core.errors import InputError
+from udm.evaluation.coded import all_group_codes, dense_rank, group_codes, image_codes
 from udm.evaluation.protocol import (
-    _all_group_codes,
-    _dense_rank,
-    _group_codes,
-    _take_rows,
     binary_metrics,
     evaluate,
     image_pools,
@@ -255,7 +252,7 @@ def test_dense_rank_is_numpys_unique_inverse(n, k):
     distinct = rng.integers(-(2**41), 2**41, size=k)
     values = distinct[rng.integers(0, k, size=n)] if n else np.empty(0, dtype=np.int64)
     expected = np.unique(values, return_inverse=True)[1].astype(np.int64).ravel()
-    np.testing.assert_array_equal(_dense_rank(values), expected)
+    np.testing.assert_array_equal(dense_rank(values), expected)
 
 
 def _keyed_rows(rng, n: int) -> pd.DataFrame:
@@ -274,34 +271,57 @@ def _keyed_rows(rng, n: int) -> pd.DataFrame:
 @pytest.mark.parametrize("seed", range(6))
 def test_group_codes_of_runs_are_those_of_every_row(tmp_path, seed):
     """Sorted (each group one run) or not, read back in many Arrow chunks: the
-    codes and each code's first row are those of coding every row."""
+    codes, each code's first row and its keys are those of coding every row."""
 
     rng = np.random.default_rng(seed)
     keys = ["method", "latent_dim", "concept"]
     df = _keyed_rows(rng, int(rng.integers(1, 3000)))
     if seed % 2:  # grouped, in the order of first appearance rather than sorted
-        df = df.iloc[np.argsort(_all_group_codes(df, keys), kind="stable")]
+        df = df.iloc[np.argsort(all_group_codes(df, keys), kind="stable")]
     df = df.reset_index(drop=True)
-    path = tmp_path / "rows.parquet"
+    table = _read_back(tmp_path, df, row_group_size=97)
+    code, first, groups, starts = group_codes(table, keys)
+    frame = pd.read_parquet(tmp_path / "rows.parquet")
+    expected = all_group_codes(frame, keys)
+    np.testing.assert_array_equal(code, expected)
+    np.testing.assert_array_equal(first, np.unique(expected, return_index=True)[1])
+    pd.testing.assert_frame_equal(groups, frame[keys].iloc[first].reset_index(drop=True))
+    runs = 1 + int((np.diff(expected) != 0).sum())
+    assert (starts is not None) == (runs == len(first))  # run starts only where each group is one run
+
+
+@pytest.mark.parametrize("dictionary", [False, True])
+def test_image_codes_are_positions_among_the_sorted_ids(tmp_path, dictionary):
+    rng = np.random.default_rng(3)
+    df = _keyed_rows(rng, 1000).sample(frac=1.0, random_state=1).reset_index(drop=True)
+    df.loc[::3, "image_id"] = "é_last"  # repeats, and a non-ASCII id
+    table = _read_back(tmp_path, df, row_group_size=64, dictionaries=["image_id"] if dictionary else None)
+    codes, ids = image_codes(table.column("image_id"))
+    assert list(ids) == sorted(set(df["image_id"]))
+    assert list(ids[codes]) == list(df["image_id"])
+
+
+def _read_back(tmp_path, df: pd.DataFrame, row_group_size: int, dictionaries=None):
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), path, row_group_size=97)
-    df = pd.read_parquet(path)
-    code, first = _group_codes(df, keys)
-    expected = _all_group_codes(df, keys)
-    np.testing.assert_array_equal(code, expected)
-    np.testing.assert_array_equal(first, np.unique(expected, return_index=True)[1])
+    path = tmp_path / "rows.parquet"
+    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), path, row_group_size=row_group_size)
+    table = pq.read_table(path, read_dictionary=dictionaries)
+    assert table.column(0).num_chunks > 1 or len(df) <= row_group_size
+    return table
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_take_rows_is_iloc(tmp_path, seed):
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+def test_join_on_keys_is_an_inner_merge(seed):
+    from udm.evaluation.protocol import _join_on_keys
 
     rng = np.random.default_rng(seed)
-    df = _keyed_rows(rng, 1000)
-    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp_path / "r.parquet", row_group_size=64)
-    df = pd.read_parquet(tmp_path / "r.parquet")
-    positions = rng.integers(0, len(df), int(rng.integers(1, 300)))  # unsorted, with repeats
-    assert _take_rows(df, positions).equals(df.iloc[positions])
+    left = rng.integers(-5, 400, int(rng.integers(0, 5000)))
+    right = rng.integers(0, 300, int(rng.integers(0, 200)))  # repeated keys: an image in several trials
+    i, j = _join_on_keys(left, right)
+    merged = pd.DataFrame({"key": left, "i": np.arange(len(left))}).merge(
+        pd.DataFrame({"key": right, "j": np.arange(len(right))}), on="key"
+    )
+    assert sorted(zip(i, j)) == sorted(zip(merged["i"], merged["j"]))
+    np.testing.assert_array_equal(left[i], right[j])

@@ -405,16 +405,34 @@ def read_table(
     floats within 1e-6, so that 0.1 from YAML finds 0.1 from Parquet), before
     anything is converted: reading a slice of millions of rows costs the slice."""
     table = pq.read_table(path, columns=list(columns) if columns else None, filters=_row_filter(rows) if rows else None)
+    _check_artifact_columns(table, path, artifact, columns)
+    return frame_of(table)
+
+
+def read_arrow(path: str | os.PathLike, artifact: str, dictionaries: Sequence[str] = ()) -> pa.Table:
+    """An artifact as the Arrow table Parquet gives, its columns checked.
+    `dictionaries` are read dictionary-encoded (each row group's distinct values
+    once: an id column of millions of rows then costs its few thousand ids)."""
+    table = pq.read_table(path, read_dictionary=list(dictionaries) or None)
+    _check_artifact_columns(table, path, artifact, None)
+    return table
+
+
+def _check_artifact_columns(table: pa.Table, path, artifact: str, columns: Sequence[str] | None) -> None:
+    expected = SCHEMAS[artifact][0] if columns is None else columns
+    missing = [c for c in expected if c not in table.column_names]
+    if missing:
+        raise ArtifactError(f"{path}: not a valid '{artifact}' artifact, missing columns {missing}")
+
+
+def frame_of(table: pa.Table) -> pd.DataFrame:
+    """`table.to_pandas()`, with integer columns that hold nulls as nullable
+    integers: without pandas metadata they would come back as float (e.g.
+    latent_dim, null for the baselines)."""
     df = table.to_pandas()
-    # without pandas metadata, integer columns with nulls come back as float:
-    # restore them as nullable integers (e.g. latent_dim, null for baselines)
     for field in table.schema:
         if pa.types.is_integer(field.type) and table.column(field.name).null_count:
             df[field.name] = df[field.name].astype(f"Int{field.type.bit_width}")
-    expected = SCHEMAS[artifact][0] if columns is None else columns
-    missing = [c for c in expected if c not in df.columns]
-    if missing:
-        raise ArtifactError(f"{path}: not a valid '{artifact}' artifact, missing columns {missing}")
     return df
 
 

@@ -19,10 +19,11 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from udm.core.artifacts import SCHEMAS, run_starts
+from udm.core.artifacts import SCHEMAS
 from udm.core.errors import InputError
 from udm.core.seeds import rng
 from udm.core.vocab import METHODS
+from udm.evaluation.coded import CodedPredictions, code_predictions
 
 POOL_KEYS = ["language", "fold", "concept"]
 # vae_seed: UDM has one classifier per VAE seed (null for the baselines)
@@ -205,7 +206,7 @@ def skipped_concepts(keys: pd.DataFrame, pools: pd.DataFrame) -> pd.DataFrame:
 
 
 def evaluate(
-    predictions: pd.DataFrame,
+    predictions: pd.DataFrame | pa.Table,
     labels: Mapping[str, pd.DataFrame],
     images: pd.DataFrame,
     summary: pd.DataFrame,
@@ -225,19 +226,17 @@ def evaluate(
     n_pos_instances and tn) and the (language, fold, concept) rows that were skipped
     because a pool was empty.
     """
-    _check_predictions(predictions)
-    missing_lang = sorted(set(predictions["language"].unique()) - set(labels))
-    if missing_lang:
-        raise InputError("predictions", f"no labels given for language(s) {missing_lang}")
-
+    _check_columns(predictions)
     # Work on integer codes: gid = classifier (settings, method, fold, concept),
     # img = image, sid = sampled (language, fold, concept).  String joins on millions
     # of rows are what would make this slow.
-    gid, first_row = _group_codes(predictions, GROUP_KEYS)
-    n_groups = len(first_row)
-    groups = _take_rows(predictions[GROUP_KEYS], first_row).reset_index(drop=True)
-    img, img_ids = pd.factorize(predictions["image_id"])
-    _check_unique_images(predictions, gid, img, len(img_ids))
+    coded = code_predictions(predictions, GROUP_KEYS)
+    _check_predictions(coded)
+    gid, groups, img, img_ids = coded.gid, coded.groups, coded.img, coded.image_ids
+    n_groups = len(groups)
+    missing_lang = sorted(set(groups["language"].unique()) - set(labels))
+    if missing_lang:
+        raise InputError("predictions", f"no labels given for language(s) {missing_lang}")
 
     pools = image_pools(labels, images, groups)
     skipped = skipped_concepts(groups, pools)
@@ -255,11 +254,10 @@ def evaluate(
 
     row_sid = group_sid[gid]
     rows = np.flatnonzero(row_sid >= 0)  # classifiers of skipped concepts drop out here
-    left = pd.DataFrame({"row": rows, "key": row_sid[rows] * radix + img[rows] + 1})
-    right = pd.DataFrame({"key": s_sid * radix + s_img, "trial": s["trial"].to_numpy(), "label": s["label"].to_numpy()})
-    joined = left.merge(right, on="key", how="inner")
-    j_row = joined["row"].to_numpy()
+    j_row, j_sample = _join_on_keys(row_sid[rows] * radix + img[rows] + 1, s_sid * radix + s_img)
+    j_row = rows[j_row]
     j_gid = gid[j_row]
+    j_trial, j_label = s["trial"].to_numpy()[j_sample], s["label"].to_numpy()[j_sample]
 
     # paired comparison: a classifier must have scored every sampled image
     expected = np.bincount(s_sid, minlength=len(sample_groups))
@@ -269,13 +267,13 @@ def evaluate(
     if len(short):
         _raise_incomplete(
             groups.iloc[short[0]],
-            set(predictions["image_id"].iloc[np.flatnonzero(gid == short[0])]),
+            set(img_ids[img[gid == short[0]]]),
             s.loc[s_sid == group_sid[short[0]], "image_id"],
         )
 
-    positive = predictions["probability"].to_numpy()[j_row] > threshold
-    truth = joined["label"].to_numpy() == 1
-    cell = j_gid * n_trials + joined["trial"].to_numpy()
+    positive = coded.probability[j_row] > threshold
+    truth = j_label == 1
+    cell = j_gid * n_trials + j_trial
     size = n_groups * n_trials
 
     def count(mask):
@@ -320,66 +318,6 @@ def evaluate(
     return trials, scores, skipped
 
 
-def _group_codes(df: pd.DataFrame, columns: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    """A dense int64 code per distinct combination of `columns` (NA is a value),
-    and the first row of each code.
-
-    Predictions come sorted by their keys, so each classifier's rows are one run:
-    then only the first row of each run is coded (a few thousand rows instead of
-    millions), with the same codes, as codes only depend on the order in which
-    combinations first appear."""
-    starts = run_starts(df, columns)
-    run_first = np.flatnonzero(starts)
-    if len(run_first) < len(df):
-        firsts = _take_rows(df[columns], run_first)
-        if not firsts.duplicated().any():  # no group in two runs
-            run_code = _all_group_codes(firsts, columns)
-            first_row = np.empty(len(run_first), dtype=np.int64)
-            first_row[run_code] = run_first
-            return run_code[np.cumsum(starts) - 1], first_row
-    code = _all_group_codes(df, columns)
-    return code, np.unique(code, return_index=True)[1]
-
-
-def _take_rows(df: pd.DataFrame, positions: np.ndarray) -> pd.DataFrame:
-    """`df.iloc[positions]`, a chunk of rows at a time: a Parquet-read string
-    column is many Arrow chunks, and taking a few rows from all of them at once
-    first copies the whole column into one."""
-    column = next((df[c] for c in df.columns if isinstance(df[c].dtype, pd.StringDtype)), None)
-    if column is None or len(positions) == 0:
-        return df.iloc[positions]
-    arrow = pa.Array.from_pandas(column)
-    lengths = [len(chunk) for chunk in arrow.chunks] if isinstance(arrow, pa.ChunkedArray) else [len(arrow)]
-    bounds = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
-    order = np.argsort(positions, kind="stable")
-    ordered = positions[order]
-    cuts = np.searchsorted(ordered, bounds)
-    parts = [
-        df.iloc[a:b].iloc[ordered[lo:hi] - a]
-        for a, b, lo, hi in zip(bounds[:-1], bounds[1:], cuts[:-1], cuts[1:])
-        if hi > lo
-    ]
-    taken = pd.concat(parts) if len(parts) > 1 else parts[0]
-    return taken.iloc[np.argsort(order, kind="stable")]
-
-
-def _all_group_codes(df: pd.DataFrame, columns: list[str]) -> np.ndarray:
-    code = np.zeros(len(df), dtype=np.int64)
-    for column in columns:
-        codes, uniques = pd.factorize(df[column], use_na_sentinel=False)
-        code = code * (len(uniques) + 1) + codes
-        if code.size and code.max() > 2**40:  # keep the mixed radix far from overflow
-            code = _dense_rank(code)
-    return _dense_rank(code)
-
-
-def _dense_rank(values: np.ndarray) -> np.ndarray:
-    """Each value's position among the sorted distinct values: what
-    `np.unique(values, return_inverse=True)[1]` gives, by hashing the values
-    and sorting only the distinct ones (millions of rows, a few thousand groups)."""
-    return pd.factorize(values, sort=True)[0].astype(np.int64)
-
-
 # ---------------------------------------------------------------- checks and joins
 
 
@@ -389,46 +327,63 @@ def _check_range(name: str, bounds: tuple[int, int]) -> None:
         raise InputError(None, f"evaluation.{name} must be [low, high] with 1 <= low <= high, got {list(bounds)}")
 
 
-def _check_predictions(predictions: pd.DataFrame) -> None:
-    missing = [c for c in GROUP_KEYS + ["image_id", "probability"] if c not in predictions.columns]
+def _check_columns(predictions: pd.DataFrame | pa.Table) -> None:
+    names = predictions.column_names if isinstance(predictions, pa.Table) else list(predictions.columns)
+    missing = [c for c in GROUP_KEYS + ["image_id", "probability"] if c not in names]
     if missing:
         raise InputError("predictions", f"missing columns {missing}")
-    prob = predictions["probability"].to_numpy(dtype=float)
+
+
+def _check_predictions(coded: CodedPredictions) -> None:
+    """Probabilities in [0, 1]; known methods; a latent size and VAE seed for UDM
+    only.  Method, latent size and seed are group keys, so they are checked on
+    each classifier's first row, and a bad group's first row is the first bad row."""
+    prob = coded.probability.astype(float, copy=False)
     bad = ~np.isfinite(prob) | (prob < 0) | (prob > 1)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise InputError("predictions", f"probability {prob[i]!r} is not in [0, 1]", where=f"row {i}")
-    unknown = ~predictions["method"].isin(METHODS)
+    groups = coded.groups
+    unknown = ~groups["method"].isin(METHODS).to_numpy()
     if unknown.any():
-        i = int(np.flatnonzero(unknown.to_numpy())[0])
+        g = _first_group(coded, unknown)
         raise InputError(
             "predictions",
-            f"unknown method {predictions['method'].iloc[i]!r}; expected one of {list(METHODS)}",
-            where=f"row {i}",
+            f"unknown method {groups['method'].iloc[g]!r}; expected one of {list(METHODS)}",
+            where=f"row {coded.first_row[g]}",
         )
-    is_udm = (predictions["method"] == "udm").to_numpy()
+    is_udm = (groups["method"] == "udm").to_numpy()
     for column in ("latent_dim", "vae_seed"):
-        wrong = predictions[column].notna().to_numpy() != is_udm
+        wrong = groups[column].notna().to_numpy() != is_udm
         if wrong.any():
-            i = int(np.flatnonzero(wrong)[0])
             raise InputError(
-                "predictions", f"{column} must be set for method 'udm' and null for the baselines", where=f"row {i}"
+                "predictions",
+                f"{column} must be set for method 'udm' and null for the baselines",
+                where=f"row {coded.first_row[_first_group(coded, wrong)]}",
             )
 
 
-def _check_unique_images(predictions: pd.DataFrame, gid: np.ndarray, img: np.ndarray, n_images: int) -> None:
-    pair = gid * (n_images + 1) + img
-    ordered = np.sort(pair)
-    if not (ordered[1:] == ordered[:-1]).any():  # a sort is ~10x faster than hashing millions of keys
-        return
-    dup = pd.Index(pair).duplicated()
-    if dup.any():
-        i = int(np.flatnonzero(dup)[0])
-        raise InputError(
-            "predictions",
-            f"second probability for image {predictions['image_id'].iloc[i]!r} from the same classifier",
-            where=f"row {i}",
-        )
+def _first_group(coded: CodedPredictions, mask: np.ndarray) -> int:
+    """The group, among those in `mask`, whose first row comes first."""
+    candidates = np.flatnonzero(mask)
+    return int(candidates[np.argmin(coded.first_row[candidates])])
+
+
+def _join_on_keys(left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (i, j) of every pair with left[i] == right[j]: an inner join of
+    millions of left keys with a few thousand right keys, by hashing the right
+    keys' distinct values once."""
+    distinct, right_code = np.unique(right, return_inverse=True)
+    order = np.argsort(right_code, kind="stable")
+    count = np.bincount(right_code, minlength=len(distinct))
+    start = np.cumsum(count) - count
+    code = pd.Index(distinct).get_indexer(left)
+    hit = np.flatnonzero(code >= 0)
+    n = count[code[hit]]
+    i = np.repeat(hit, n)
+    offset = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+    j = order[np.repeat(start[code[hit]], n) + offset]
+    return i, j
 
 
 def _raise_incomplete(group: pd.Series, have: set, need: pd.Series) -> None:
