@@ -178,11 +178,10 @@ def figure_params(wc):
 def figure_inputs(wc):
     d = wc.dataset
     exp = PLAN.experiments[wc.experiment]
-    if wc.figure == "vae_loss":  # the VAEs behind the experiment's fractions; no scores, so it
-        # is drawn as soon as they are trained
-        vaes = {(PLAN.vae_subset(d, fraction_label(f)), L) for f in exp.fractions for L in exp.udm_latents}
-        return {"losses": [path for fs in exp.features for path in vae_outputs("losses", d, fs, vaes)]}
     inputs = {"scores": expand(rules.evaluate_predictions.output.scores, dataset=d)[0]}
+    if wc.figure == "vae_loss":  # the VAEs behind the experiment's fractions
+        vaes = {(PLAN.vae_subset(d, fraction_label(f)), L) for f in exp.fractions for L in exp.udm_latents}
+        inputs["losses"] = [path for fs in exp.features for path in vae_outputs("losses", d, fs, vaes)]
     if wc.figure == "probability_matrix":
         inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=exp.features)
         inputs["labels"] = per_language(rules.select_negatives.output.labels, d, exp.languages)

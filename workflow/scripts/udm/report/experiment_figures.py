@@ -12,7 +12,7 @@ from udm.report.tables import select
 
 def experiment_figure(
     figure: str,
-    scores: pd.DataFrame | None,
+    scores: pd.DataFrame,
     experiment: dict,
     png: str,
     pdf: str,

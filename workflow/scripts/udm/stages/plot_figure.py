@@ -26,5 +26,5 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
             extra["instances"] = read_table(inputs["instances"], "instances")
     if "losses" in inputs:
         extra["losses"] = pd.concat([read_table(p, "vae_loss") for p in as_paths(inputs["losses"])], ignore_index=True)
-    scores = read_table(inputs["scores"], "scores") if "scores" in inputs else None  # the loss figure has none
+    scores = read_table(inputs["scores"], "scores")
     experiment_figure(wildcards["figure"], scores, experiment, outputs["png"], outputs["pdf"], **extra)
