@@ -69,9 +69,8 @@ def test_study_dry_run_plans_each_variant_once(tmp_path):
     ]  # fmt: skip
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     stats = dict(line.split() for line in out.split("Job stats:")[1].splitlines()[3:] if len(line.split()) == 2)
-    # one job per VAE subset and latent size: the dataset's 2 latent sizes, the hidden-units
-    # variant's 1, the pretrain_on variant's 2 fractions (the embedding variant reads the dataset's)
-    assert stats["pretrain_vae"] == "5"
+    # the dataset + 3 VAE variants (hidden units, embedding reads the dataset's VAEs, pretrain_on)
+    assert stats["pretrain_vae"] == "3"
     assert stats["select_negatives"] == "2"  # the dataset's and the label rule's
     # the dataset, 5 variants and 4 predefined-baseline runs (3 single groups, mean RGB)
     assert stats["train_classifiers"] == "10" and stats["evaluate_predictions"] == "10"

@@ -166,7 +166,7 @@ def test_job_logs_a_person_can_follow(tiny_run):
     assert re.search(r"descriptions en: \d+ kept", dataset_log)
     summary = json.loads((workdir / "results" / "tiny" / "dataset" / "summary.json").read_text())
     assert summary["n_instances"] == 24 and summary["descriptions"]["en"]["n"] > 0
-    vae_log = (logs / "pretrain_vae" / "kernel" / "all_latent4.log").read_text()
+    vae_log = (logs / "pretrain_vae" / "kernel.log").read_text()
     epochs = TINY["vae"]["epochs"]
     assert re.search(rf"VAE 1 of \d+ \(fold 0, latent 4, seed 0, \d+ images\): epoch {epochs}/{epochs}, loss", vae_log)
     assert len(re.findall(r"VAE 1 of .*: epoch", vae_log)) >= 5  # every few epochs, not only the last
@@ -212,7 +212,7 @@ def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_pat
         "plot_figure",
         "all",
     }
-    assert jobs["pretrain_vae"] == 2  # one job per latent size (4, 8) trains its VAE of every fold and seed
+    assert jobs["pretrain_vae"] == 1  # one job trains every VAE of the kernel feature set
 
 
 def test_forcerun_a_figure_rule_replots_only_figures(tiny_run):

@@ -34,8 +34,6 @@ wildcard_constraints:
     base="kernel|cnn|external",
     pct="p[0-9]+",
     latent="[0-9]+",
-    # the images a VAE trains on: every training-fold image, or a fraction's
-    subset="all|p[0-9]+",
     # alternations of the known names, so "low_resource_low_resource_curves.png"
     # and "table1_all_concepts.csv" split into experiment and file unambiguously
     experiment="|".join(sorted(config["experiments"], key=len, reverse=True)),
@@ -97,21 +95,9 @@ def classifier_inputs(wc):
         "folds": dataset_file(d, "folds"),
         "categories": dataset_file(d, "concept_categories"),
     }
-    vaes = {
-        (run["vae_subset"], L)
-        for run in PLAN.classifier_runs(d, wc.fs)
-        for s in run["settings"]
-        for L in s["latent_dims"]
-    }
-    if vaes:
-        inputs["embeddings"] = vae_outputs("embeddings", PLAN.vae_run(d), wc.fs, vaes)
+    if wc.fs in PLAN.vae_feature_sets(d):
+        inputs["embeddings"] = expand(rules.pretrain_vae.output.embeddings, dataset=PLAN.vae_run(d), fs=wc.fs)[0]
     return inputs
-
-
-def vae_outputs(kind, run, fs, vaes):
-    """A pretraining output ("embeddings" or "losses") of each (VAE subset, latent size)."""
-    output = getattr(rules.pretrain_vae.output, kind)
-    return [expand(output, dataset=run, fs=fs, subset=subset, latent=L)[0] for subset, L in sorted(vaes)]
 
 
 # at most this many solver calls of one classifier job at once (memory: mem_mb)
@@ -172,16 +158,20 @@ def table_params(wc):
 def figure_params(wc):
     """What plot_figure reads of an experiment."""
     exp = PLAN.experiments[wc.experiment].__dict__
-    return {k: v for k, v in exp.items() if k not in ("figures", "name", "dataset")}
+    params = {k: v for k, v in exp.items() if k not in ("figures", "name", "dataset")}
+    if wc.figure == "vae_loss":  # the folders of the VAEs behind the experiment's fractions
+        params["vae_subsets"] = sorted({PLAN.vae_subset(wc.dataset, fraction_label(f)) for f in exp["fractions"]})
+    return params
 
 
 def figure_inputs(wc):
     d = wc.dataset
     exp = PLAN.experiments[wc.experiment]
     inputs = {"scores": expand(rules.evaluate_predictions.output.scores, dataset=d)[0]}
-    if wc.figure == "vae_loss":  # the VAEs behind the experiment's fractions
-        vaes = {(PLAN.vae_subset(d, fraction_label(f)), L) for f in exp.fractions for L in exp.udm_latents}
-        inputs["losses"] = [path for fs in exp.features for path in vae_outputs("losses", d, fs, vaes)]
+    if wc.figure == "vae_loss":
+        inputs["losses"] = expand(
+            rules.pretrain_vae.output.embeddings, dataset=d, fs=exp.features if exp.udm_latents else []
+        )
     if wc.figure == "probability_matrix":
         inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=exp.features)
         inputs["labels"] = per_language(rules.select_negatives.output.labels, d, exp.languages)

@@ -1,8 +1,6 @@
-# Embeddings stage: one job per feature set, VAE subset and latent size trains
-# that latent size's VAE of every fold and seed, each on its fold's (kept)
-# training images only; Z = [mu, sigma]. One job per latent size, not per feature
-# set: a run with one feature set (such as the UW-300 example) then trains its
-# VAEs on both cores. Files: <features>/<subset>/latent<L>.parquet (+ _loss).
+# Embeddings stage: per feature set, one job trains a VAE per fold, training
+# fraction and latent size, each on that fold's (kept) training images only;
+# Z = [mu, sigma]. Files: <features>/<pct>/latent<L>.parquet (+ _loss.parquet).
 
 
 rule pretrain_vae:
@@ -11,13 +9,12 @@ rule pretrain_vae:
         images=from_dataset(rules.prepare_dataset.output.images),
         folds=from_dataset(rules.prepare_dataset.output.folds),
     output:
-        embeddings="results/{dataset}/embeddings/{fs}/{subset}/latent{latent}.parquet",
-        losses="results/{dataset}/embeddings/{fs}/{subset}/latent{latent}_loss.parquet",
-        model="results/{dataset}/models/vae/{fs}/{subset}/latent{latent}.pt",
+        embeddings=directory("results/{dataset}/embeddings/{fs}"),
+        models=directory("results/{dataset}/models/vae/{fs}"),
     log:
-        "logs/{dataset}/pretrain_vae/{fs}/{subset}_latent{latent}.log",
+        "logs/{dataset}/pretrain_vae/{fs}.log",
     benchmark:
-        "logs/{dataset}/benchmarks/pretrain_vae/{fs}/{subset}_latent{latent}.tsv"
+        "logs/{dataset}/benchmarks/pretrain_vae/{fs}.tsv"
     # threads > 1: worker processes, each training one VAE at a time on one
     # thread, with the same VAEs. One thread here: on 2 cores the default run
     # packs better with single-thread jobs (325 s against 403 s cold, perf/run.py
@@ -27,6 +24,7 @@ rule pretrain_vae:
         mem_mb=3000,
         runtime=60,
     params:
+        runs=lambda wc: PLAN.vae_runs(wc.dataset, wc.fs),
         vae=section("vae"),
         seed=config["seed"],
     script:
@@ -36,8 +34,7 @@ rule pretrain_vae:
 rule embeddings:
     input:
         [
-            expand(rules.pretrain_vae.output.embeddings, dataset=run, fs=fs, subset=subset, latent=latent)
+            expand(rules.pretrain_vae.output.embeddings, dataset=run, fs=PLAN.vae_feature_sets(run))
             for run in PLAN.runs()
             if PLAN.vae_run(run) == run
-            for fs, subset, latent in PLAN.vae_jobs(run)
         ],

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from udm.core.artifacts import as_paths, read_table
+from udm.core.artifacts import as_paths, embedding_file, read_table
 from udm.text.labels import test_labels
 
 
@@ -25,6 +25,12 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         if "instances" in inputs:
             extra["instances"] = read_table(inputs["instances"], "instances")
     if "losses" in inputs:
-        extra["losses"] = pd.concat([read_table(p, "vae_loss") for p in as_paths(inputs["losses"])], ignore_index=True)
+        files = [
+            embedding_file(directory, subset, L, "_loss")
+            for directory in as_paths(inputs["losses"])
+            for subset in experiment["vae_subsets"]
+            for L in experiment["latent_dims"]
+        ]
+        extra["losses"] = pd.concat([read_table(p, "vae_loss") for p in files], ignore_index=True)
     scores = read_table(inputs["scores"], "scores")
     experiment_figure(wildcards["figure"], scores, experiment, outputs["png"], outputs["pdf"], **extra)

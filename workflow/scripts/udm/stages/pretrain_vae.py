@@ -1,11 +1,12 @@
-"""Rule pretrain_vae: the VAEs of one feature set, VAE subset and latent size,
-one per fold and seed, each fit on its fold's training images only; Z = [mu, sigma]."""
+"""Rule pretrain_vae: every VAE of one feature set (per training fraction, fold
+and latent size), each fit on its fold's training images only; Z = [mu, sigma]."""
 
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 
-from udm.core.artifacts import as_paths, atomic_write, read_feature_tables, read_table, write_table
+from udm.core.artifacts import as_paths, atomic_write, embedding_file, read_feature_tables, read_table, write_table
 from udm.core.plan import ALL_TRAINING
 from udm.core.vocab import label_fraction
 from udm.data.subsets import fold_training_images
@@ -26,24 +27,38 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     images = images[images["image_id"].isin(features["image_id"])]
     folds = read_table(inputs["folds"], "folds")
     n_seeds = params["vae"]["n_seeds"]
-    subset, latent = wildcards["subset"], int(wildcards["latent"])
-    # "all": every training-fold image (the paper); else the labelled fraction's images
-    fraction = 1.0 if subset == ALL_TRAINING else label_fraction(subset)
-    train_ids = fold_training_images(images, folds, fraction, params["seed"])
     # the job's threads go to worker processes, each training one VAE at a time
     # on one thread: the same VAEs, whatever the threads
     with unit_map(threads) as map_units:
-        embeddings, losses, states = pretrain_fold_vaes(
-            features,
-            train_ids,
-            latent_dims=[latent],
-            params=params["vae"],
-            seed=params["seed"],
-            map_units=map_units,
-            n_seeds=n_seeds,
-        )
-    write_table(embeddings[latent], outputs["embeddings"], "embeddings", metadata={"latent_dim": latent})
-    write_table(losses, outputs["losses"], "vae_loss")
-    with atomic_write(outputs["model"]) as tmp:
-        torch.save(states, tmp)
-    log.info("%s: %d VAEs (%d folds x latent %d x %d seeds)", subset, len(states), len(train_ids), latent, n_seeds)
+        for run in params["runs"]:
+            subset, latents = run["subset"], run["latent_dims"]
+            # "all": every training-fold image (the paper); else the labelled fraction's images
+            fraction = 1.0 if subset == ALL_TRAINING else label_fraction(subset)
+            train_ids = fold_training_images(images, folds, fraction, params["seed"])
+            embeddings, losses, states = pretrain_fold_vaes(
+                features,
+                train_ids,
+                latent_dims=latents,
+                params=params["vae"],
+                seed=params["seed"],
+                map_units=map_units,
+                n_seeds=n_seeds,
+            )
+            for latent in latents:
+                write_table(
+                    embeddings[latent],
+                    embedding_file(outputs["embeddings"], subset, latent),
+                    "embeddings",
+                    metadata={"latent_dim": latent},
+                )
+                write_table(
+                    losses[losses["latent_dim"] == latent],
+                    embedding_file(outputs["embeddings"], subset, latent, "_loss"),
+                    "vae_loss",
+                )
+                model = Path(outputs["models"]) / subset / f"latent{latent}.pt"
+                with atomic_write(model) as tmp:
+                    torch.save({k: v for k, v in states.items() if k[1] == latent}, tmp)
+            log.info(
+                "%s: %d VAEs (%d folds x latent %s x %d seeds)", subset, len(states), len(train_ids), latents, n_seeds
+            )

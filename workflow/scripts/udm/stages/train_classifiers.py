@@ -40,8 +40,6 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     labels_at = {lang: by_fraction(table) for lang, table in all_labels.items()}
     negatives_at = {lang: by_fraction(table) for lang, table in all_negatives.items()}
     embeddings = {}  # read and split once: the training fractions share their VAEs' files
-    # the pretraining jobs' folder of this feature set (<root>/<subset>/latent<L>.parquet)
-    vae_root = Path(as_paths(inputs["embeddings"])[0]).parents[1] if "embeddings" in inputs else None
     predictions, summaries, classifiers, standardization = [], [], [], []
     for i, run in enumerate(params["runs"], start=1):
         pct, settings = run["pct"], run["settings"]
@@ -50,7 +48,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         fraction = label_fraction(pct)
         languages = sorted({s["language"] for s in settings})
         latents = sorted({L for s in settings for L in s["latent_dims"]})
-        files = {L: embedding_file(vae_root, run["vae_subset"], L) for L in latents}
+        files = {L: embedding_file(inputs["embeddings"], run["vae_subset"], L) for L in latents}
         embeddings = {
             f: embeddings[f] if f in embeddings else EmbeddingParts(read_table(f, "embeddings"), L)
             for L, f in files.items()
