@@ -167,11 +167,13 @@ def figure_params(wc):
 def figure_inputs(wc):
     d = wc.dataset
     exp = PLAN.experiments[wc.experiment]
+    if wc.figure == "vae_loss":  # the losses only: drawn once the VAEs are trained, not after the evaluation
+        return {
+            "losses": expand(
+                rules.pretrain_vae.output.embeddings, dataset=d, fs=exp.features if exp.udm_latents else []
+            )
+        }
     inputs = {"scores": expand(rules.evaluate_predictions.output.scores, dataset=d)[0]}
-    if wc.figure == "vae_loss":
-        inputs["losses"] = expand(
-            rules.pretrain_vae.output.embeddings, dataset=d, fs=exp.features if exp.udm_latents else []
-        )
     if wc.figure == "probability_matrix":
         inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=exp.features)
         inputs["labels"] = per_language(rules.select_negatives.output.labels, d, exp.languages)

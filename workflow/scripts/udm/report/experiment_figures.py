@@ -12,7 +12,7 @@ from udm.report.tables import select
 
 def experiment_figure(
     figure: str,
-    scores: pd.DataFrame,
+    scores: pd.DataFrame | None,
     experiment: dict,
     png: str,
     pdf: str,

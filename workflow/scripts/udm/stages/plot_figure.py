@@ -32,5 +32,5 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
             for L in experiment["latent_dims"]
         ]
         extra["losses"] = pd.concat([read_table(p, "vae_loss") for p in files], ignore_index=True)
-    scores = read_table(inputs["scores"], "scores")
+    scores = read_table(inputs["scores"], "scores") if "scores" in inputs else None  # the loss figure has none
     experiment_figure(wildcards["figure"], scores, experiment, outputs["png"], outputs["pdf"], **extra)
