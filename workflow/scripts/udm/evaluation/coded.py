@@ -50,12 +50,9 @@ def group_codes(table: pa.Table, columns: list[str]) -> tuple[np.ndarray, np.nda
     firsts = frame_of(_take_sorted(table.select(columns), run_first))
     if not firsts.duplicated().any():  # no group in two runs
         run_code = all_group_codes(firsts, columns)
-        first_row = np.empty(len(run_first), dtype=np.int64)
-        first_row[run_code] = run_first
-        order = np.empty(len(run_code), dtype=np.int64)
-        order[run_code] = np.arange(len(run_code))
+        order = np.argsort(run_code)  # each code's run: the codes are a permutation of the runs
         groups = firsts.iloc[order].reset_index(drop=True)
-        return run_code[np.cumsum(starts) - 1], first_row, groups, starts
+        return run_code[np.cumsum(starts) - 1], run_first[order].astype(np.int64), groups, starts
     frame = frame_of(table.select(columns))
     code = all_group_codes(frame, columns)
     first_row = np.unique(code, return_index=True)[1]
