@@ -139,7 +139,7 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     solver calls alone (same inputs for both); "stage" adds the data
     preparation and prediction that train_and_predict does around them."""
     import udm.models.classify as classify
-    from udm.core.artifacts import embedding_file, read_feature_tables, read_table
+    from udm.core.artifacts import embedding_file, frame_of, read_feature_tables, read_table
     from udm.core.config import validated
     from udm.core.plan import ALL_TRAINING, Plan
     from udm.core.vocab import label_fraction
@@ -216,7 +216,8 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
 
     def train(inputs, solver, **settings):
         outputs = [
-            classify.train_and_predict(**kw, params={**params, "solver": solver, **settings})[0] for kw in inputs
+            frame_of(classify.train_and_predict(**kw, params={**params, "solver": solver, **settings})[0])
+            for kw in inputs
         ]
         return pd.concat(outputs, ignore_index=True)
 

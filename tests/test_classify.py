@@ -5,6 +5,7 @@ import pandas as pd
 import pytest
 from threadpoolctl import threadpool_limits
 
+from udm.core.artifacts import frame_of
 from udm.core.config import defaults
 from udm.core.errors import InputError
 from udm.models.classify import train_and_predict
@@ -98,10 +99,16 @@ def make_inputs(seed=0):
     )
 
 
+def predict(**args):
+    """`train_and_predict`, with its predictions (an Arrow table) as a frame."""
+    pred, *rest = train_and_predict(**args)
+    return (frame_of(pred), *rest)
+
+
 def run(**overrides):
     args = make_inputs()
     args.update(overrides)
-    return train_and_predict(**args)
+    return predict(**args)
 
 
 @pytest.fixture(scope="module")
@@ -156,7 +163,7 @@ def test_missing_group_makes_predefined_unavailable():
     args = make_inputs()
     args["features"] = args["features"].drop(columns=[f"shape__{k}" for k in range(4)])
     args["groups"] = {"color": 3, "object": 5}
-    pred, summary = train_and_predict(**args)
+    pred, summary = predict(**args)
     assert not ((pred["concept"] == "round") & (pred["method"] == "predefined")).any()
     assert ((pred["concept"] == "red") & (pred["method"] == "predefined")).any()
     assert not summary.loc[summary["concept"] == "round", "predefined_available"].any()
@@ -194,7 +201,7 @@ def test_changing_the_test_fold_leaves_training_unchanged(baseline):
     test_side = lab["split"] == "test"
     lab.loc[test_side, "label"] = 1 - lab.loc[test_side, "label"]
     args.update(features=feat, embeddings=emb, labels={"en": lab})
-    new, _ = train_and_predict(**args)
+    new, _ = predict(**args)
     # fold 0's models saw none of it (in folds 1-3 apple_1 is a training image, so those moved)
     fold0 = pred["fold"] == 0
     keep = fold0 & ~pred["image_id"].isin(changed)
@@ -212,7 +219,7 @@ def test_changing_training_features_changes_predictions(baseline):
     hit = feat["image_id"].isin(train0)
     feat.loc[hit, "object__0"] = (np.random.default_rng(9).normal(size=hit.sum()) * 5).astype(np.float32)
     args["features"] = feat
-    new, _ = train_and_predict(**args)
+    new, _ = predict(**args)
     sel = (pred["fold"] == 0) & (pred["method"] == "lr")
     assert np.abs(new.loc[sel, "probability"].to_numpy() - pred.loc[sel, "probability"].to_numpy()).max() > 1e-4
 
@@ -224,7 +231,7 @@ def test_predefined_uses_only_its_group(baseline):
     other = [c for c in feat.columns if c.startswith(("shape__", "object__"))]
     feat[other] = np.random.default_rng(7).normal(size=(len(feat), len(other))).astype(np.float32)
     args["features"] = feat
-    new, _ = train_and_predict(**args)
+    new, _ = predict(**args)
     red_pre = (pred["concept"] == "red") & (pred["method"] == "predefined")
     np.testing.assert_array_equal(new.loc[red_pre, "probability"], pred.loc[red_pre, "probability"])
     red_lr = (pred["concept"] == "red") & (pred["method"] == "lr")
@@ -243,7 +250,7 @@ def test_concept_without_negatives_is_skipped():
     neg = args["negatives"]["en"].copy()
     neg.loc[(neg["concept"] == "banana") & (neg["fold"] == 1), "selected"] = False
     args["negatives"] = {"en": neg}
-    pred, summary = train_and_predict(**args)
+    pred, summary = predict(**args)
     assert not ((pred["concept"] == "banana") & (pred["fold"] == 1)).any()
     assert ((pred["concept"] == "banana") & (pred["fold"] == 2)).any()
     row = summary[(summary["concept"] == "banana") & (summary["fold"] == 1)]
@@ -255,7 +262,7 @@ def test_training_fraction_limits_training_images():
     kept = {f: ids[::2] for f, ids in args["train_image_ids"].items()}
     args["train_image_ids"] = kept
     args["fraction"] = 0.5
-    pred, summary = train_and_predict(**args)
+    pred, summary = predict(**args)
     row = summary[(summary["negatives"] == "all") & (summary["fold"] == 0) & (summary["concept"] == "red")].iloc[0]
     inst_of = dict(zip(args["images"]["image_id"], args["images"]["instance_id"]))
     assert row["n_train_pos"] == sum(inst_of[i].split("_")[0] in ("apple", "cube") for i in kept[0])
@@ -338,9 +345,10 @@ def test_concat_predictions_orders_runs_of_several_fractions():
         kept = {f: ids[:: int(1 / fraction)] for f, ids in args["train_image_ids"].items()}
         pred, _ = train_and_predict(**{**args, "train_image_ids": kept, "fraction": fraction})
         parts.append(pred)
-    merged = concat_predictions(parts).to_pandas()
-    assert not merged.equals(pd.concat(parts, ignore_index=True))  # the runs did move
-    assert merged.equals(order_table(pd.concat(parts, ignore_index=True), "predictions"))
+    merged = frame_of(concat_predictions(parts))
+    joined = pd.concat([frame_of(part) for part in parts], ignore_index=True)
+    assert not merged.equals(joined)  # the runs did move
+    assert merged.equals(order_table(joined, "predictions"))
 
 
 def test_a_setting_listed_twice_is_rejected():

@@ -337,7 +337,7 @@ def test_slurm_profile_dry_run_plans_the_same_jobs():
 def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
     """The batched Newton solver and scikit-learn, on the tiny run's real
     artifacts (features, embeddings, labels, negatives) for every method."""
-    from udm.core.artifacts import embedding_file, read_feature_tables, read_table
+    from udm.core.artifacts import embedding_file, frame_of, read_feature_tables, read_table
     from udm.core.config import defaults
     from udm.data.subsets import at_fraction, training_images
     from udm.features.combine import combine_feature_tables
@@ -355,7 +355,7 @@ def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
     )
     out = {}
     for solver in ("batched", "sklearn"):
-        out[solver], _ = train_and_predict(
+        pred, _ = train_and_predict(
             features=features,
             groups=groups,
             embeddings=embeddings,
@@ -372,6 +372,7 @@ def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
             feature_set="kernel",
             fraction=1.0,
         )
+        out[solver] = frame_of(pred)
     keys = ["fold", "concept", "method", "latent_dim", "vae_seed", "image_id"]
     a = out["batched"].sort_values(keys).reset_index(drop=True)
     b = out["sklearn"].sort_values(keys).reset_index(drop=True)

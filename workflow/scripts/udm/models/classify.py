@@ -532,13 +532,15 @@ def train_and_predict(
     sources: Mapping[str, str] | None = None,
     return_models: bool = False,
     vae_subset: str | None = None,
-) -> tuple[pd.DataFrame, ...]:
+) -> tuple[pa.Table | pd.DataFrame, ...]:
     """Train every (setting, fold, concept, method) classifier and score the test fold.
 
-    Returns (predictions, summary): the ``predictions`` artifact (one probability
-    per method, concept and test-fold image) and one summary row per (language,
-    negatives, fold, concept) with the training-set sizes, the category and whether
-    the predefined baseline was available and the concept trained at all.
+    Returns (predictions, summary): the ``predictions`` artifact as an Arrow
+    table (one probability per method, concept and test-fold image: millions of
+    rows, written as they are; `udm.core.artifacts.frame_of` makes a frame) and
+    one summary row per (language, negatives, fold, concept) with the
+    training-set sizes, the category and whether the predefined baseline was
+    available and the concept trained at all.
     `sources` maps input names (``features``, ``embeddings[50]``,
     ``negatives[en]``, ...) to file paths for error messages.
     With `return_models`, also the fitted classifiers and their inputs'
@@ -642,7 +644,7 @@ def train_and_predict(
     finally:
         limits.restore_original_limits()
 
-    out = (_predictions_frame(scores, feature_set, fraction), _summary_frame(summaries, feature_set, fraction))
+    out = (_predictions_table(scores, feature_set, fraction), _summary_frame(summaries, feature_set, fraction))
     if not return_models:
         return out
     classifiers = classifier_frame(
@@ -651,11 +653,14 @@ def train_and_predict(
     return (*out, classifiers, standardization_frame(scalings, feature_set=feature_set, fraction=fraction))
 
 
-def _predictions_frame(scores: list[_Scores], feature_set: str, fraction: float) -> pd.DataFrame:
-    """The ``predictions`` artifact in its row order, built in that order: the
-    classifiers sorted by their key, each followed by its test images (sorted),
-    is the order of sorting every row by the artifact's keys (the image is the
-    last key), at the cost of sorting the classifiers only."""
+def _predictions_table(scores: list[_Scores], feature_set: str, fraction: float) -> pa.Table:
+    """The ``predictions`` artifact as an Arrow table in its row order, built in
+    that order: the classifiers sorted by their key, each followed by its test
+    images (sorted), is the order of sorting every row by the artifact's keys
+    (the image is the last key), at the cost of sorting the classifiers only.
+    Each classifier's key is repeated over its images by one Arrow take from
+    the small table of sorted classifiers: no multi-million-row frame is built
+    and converted."""
     if not scores:
         empty = pd.DataFrame({c: [] for c in PREDICTION_COLUMNS if c not in ("features", "fraction")})
         out = pd.DataFrame(
@@ -665,7 +670,7 @@ def _predictions_frame(scores: list[_Scores], feature_set: str, fraction: float)
                 "probability": empty["probability"].astype("float32"),
             }
         )
-        return order_table(out, "predictions")
+        return _arrow(order_table(out, "predictions"))
     keys = pd.DataFrame(classifier_keys(_classifier_rows(scores), feature_set, fraction))
     order = keys.sort_values(CLASSIFIER_KEYS, kind="mergesort", na_position="first").index.to_numpy()
     K = np.array([len(s.rows) for s in scores])
@@ -675,12 +680,21 @@ def _predictions_frame(scores: list[_Scores], feature_set: str, fraction: float)
     length = n_test[block][order]
     prob_start = (np.cumsum(K * n_test) - K * n_test)[block] + row * n_test[block]
     id_start = (np.cumsum(n_test) - n_test)[block]
-    out = keys.take(np.repeat(order, length)).reset_index(drop=True)
-    test_ids = pd.Series(np.concatenate([s.test_ids for s in scores]), dtype="str")
-    out["image_id"] = test_ids.take(_ranges(id_start[order], length)).reset_index(drop=True)
+    sorted_keys = _arrow(keys.take(order).reset_index(drop=True))
+    out = sorted_keys.take(np.repeat(np.arange(len(order)), length))
+    test_ids = _arrow(pd.DataFrame({"image_id": pd.Series(np.concatenate([s.test_ids for s in scores]), dtype="str")}))
+    out = out.append_column("image_id", test_ids.column("image_id").take(_ranges(id_start[order], length)))
     probabilities = np.concatenate([s.probs.reshape(-1) for s in scores])
-    out["probability"] = probabilities[_ranges(prob_start[order], length)].astype("float32")
-    return out[list(PREDICTION_COLUMNS)]
+    out = out.append_column(
+        "probability", pa.array(probabilities[_ranges(prob_start[order], length)].astype("float32"))
+    )
+    return out.select(list(PREDICTION_COLUMNS))
+
+
+def _arrow(frame: pd.DataFrame) -> pa.Table:
+    """`frame` as Arrow with the types `write_table` gives it, without pandas
+    metadata (tables built from several frames must share one schema)."""
+    return pa.Table.from_pandas(frame, preserve_index=False).replace_schema_metadata(None)
 
 
 def _classifier_rows(scores: list[_Scores]) -> pd.DataFrame:
@@ -733,15 +747,14 @@ def _summary_frame(parts: list[pd.DataFrame], feature_set: str, fraction: float)
     return df[list(SUMMARY_COLUMNS)].sort_values(list(SUMMARY_KEYS), kind="mergesort").reset_index(drop=True)
 
 
-def concat_predictions(frames: Sequence[pd.DataFrame]) -> pa.Table:
+def concat_predictions(tables: Sequence[pa.Table]) -> pa.Table:
     """`train_and_predict` predictions of several runs (training fractions) as
     one Arrow table in the artifact's row order, without sorting millions of
-    rows or copying them: each frame is in that order, so it is runs of one
+    rows or copying them: each table is in that order, so it is runs of one
     (language, features, negatives, fraction), which only need ordering among
     themselves, and Arrow concatenates slices without copying.  A run key found
-    in two frames would leave the result unsorted; `write_table` sorts anyway."""
+    in two tables would leave the result unsorted; `write_table` sorts anyway."""
     setting = PREDICTION_KEYS[: PREDICTION_KEYS.index("fraction") + 1]
-    tables = [pa.Table.from_pandas(frame, preserve_index=False) for frame in frames]
     runs = [(key, part) for table in tables for key, part in _runs_of(table, setting)]
     if not runs:
         return pa.concat_tables(tables) if tables else pa.table({})
