@@ -238,3 +238,39 @@ def test_reading_some_rows_is_selecting_them_after_reading_all(tmp_path):
         expected = select(everything, **rows).reset_index(drop=True)
         assert len(some) == len(expected)
         assert some["image_id"].tolist() == expected["image_id"].tolist()
+
+
+def _concept_categories(categories: list[object]) -> pd.DataFrame:
+    n = len(categories)
+    return pd.DataFrame(
+        {
+            "language": pd.Series(["en"] * n, dtype="str"),
+            "token": pd.Series([f"w{i}" for i in range(n)], dtype="str"),
+            "category": categories,
+        }
+    )
+
+
+def test_read_arrow_checks_the_columns_and_reads_dictionaries(tmp_path):
+    import pyarrow as pa
+
+    write_table(_concept_categories(["color", "shape", "color"]), tmp_path / "c.parquet", "concept_categories")
+    table = artifacts.read_arrow(tmp_path / "c.parquet", "concept_categories", dictionaries=["category"])
+    assert pa.types.is_dictionary(table.schema.field("category").type)
+    assert table.column("category").to_pylist() == ["color", "shape", "color"]
+    assert not pa.types.is_dictionary(table.schema.field("token").type)
+    with pytest.raises(artifacts.ArtifactError, match=r"c\.parquet: not a valid 'images' artifact, missing columns"):
+        artifacts.read_arrow(tmp_path / "c.parquet", "images")
+
+
+def test_files_of_one_artifact_are_read_as_one_table_if_their_types_agree(tmp_path):
+    write_table(_concept_categories(["color", "shape"]), tmp_path / "a.parquet", "concept_categories")
+    write_table(_concept_categories(["object"]), tmp_path / "b.parquet", "concept_categories")
+    write_table(_concept_categories([1.5]), tmp_path / "c.parquet", "concept_categories")
+    paths = [tmp_path / name for name in ("a.parquet", "b.parquet", "c.parquet")]
+    both = artifacts.read_arrow_files(paths[:2], "concept_categories")
+    assert both.column("category").to_pylist() == ["color", "shape", "object"]
+    with pytest.raises(
+        artifacts.ArtifactError, match=r"c\.parquet: 'concept_categories' column types differ .*category double"
+    ):
+        artifacts.read_arrow_files(paths, "concept_categories")

@@ -418,6 +418,23 @@ def read_arrow(path: str | os.PathLike, artifact: str, dictionaries: Sequence[st
     return table
 
 
+def read_arrow_files(paths: Sequence[str | os.PathLike], artifact: str, dictionaries: Sequence[str] = ()) -> pa.Table:
+    """Several files of one artifact as one Arrow table (`read_arrow` of each,
+    in order, its schema's columns only). Their column types must agree: the
+    first file whose types differ from the first one's is named."""
+    columns = list(SCHEMAS[artifact][0])
+    tables = [read_arrow(path, artifact, dictionaries).select(columns) for path in paths]
+    if not tables:
+        raise ValueError(f"no '{artifact}' files to read")
+    first = tables[0].schema
+    for path, table in zip(paths[1:], tables[1:]):
+        differ = [c for c in columns if table.schema.field(c).type != first.field(c).type]
+        if differ:
+            detail = ", ".join(f"{c} {table.schema.field(c).type} against {first.field(c).type}" for c in differ)
+            raise ArtifactError(f"{path}: '{artifact}' column types differ from those of {paths[0]} ({detail})")
+    return pa.concat_tables(tables)
+
+
 def _check_artifact_columns(table: pa.Table, path, artifact: str, columns: Sequence[str] | None) -> None:
     expected = SCHEMAS[artifact][0] if columns is None else columns
     missing = [c for c in expected if c not in table.column_names]

@@ -7,9 +7,8 @@ import logging
 from pathlib import Path
 
 import pandas as pd
-import pyarrow as pa
 
-from udm.core.artifacts import as_paths, read_arrow, read_table, write_table
+from udm.core.artifacts import as_paths, read_arrow_files, read_table, write_table
 from udm.text.labels import test_labels
 
 log = logging.getLogger(__name__)
@@ -20,9 +19,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
 
     # Arrow, not pandas: the evaluation codes the rows without making millions of
     # Python strings, and each row group's image ids are read once
-    predictions = pa.concat_tables(
-        [read_arrow(p, "predictions", dictionaries=["image_id"]) for p in as_paths(inputs["predictions"])]
-    )
+    predictions = read_arrow_files(as_paths(inputs["predictions"]), "predictions", dictionaries=["image_id"])
     summary = pd.concat([read_table(p, "classifier_summary") for p in as_paths(inputs["summaries"])], ignore_index=True)
     images = read_table(inputs["images"], "images")
     labels = {Path(p).stem: test_labels(read_table(p, "labels")) for p in as_paths(inputs["labels"])}
