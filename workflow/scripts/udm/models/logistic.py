@@ -80,11 +80,13 @@ def solver_is_compiled() -> bool:
 
 def announce_compile() -> bool:
     """Log, before the first solver call of a process, that it compiles (about
-    20 s, once per checkout) when there is no cached build; returns whether it will."""
+    25 s, once per machine and solver version) when there is no cached build;
+    returns whether it will."""
     if solver_is_compiled():
         return False
     log.info(
-        "compiling the classifier solver (numba), about 20 s, once: it is cached in %s for every later job and run",
+        "compiling the classifier solver (numba), about 25 s, once per machine and solver version: "
+        "it is cached in %s for every later job and run",
         newton.fit_concepts.stats.cache_path,
     )
     return True

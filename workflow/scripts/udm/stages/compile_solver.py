@@ -22,11 +22,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     cached = solver_is_compiled()
     if cached:
         log.info("loading the compiled classifier solver from %s", fit_concepts.stats.cache_path)
-    else:
-        log.info(
-            "compiling the classifier solver (about 20 s, once per machine and solver version; cached in %s)",
-            fit_concepts.stats.cache_path,
-        )
+    # otherwise the first fit below announces the compile (udm.models.logistic)
 
     # one call with a dual-sized and a primal-sized concept compiles every path
     g = np.random.default_rng(0)
