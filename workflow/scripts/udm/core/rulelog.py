@@ -58,7 +58,7 @@ def run(smk: Any, main: Callable[..., Any], **kwargs: Any) -> Any:
 
 
 def run_stage(smk: Any, stage: Callable[..., Any]) -> Any:
-    """Run a `udm.stages._old` entry point with the rule's inputs, outputs, params,
+    """Run a `udm.stages` entry point with the rule's inputs, outputs, params,
     wildcards and threads (only named inputs/outputs are passed)."""
     return run(
         smk,
