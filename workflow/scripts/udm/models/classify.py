@@ -682,8 +682,8 @@ def _predictions_table(scores: list[_Scores], feature_set: str, fraction: float)
     id_start = (np.cumsum(n_test) - n_test)[block]
     sorted_keys = _arrow(keys.take(order).reset_index(drop=True))
     out = sorted_keys.take(np.repeat(np.arange(len(order)), length))
-    test_ids = _arrow(pd.DataFrame({"image_id": pd.Series(np.concatenate([s.test_ids for s in scores]), dtype="str")}))
-    out = out.append_column("image_id", test_ids.column("image_id").take(_ranges(id_start[order], length)))
+    test_ids = pa.Array.from_pandas(pd.Series(np.concatenate([s.test_ids for s in scores]), dtype="str"))
+    out = out.append_column("image_id", test_ids.take(_ranges(id_start[order], length)))
     probabilities = np.concatenate([s.probs.reshape(-1) for s in scores])
     out = out.append_column(
         "probability", pa.array(probabilities[_ranges(prob_start[order], length)].astype("float32"))
