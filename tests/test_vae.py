@@ -15,7 +15,7 @@ from udm.core.seeds import derive_seed
 from udm.core.workers import unit_map
 from udm.models.pretraining import load_fold_vae, pretrain_fold_vaes
 from udm.models.standardize import Standardizer
-from udm.models.vae import VAE, embed, fit_vae, init_vae, vae_loss
+from udm.models.vae import VAE, FusedAdam, batch_order, embed, fit_vae, init_vae, train_epoch, vae_loss
 
 FAST = dict(hidden_units=32, epochs=8, batch_size=16, learning_rate=3e-3, weight_decay=0.0)
 
@@ -98,6 +98,41 @@ def test_embedding_is_deterministic_per_seed():
     assert not np.allclose(embed(m1, X), embed(m3, X))
     # prediction is deterministic: no sample is drawn
     np.testing.assert_array_equal(embed(m1, X), embed(m1, X))
+
+
+def _trained_weights(make_optimizer, X: np.ndarray, epochs: int = 4) -> list[torch.Tensor]:
+    """Weights after `epochs` of fit_vae's loop with the given optimizer."""
+    model = init_vae(X.shape[1], 3, 32, seed=7)
+    generator = torch.Generator().manual_seed(7)
+    optimizer = make_optimizer(model.parameters())
+    for _ in range(epochs):
+        train_epoch(model, optimizer, torch.from_numpy(X), 16, generator)
+    return [p.detach().clone() for p in model.parameters()]
+
+
+@pytest.mark.parametrize("weight_decay", [0.0, 0.01])
+def test_fused_adam_trains_exactly_as_torch_adam(weight_decay):
+    """FusedAdam skips torch.optim.Adam's bookkeeping; the weights must not move a bit."""
+    X = clustered()
+    ours = _trained_weights(partial(FusedAdam, lr=3e-3, weight_decay=weight_decay), X)
+    torch_adam = partial(torch.optim.Adam, lr=3e-3, weight_decay=weight_decay, fused=True)
+    theirs = _trained_weights(torch_adam, X)
+    assert all(torch.equal(a, b) for a, b in zip(ours, theirs))
+    # and the loop did train: the weights left their initial values
+    initial = [p.detach() for p in init_vae(X.shape[1], 3, 32, seed=7).parameters()]
+    assert not all(torch.equal(a, b) for a, b in zip(ours, initial))
+
+
+def test_fused_adam_refuses_a_step_without_gradients():
+    model = init_vae(6, 2, 8, seed=0)
+    with pytest.raises(RuntimeError, match="no gradient"):
+        FusedAdam(model.parameters(), lr=1e-3).step()
+
+
+def test_batches_cover_every_row_once_per_epoch():
+    batches = batch_order(50, 16, torch.Generator().manual_seed(0))
+    assert [len(b) for b in batches] == [16, 16, 16, 2]
+    assert sorted(torch.cat(batches).tolist()) == list(range(50))
 
 
 def test_embed_gives_mu_and_positive_sigma():

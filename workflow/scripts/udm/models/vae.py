@@ -167,8 +167,7 @@ def fit_vae(
     set_torch_determinism(threads)
     model = init_vae(X.shape[1], latent_dim, hidden_units, seed)
     generator = torch.Generator().manual_seed(seed)
-    # fused Adam: one kernel per step instead of ~10 per tensor, 3-5x faster here
-    optimizer = torch.optim.Adam(model.parameters(), lr=learning_rate, weight_decay=weight_decay, fused=True)
+    optimizer = FusedAdam(model.parameters(), lr=learning_rate, weight_decay=weight_decay)
     model.train()
     every = max(1, epochs // LOSS_REPORTS)
     losses = []
@@ -180,13 +179,62 @@ def fit_vae(
     return model, losses
 
 
+class FusedAdam:
+    """`torch.optim.Adam(fused=True)`'s update, bit for bit, without its per-step
+    Python bookkeeping (hooks, grouping the tensors, one step counter per tensor).
+
+    At 51 features that bookkeeping is a sixth of a training step.  Every tensor's
+    step count is the same, so they share one counter.  tests/test_vae.py checks
+    the trained weights against torch.optim.Adam's.
+    """
+
+    def __init__(self, params, *, lr: float, weight_decay: float = 0.0, betas=(0.9, 0.999), eps: float = 1e-8):
+        self.params = list(params)
+        self.exp_avgs = [torch.zeros_like(p, memory_format=torch.preserve_format) for p in self.params]
+        self.exp_avg_sqs = [torch.zeros_like(p, memory_format=torch.preserve_format) for p in self.params]
+        self._step = torch.zeros((), dtype=torch.float32)  # the dtype torch's fused Adam keeps
+        self.lr, self.weight_decay, self.betas, self.eps = lr, weight_decay, betas, eps
+
+    def zero_grad(self, set_to_none: bool = True) -> None:
+        for p in self.params:
+            p.grad = None
+
+    @torch.no_grad()
+    def step(self) -> None:
+        grads = [p.grad for p in self.params]
+        if any(g is None for g in grads):
+            raise RuntimeError("FusedAdam.step: a parameter has no gradient; call backward() first")
+        self._step.add_(1)
+        torch._fused_adam_(
+            self.params,
+            grads,
+            self.exp_avgs,
+            self.exp_avg_sqs,
+            [],
+            [self._step] * len(self.params),
+            amsgrad=False,
+            lr=self.lr,
+            beta1=self.betas[0],
+            beta2=self.betas[1],
+            weight_decay=self.weight_decay,
+            eps=self.eps,
+            maximize=False,
+            grad_scale=None,
+            found_inf=None,
+        )
+
+
 def train_epoch(
-    model: VAE, optimizer: torch.optim.Optimizer, X: torch.Tensor, batch_size: int, generator: torch.Generator
+    model: VAE,
+    optimizer: FusedAdam | torch.optim.Optimizer,
+    X: torch.Tensor,
+    batch_size: int,
+    generator: torch.Generator,
 ) -> float:
     """One epoch of shuffled mini-batch steps; returns the mean per-example loss."""
     total = 0.0
     for idx in batch_order(X.shape[0], batch_size, generator):
-        xb = X[idx]
+        xb = X.index_select(0, idx)  # the rows X[idx] gives, without advanced indexing's overhead
         recon, mu, logvar = model(xb, generator)
         loss = vae_loss(recon, xb, mu, logvar)
         optimizer.zero_grad(set_to_none=True)
