@@ -13,7 +13,7 @@ from udm.core.artifacts import read_table, write_table
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
 from udm.core.workers import unit_map
-from udm.models.pretraining import load_fold_vae, pretrain_fold_vaes
+from udm.models.pretraining import load_fold_vae, pretrain_fold_vaes, save_vae_states
 from udm.models.standardize import Standardizer
 from udm.models.vae import VAE, FusedAdam, batch_order, embed, fit_vae, init_vae, train_epoch, vae_loss
 
@@ -204,12 +204,22 @@ def test_driver_outputs_follow_the_artifact_schemas(tmp_path):
 def test_saved_state_rebuilds_the_embedding(tmp_path):
     table = feature_table()
     embeddings, _, states = pretrain_fold_vaes(table, two_folds(table), latent_dims=[2], params=FAST, seed=3)
-    torch.save(states, tmp_path / "vae.pt")
+    save_vae_states(states, tmp_path / "vae.pt")
     model, scaler = load_fold_vae(torch.load(tmp_path / "vae.pt")[(1, 2, 0)])
     X = table.sort_values("image_id")[[c for c in table.columns if "__" in c]].to_numpy()
     Z = embed(model, scaler.transform(X))
     rows = embeddings[2][embeddings[2]["fold"] == 1]
     np.testing.assert_array_equal(Z, rows[["mu__0", "mu__1", "sigma__0", "sigma__1"]].to_numpy())
+
+
+def test_saved_states_are_the_same_bytes_every_time(tmp_path):
+    """Reruns give identical files: the archive records no temporary file name."""
+    table = feature_table()
+    _, _, states = pretrain_fold_vaes(table, two_folds(table), latent_dims=[2], params=FAST, seed=3)
+    save_vae_states(states, tmp_path / "a.pt")
+    save_vae_states(states, tmp_path / "b.pt")
+    assert (tmp_path / "a.pt").read_bytes() == (tmp_path / "b.pt").read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.pt", "b.pt"]  # no temporary file left
 
 
 def test_driver_uses_the_documented_seed():

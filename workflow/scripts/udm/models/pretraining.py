@@ -8,6 +8,7 @@ rows either); test images are only embedded with the finished model.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -15,6 +16,7 @@ import numpy as np
 import pandas as pd
 import torch
 
+from udm.core.artifacts import atomic_write
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
 from udm.core.workers import UnitMap, in_process
@@ -246,6 +248,17 @@ def _vae_units(
                 label = f"VAE {number} of {n_vaes} (fold {fold}, latent {latent}, seed {k}, {int(train.sum())} images)"
                 units.append(VAEUnit(fold, latent, k, vae_seed(seed, fold, latent, k), label, Xs, train, settings))
     return units, scalers
+
+
+def save_vae_states(states: Mapping, path: str | os.PathLike) -> None:
+    """Write VAE states (`pretrain_fold_vaes`'s third result) to `path`, atomically.
+
+    torch.save given a file name records that name inside its archive, and
+    atomic_write's temporary name is random; given an open file it records a
+    fixed one, so the same states give the same bytes on every run.
+    """
+    with atomic_write(path) as tmp, open(tmp, "wb") as fh:
+        torch.save(dict(states), fh)
 
 
 def load_fold_vae(state: Mapping[str, object]) -> tuple[VAE, Standardizer]:

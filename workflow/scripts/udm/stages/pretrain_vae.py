@@ -6,7 +6,7 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from udm.core.artifacts import as_paths, atomic_write, embedding_file, read_feature_tables, read_table, write_table
+from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
 from udm.core.plan import ALL_TRAINING
 from udm.core.vocab import label_fraction
 from udm.data.subsets import fold_training_images
@@ -15,11 +15,9 @@ log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
-    import torch
-
     from udm.core.workers import unit_map
     from udm.features.combine import combine_feature_tables
-    from udm.models.pretraining import pretrain_fold_vaes
+    from udm.models.pretraining import pretrain_fold_vaes, save_vae_states
 
     paths = as_paths(inputs["features"])
     features, _ = combine_feature_tables(read_feature_tables(paths), names=paths)
@@ -57,8 +55,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
                     "vae_loss",
                 )
                 model = Path(outputs["models"]) / subset / f"latent{latent}.pt"
-                with atomic_write(model) as tmp:
-                    torch.save({k: v for k, v in states.items() if k[1] == latent}, tmp)
+                save_vae_states({k: v for k, v in states.items() if k[1] == latent}, model)
             log.info(
                 "%s: %d VAEs (%d folds x latent %s x %d seeds)", subset, len(states), len(train_ids), latents, n_seeds
             )

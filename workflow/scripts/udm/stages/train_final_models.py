@@ -7,19 +7,17 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from udm.core.artifacts import as_paths, atomic_write, read_feature_tables, read_table, write_table
+from udm.core.artifacts import as_paths, read_feature_tables, read_table, write_table
 from udm.core.deploy import FINAL_FOLD
 
 log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
-    import torch
-
     from udm.core.workers import unit_map
     from udm.features.combine import combine_feature_tables
     from udm.models.final import train_final_classifiers
-    from udm.models.pretraining import pretrain_fold_vaes
+    from udm.models.pretraining import pretrain_fold_vaes, save_vae_states
     from udm.text.tokenize import normalize_categories
 
     fs, settings = wildcards["fs"], params["settings"]
@@ -51,8 +49,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         log.info(
             "%d VAE(s), latent %d, on %d images; final loss per seed %s", len(states), latent, len(features), final_loss
         )
-    with atomic_write(outputs["vae"]) as tmp:
-        torch.save(states, tmp)
+    save_vae_states(states, outputs["vae"])
     classifiers, standardization, summary = train_final_classifiers(
         features=features,
         groups=groups,
