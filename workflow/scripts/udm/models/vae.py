@@ -234,7 +234,7 @@ def train_epoch(
     """One epoch of shuffled mini-batch steps; returns the mean per-example loss."""
     total = 0.0
     for idx in batch_order(X.shape[0], batch_size, generator):
-        xb = X.index_select(0, idx)  # the rows X[idx] gives, without advanced indexing's overhead
+        xb = X[idx]
         recon, mu, logvar = model(xb, generator)
         loss = vae_loss(recon, xb, mu, logvar)
         optimizer.zero_grad(set_to_none=True)
