@@ -196,6 +196,7 @@ class FusedAdam:
         self.lr, self.weight_decay, self.betas, self.eps = lr, weight_decay, betas, eps
 
     def zero_grad(self, set_to_none: bool = True) -> None:
+        """Drop the gradients (always to None; the argument is torch's signature)."""
         for p in self.params:
             p.grad = None
 
