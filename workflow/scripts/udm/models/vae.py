@@ -192,7 +192,8 @@ class FusedAdam:
         self.params = list(params)
         self.exp_avgs = [torch.zeros_like(p, memory_format=torch.preserve_format) for p in self.params]
         self.exp_avg_sqs = [torch.zeros_like(p, memory_format=torch.preserve_format) for p in self.params]
-        self._step = torch.zeros((), dtype=torch.float32)  # the dtype torch's fused Adam keeps
+        step = torch.zeros((), dtype=torch.float32)  # the dtype torch's fused Adam keeps
+        self._step, self._steps = step, [step] * len(self.params)
         self.lr, self.weight_decay, self.betas, self.eps = lr, weight_decay, betas, eps
 
     def zero_grad(self, set_to_none: bool = True) -> None:
@@ -212,7 +213,7 @@ class FusedAdam:
             self.exp_avgs,
             self.exp_avg_sqs,
             [],
-            [self._step] * len(self.params),
+            self._steps,
             amsgrad=False,
             lr=self.lr,
             beta1=self.betas[0],
