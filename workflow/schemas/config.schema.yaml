@@ -293,9 +293,11 @@ properties:
         enum: [mu_sigma, mu]
         default: mu_sigma
       standardize_embedding:
-        description: standardize the embedding with training-fold statistics before UDM's classifiers
+        description: >
+          rescale the embedding to unit variance with training-fold statistics before
+          UDM's classifiers (false - the paper: [mu, sigma] as the encoder gives it)
         type: boolean
-        default: true
+        default: false
       C: {type: number, exclusiveMinimum: 0, default: 1.0}
       class_weight:
         enum: [balanced, null]
