@@ -129,3 +129,69 @@ def test_predefined_runs_remap_every_category_and_cut_the_colour_group():
     columns = {"color": [f"color__{i}" for i in range(10)], "shape": ["shape__0"]}
     assert group_view(columns, "color[0:3]") == ["color__0", "color__1", "color__2"]
     assert group_view(columns, "shape") == ["shape__0"] and group_view(columns, "object") == []
+
+
+CROSSED = yaml.safe_load((REPO / ".test" / "config" / "crossed_study.yaml").read_text())
+
+
+def tiny_crossed_config(**study_changes) -> dict:
+    default = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    studies = {name: {**spec, **study_changes} for name, spec in CROSSED["studies"].items()}
+    return validated({**default, **TINY, **CROSSED, "studies": studies})
+
+
+def test_crossed_study_has_a_row_per_combination_and_runs_only_udm_in_its_variants():
+    config = tiny_crossed_config()
+    rows, overrides = study_rows(config)
+    assert len(rows) == 2 * 2 * 2 and sum(r.default for r in rows) == 1
+    by_settings = {tuple(v for _, v in r.settings): r for r in rows}
+    # both changed settings in one run; a single change shares the one-factor variant's name
+    both = by_settings[(True, 0.1, 4)]
+    assert both.udm_run == "tiny/variants/standardize_embedding_true+C_0.1" and both.latent_dim == 4
+    assert overrides[both.udm_run] == {"classifier": {"standardize_embedding": True, "C": 0.1}}
+    assert by_settings[(False, 0.1, 8)].udm_run == "tiny/variants/C_0.1"
+    # the latent size needs no variant, and LR always keeps the dataset's settings
+    assert by_settings[(False, 1.0, 4)].udm_run == "tiny" and all(r.lr_run == "tiny" for r in rows)
+    plan = Plan(config)
+    settings = plan.settings("tiny/variants/C_0.1", "kernel", "p50")
+    assert [s["methods"] for s in settings] == [["udm"]]  # C changes LR too, but no row reads the variant's LR
+    assert {L for (_, _, L) in plan.vae_jobs("tiny")} >= {4, 8}
+
+
+def test_crossed_study_refuses_a_setting_that_changes_lr():
+    import pytest
+
+    from udm.core.errors import InputError
+
+    factors = [{"key": "labels.min_mentions", "values": [1, 2]}, {"key": "classifier.C", "values": [0.1, 1.0]}]
+    with pytest.raises(InputError, match=r"studies\.tiny_crossed\.factors.*labels\.min_mentions.*UDM's side only"):
+        study_rows(tiny_crossed_config(factors=factors))
+
+
+def test_crossed_study_table_has_a_column_per_factor_and_win_tie_loss_counts():
+    concepts = {f"w{i}": 0.5 + 0.02 * i for i in range(6)}
+    lr = scores_frame("lr", None, concepts)
+    udm = scores_frame("udm", 8, {c: f + (0.1 if i < 4 else 0.0) for i, (c, f) in enumerate(concepts.items())})
+    rows = [
+        {"factor": "a x b", "value_label": "1, x", "label": "", "default": True, "udm_run": "d", "lr_run": "d",
+         "latent_dim": 8, "settings": [["classifier.C", "1"], ["latent_dim", "8"]]},
+    ]  # fmt: skip
+    study = {"language": "en", "features": ["kernel"], "negatives": "pvdm", "fractions": [1.0], "design": "crossed",
+             "factors": [{"key": "classifier.C"}, {"key": "latent_dim"}]}  # fmt: skip
+    table = study_table({"d": pd.concat([lr, udm])}, rows, study, seed=1)
+    assert list(table.columns[:3]) == ["classifier.C", "latent_dim", "default"]
+    assert table.loc[0, "classifier.C"] == "1" and table.loc[0, "latent_dim"] == "8"
+    assert (table.loc[0, "wins"], table.loc[0, "ties"], table.loc[0, "losses"]) == (4, 2, 0)
+
+
+def test_crossed_study_dry_run_plans_its_variants_and_heat_map(tmp_path):
+    cmd = [
+        sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--snakefile", str(REPO / "Snakefile"),
+        "--directory", str(tmp_path), "--configfile", str(REPO / ".test" / "config" / "config.yaml"),
+        str(REPO / ".test" / "config" / "crossed_study.yaml"),
+    ]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    stats = dict(line.split() for line in out.split("Job stats:")[1].splitlines()[3:] if len(line.split()) == 2)
+    # the dataset and 3 variants (standardized; C 0.1; both), sharing the dataset's VAEs
+    assert stats["train_classifiers"] == "4" and stats["pretrain_vae"] == "1"
+    assert stats["plot_study_heatmap"] == "1" and "plot_study" not in stats

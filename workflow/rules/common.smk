@@ -205,6 +205,7 @@ def study_row_params(study):
             "udm_run": r.udm_run,
             "lr_run": r.lr_run,
             "latent_dim": r.latent_dim,
+            "settings": [[key, format_value(value)] for key, value in r.settings],
         }
         for r in PLAN.study_rows
         if r.study == study
@@ -212,15 +213,14 @@ def study_row_params(study):
 
 
 def study_outputs(study):
+    """A study's table and figure: a forest plot of its rows, or for a crossed
+    study a heat map of its cells."""
     d = config["studies"][study]["dataset"]
-    return [
-        f"results/{d}/tables/{study}.csv",
-        f"results/{d}/tables/{study}.md",
-        f"results/{d}/tables/{study}_predefined.csv",
-        f"results/{d}/tables/{study}_predefined.md",
-        f"results/{d}/figures/{study}_forest.png",
-        f"results/{d}/figures/{study}_forest.pdf",
-    ]
+    tables = [f"results/{d}/tables/{study}.{ext}" for ext in ("csv", "md")]
+    if config["studies"][study]["design"] == "crossed":
+        return tables + [f"results/{d}/figures/{study}_heatmap.{ext}" for ext in ("png", "pdf")]
+    tables += [f"results/{d}/tables/{study}_predefined.{ext}" for ext in ("csv", "md")]
+    return tables + [f"results/{d}/figures/{study}_forest.{ext}" for ext in ("png", "pdf")]
 
 
 def predict_inputs(wc):

@@ -65,6 +65,32 @@ rule plot_study:
         "../scripts/plot_study.py"
 
 
+rule plot_study_heatmap:
+    input:
+        table=rules.make_study_tables.output.table,
+    output:
+        png=report(
+            "results/{dataset}/figures/{study}_heatmap.png",
+            caption="../report/study_heatmap.rst",
+            category="Studies",
+            subcategory="{study}",
+        ),
+        pdf="results/{dataset}/figures/{study}_heatmap.pdf",
+    log:
+        "logs/{dataset}/plot_study_heatmap/{study}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/plot_study_heatmap/{study}.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    params:
+        factor_keys=lambda wc: [f["key"] for f in config["studies"][wc.study]["factors"]],
+        title=lambda wc: f"{wc.study}: UDM - LR per crossed setting ({config['studies'][wc.study]['dataset']})",
+    script:
+        "../scripts/plot_study_heatmap.py"
+
+
 rule studies:
     input:
         [study_outputs(name) for name in config["run_studies"]],

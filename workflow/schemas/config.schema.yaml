@@ -162,6 +162,14 @@ $defs:
         uniqueItems: true
         items: {$ref: "#/$defs/fraction"}
       latent_dim: {type: integer, minimum: 1, maximum: 4096}
+      design:
+        description: >
+          one_at_a_time (each factor's values around the default settings) or crossed
+          (every combination of the factors' values; UDM's side only, against LR at
+          the dataset's settings)
+        type: string
+        enum: [one_at_a_time, crossed]
+        default: one_at_a_time
       predefined:
         description: >
           the predefined-category baseline two ways on one feature set with colour,

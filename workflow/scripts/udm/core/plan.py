@@ -13,7 +13,7 @@ import copy
 from dataclasses import dataclass, field, replace
 
 from udm.core.errors import InputError
-from udm.core.studies import VARIANTS, base_dataset, group_base, lr_changes, predefined_runs, study_rows
+from udm.core.studies import VARIANTS, base_dataset, group_base, predefined_runs, study_rows
 from udm.core.vocab import BASE_FEATURE_SETS, FEATURE_GROUPS, feature_set_bases, fraction_label, fraction_percent
 
 
@@ -162,17 +162,15 @@ def _check_category_groups(config: dict, name: str, feature_sets, dataset: str, 
 ALL_TRAINING = "all"
 
 
-def study_experiments(config: dict, overrides: dict[str, dict]) -> list[Experiment]:
+def study_experiments(config: dict, overrides: dict[str, dict], rows: list) -> list[Experiment]:
     """The slices the selected studies need: per study, one on its dataset (the
-    default row and the latent sizes) and one per variant run (udm, and lr where
-    the variant changes it too)."""
+    default row and the latent sizes) and one per variant run of its rows (udm at
+    the latent sizes its rows read, and lr where a row reads the variant's LR)."""
     raws, runs = {}, {}
     for name in config["run_studies"]:
         study = config["studies"][name]
-        latents = {int(study["latent_dim"])}
-        for factor in study["factors"]:
-            if factor["key"] == "latent_dim":
-                latents.update(int(v) for v in factor["values"])
+        own = [r for r in rows if r.study == name]
+        latents = {int(study["latent_dim"])} | {r.latent_dim for r in own if r.udm_run == study["dataset"]}
         raw = {
             "dataset": study["dataset"],
             "languages": [study["language"]],
@@ -196,14 +194,14 @@ def study_experiments(config: dict, overrides: dict[str, dict]) -> list[Experime
                 "methods": ["predefined"],
             }
             runs[f"{name}/predefined"] = study["dataset"]
-        for run, changes in overrides.items():
-            if run in predefined:
+        for run in overrides:
+            variant_latents = sorted({r.latent_dim for r in own if r.udm_run == run})
+            if run in predefined or not variant_latents:
                 continue
-            if base_dataset(run) == study["dataset"]:
-                methods = ["lr", "udm"] if lr_changes(changes) else ["udm"]
-                key = f"{name}{VARIANTS}{run.split(VARIANTS)[1]}"
-                raws[key] = {**raw, "latent_dims": [int(study["latent_dim"])], "methods": methods}
-                runs[key] = run
+            methods = ["lr", "udm"] if any(r.lr_run == run for r in own) else ["udm"]
+            key = f"{name}{VARIANTS}{run.split(VARIANTS)[1]}"
+            raws[key] = {**raw, "latent_dims": variant_latents, "methods": methods}
+            runs[key] = run
     checked = load_experiments({**config, "experiments": raws, "run_experiments": list(raws)})
     return [replace(e, dataset=runs[key]) for key, e in checked.items()]
 
@@ -217,7 +215,7 @@ class Plan:
         self.config = config
         self.experiments = load_experiments(config)
         self.study_rows, self.variant_overrides = study_rows(config)
-        self.internal = study_experiments(config, self.variant_overrides)
+        self.internal = study_experiments(config, self.variant_overrides, self.study_rows)
 
     def datasets(self) -> list[str]:
         """The datasets (no variant runs): the dataset-level stages' targets."""

@@ -1,4 +1,4 @@
-"""Studies: one factor at a time around the default settings.
+"""Studies: one factor at a time around the default settings, or crossed.
 
 A study (config `studies.<name>`, selected by `run_studies`) names a dataset, a
 slice (language, feature sets, negative strategy, training fractions, a latent
@@ -13,10 +13,18 @@ which reads every upstream artifact the change does not touch from the dataset
 itself (a classifier setting reuses the labels and the VAEs; a VAE setting
 reuses the labels and LR's predictions), so nothing is computed twice. The
 factor `latent_dim` needs no variant: the dataset's own VAEs of that size serve.
+
+A *crossed* study (`design: crossed`) has one row per combination of its
+factors' values, to measure interactions (does raw Z's gain depend on C?). Its
+variant runs change every non-default setting of a combination at once
+(`.../variants/C_0.01+standardize_embedding_true`; a combination with a single
+change shares the one-factor variant's run). Its UDM rows are compared with LR
+at the dataset's own settings: a crossed study varies UDM's side only.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 from udm.core.errors import InputError
@@ -40,9 +48,13 @@ class StudyRow:
     udm_run: str  # the run (dataset or variant) whose UDM scores the row reads
     lr_run: str
     latent_dim: int
+    # every factor's value of the row, in the study's factor order (crossed studies)
+    settings: tuple[tuple[str, object], ...] = ()
 
     @property
     def label(self) -> str:
+        if self.settings:
+            return ", ".join(f"{k}={format_value(v)}" for k, v in self.settings)
         return f"{self.factor}={format_value(self.value)}"
 
 
@@ -62,7 +74,12 @@ def base_dataset(run: str) -> str:
 
 
 def variant_run(dataset: str, key: str, value: object) -> str:
-    return f"{dataset}{VARIANTS}{key.split('.')[-1]}_{format_value(value)}"
+    return crossed_run(dataset, {key: value})
+
+
+def crossed_run(dataset: str, changes: dict[str, object]) -> str:
+    """The variant run of one or more changed settings, in the given order."""
+    return dataset + VARIANTS + "+".join(f"{key.split('.')[-1]}_{format_value(v)}" for key, v in changes.items())
 
 
 def setting(config: dict, key: str) -> object:
@@ -113,11 +130,12 @@ def study_rows(config: dict) -> tuple[list[StudyRow], dict[str, dict[str, dict]]
         if dataset not in config["datasets"]:
             _fail(f"studies.{name}.dataset", f"dataset '{dataset}' is not under 'datasets'")
         for factor in study["factors"]:
+            _check_factor(config, name, factor["key"])
+        if study.get("design", "one_at_a_time") == "crossed":
+            rows += _crossed_rows(config, name, overrides)
+            continue
+        for factor in study["factors"]:
             key = factor["key"]
-            if key != LATENT_FACTOR:
-                section = key.split(".", 1)[0]
-                if section not in VARIANT_SECTIONS or "." not in key or key.split(".", 1)[1] not in config[section]:
-                    _fail(f"studies.{name}.factors", f"'{key}' is not a setting a study can vary")
             for value in factor["values"]:
                 if key == LATENT_FACTOR:
                     rows.append(StudyRow(name, key, value, value == latent, dataset, dataset, int(value)))
@@ -135,7 +153,39 @@ def study_rows(config: dict) -> tuple[list[StudyRow], dict[str, dict[str, dict]]
     return rows, overrides
 
 
-def lr_changes(overrides: dict[str, dict]) -> bool:
-    """Whether a variant's overrides change category-free LR's predictions too."""
-    keys = [f"{section}.{field}" for section, values in overrides.items() for field in values]
-    return any(not any(k.startswith(p) for p in UDM_ONLY) for k in keys)
+def _check_factor(config: dict, name: str, key: str) -> None:
+    if key == LATENT_FACTOR:
+        return
+    section = key.split(".", 1)[0]
+    if section not in VARIANT_SECTIONS or "." not in key or key.split(".", 1)[1] not in config[section]:
+        _fail(f"studies.{name}.factors", f"'{key}' is not a setting a study can vary")
+
+
+def _crossed_rows(config: dict, name: str, overrides: dict[str, dict[str, dict]]) -> list[StudyRow]:
+    """One row per combination of a crossed study's factor values; adds the
+    variant runs' overrides to `overrides`."""
+    study = config["studies"][name]
+    dataset, latent = study["dataset"], int(study["latent_dim"])
+    keys = [f["key"] for f in study["factors"]]
+    if len(set(keys)) != len(keys):
+        _fail(f"studies.{name}.factors", "a crossed study names each key once")
+    bad = [k for k in keys if not (k.startswith(UDM_ONLY) or k in ("classifier.C", LATENT_FACTOR))]
+    if bad:
+        _fail(
+            f"studies.{name}.factors",
+            f"'{bad[0]}': a crossed study varies UDM's side only (its rows are compared with LR at the dataset's "
+            "settings), so it crosses VAE and embedding settings, classifier.C and latent_dim",
+        )
+    rows = []
+    for combo in itertools.product(*(f["values"] for f in study["factors"])):
+        chosen = dict(zip(keys, combo))
+        latent_dim = int(chosen.get(LATENT_FACTOR, latent))
+        changed = {k: v for k, v in chosen.items() if k != LATENT_FACTOR and v != setting(config, k)}
+        run = crossed_run(dataset, changed) if changed else dataset
+        for key, value in changed.items():
+            section, field = key.split(".", 1)
+            overrides.setdefault(run, {}).setdefault(section, {})[field] = value
+        default = not changed and latent_dim == latent
+        label = ", ".join(format_value(v) for v in combo)
+        rows.append(StudyRow(name, " x ".join(keys), label, default, run, dataset, latent_dim, tuple(chosen.items())))
+    return rows

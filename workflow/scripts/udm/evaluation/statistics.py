@@ -59,6 +59,19 @@ def signed_rank_p(differences: np.ndarray) -> tuple[float, float]:
     return (float(result.statistic), float(result.pvalue))
 
 
+# two concept F1s closer than this are a tie (a mean over trials of exact F1 values)
+TIE_TOLERANCE = 1e-9
+
+
+def win_tie_loss(differences: np.ndarray) -> tuple[int, int, int]:
+    """Concepts where the reference is ahead, level and behind. Beside the mean
+    difference and the Wilcoxon p-value this answers a third question: how often
+    one method wins, whatever the margin (many small losses and a few large wins
+    give a mean near zero and a small p-value)."""
+    d = np.asarray(differences, dtype=float)
+    return int((d > TIE_TOLERANCE).sum()), int((np.abs(d) <= TIE_TOLERANCE).sum()), int((d < -TIE_TOLERANCE).sum())
+
+
 def paired_comparison(
     scores: pd.DataFrame,
     *,
@@ -89,6 +102,7 @@ def paired_comparison(
         )
         lo, hi = bootstrap_ci(d, n_boot, gen)
         stat, p = signed_rank_p(d)
+        wins, ties, losses = win_tie_loss(d)
         rows.append(
             {
                 "reference": ref_label,
@@ -101,6 +115,9 @@ def paired_comparison(
                 "ci_high": hi,
                 "wilcoxon_statistic": stat,
                 "p_value": p,
+                "wins": wins,
+                "ties": ties,
+                "losses": losses,
             }
         )
     return pd.DataFrame(rows)

@@ -60,3 +60,79 @@ def plot_study_forest(
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     save(fig, png_path, pdf_path)
+
+
+def _short(key: str) -> str:
+    return key.split(".")[-1]
+
+
+def heatmap_layout(keys: list[str]) -> tuple[str, str | None, list[str]]:
+    """How a crossed study's factors map onto the heat map: the column factor
+    (classifier.C when crossed, else the last factor), the panel factor
+    (latent_dim when crossed) and the factors whose combinations are the rows."""
+    column = "classifier.C" if "classifier.C" in keys else keys[-1]
+    panel = "latent_dim" if "latent_dim" in keys and column != "latent_dim" else None
+    return column, panel, [k for k in keys if k not in (column, panel)]
+
+
+@styled
+def plot_study_heatmap(
+    table: pd.DataFrame, keys: list[str], png_path: str | os.PathLike, pdf_path: str | os.PathLike, title: str
+) -> None:
+    """A crossed study's cells: UDM - LR (mean concept F1) coloured on a diverging
+    scale, each cell with its 95% bootstrap interval; bold where the interval
+    excludes zero, the default cell outlined. One panel per (feature set,
+    fraction) and value of the panel factor."""
+    from matplotlib.patches import Rectangle
+
+    column, panel, row_keys = heatmap_layout(keys)
+    table = table.astype({k: str for k in keys})
+    col_values = list(dict.fromkeys(table[column]))
+    panel_values = list(dict.fromkeys(table[panel])) if panel else [None]
+    row_values = list(dict.fromkeys(map(tuple, table[row_keys].to_numpy()))) if row_keys else [()]
+    slices = list(dict.fromkeys(zip(table["features"], table["fraction"])))
+    limit = max(0.02, float(np.nanmax(np.abs(table["difference"].to_numpy(float)))) if len(table) else 0.05)
+    fig, axes = plt.subplots(
+        len(slices),
+        len(panel_values),
+        figsize=(1.05 * len(col_values) * len(panel_values) + 2.6, 0.55 * len(row_values) * len(slices) + 1.4),
+        squeeze=False,
+    )
+    image = None
+    for i, (features, fraction) in enumerate(slices):
+        for j, pv in enumerate(panel_values):
+            ax = axes[i][j]
+            part = table[(table["features"] == features) & np.isclose(table["fraction"], fraction)]
+            if panel:
+                part = part[part[panel] == pv]
+            grid = np.full((len(row_values), len(col_values)), np.nan)
+            for r, rv in enumerate(row_values):
+                for c, cv in enumerate(col_values):
+                    cell = part[(part[column] == cv) & np.all(part[row_keys].to_numpy() == np.array(rv), axis=1)]
+                    if cell.empty:
+                        continue
+                    row = cell.iloc[0]
+                    grid[r, c] = row["difference"]
+                    excludes_zero = row["ci_low"] > 0 or row["ci_high"] < 0
+                    ax.text(
+                        c, r, f"{row['difference']:+.3f}\n[{row['ci_low']:+.2f}, {row['ci_high']:+.2f}]",
+                        ha="center", va="center", fontsize=5.5, fontweight="bold" if excludes_zero else "normal",
+                    )  # fmt: skip
+                    if row["default"]:
+                        ax.add_patch(Rectangle((c - 0.5, r - 0.5), 1, 1, fill=False, lw=1.6, ec="k"))
+            image = ax.imshow(grid, cmap="RdBu", vmin=-limit, vmax=limit, aspect="auto")
+            ax.set_xticks(range(len(col_values)))
+            ax.set_xticklabels(col_values, fontsize=6)
+            ax.set_xlabel(_short(column), fontsize=7)
+            ax.set_yticks(range(len(row_values)))
+            ax.set_yticklabels(
+                [", ".join(f"{_short(k)}={v}" for k, v in zip(row_keys, rv)) for rv in row_values] if j == 0 else [],
+                fontsize=6,
+            )
+            heading = f"{features}, {int(round(fraction * 100))}% data"
+            ax.set_title(heading + (f", {_short(panel)} {pv}" if panel else ""), fontsize=7)
+    if image is not None:
+        bar = fig.colorbar(image, ax=axes, shrink=0.6, pad=0.01)
+        bar.set_label("UDM - LR, mean concept F1", fontsize=7)
+    fig.suptitle(title + "\n(bold: 95% interval excludes zero; outlined: the default settings)", fontsize=9)
+    save(fig, png_path, pdf_path)

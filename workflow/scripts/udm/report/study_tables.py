@@ -30,15 +30,23 @@ COLUMNS = [
     "ci_low",
     "ci_high",
     "p_value",
+    "wins",
+    "ties",
+    "losses",
     "udm_seed_sd",
 ]
 
 
 def study_table(scores: dict[str, pd.DataFrame], rows: list[dict], study: dict, seed: int) -> pd.DataFrame:
     """`scores`: run -> its scores artifact; `rows`: the study's rows (factor,
-    value, default, udm_run, lr_run, latent_dim) in config order."""
+    value, default, udm_run, lr_run, latent_dim, settings) in config order. A
+    crossed study's table has one column per factor in place of factor and value."""
+    crossed = study.get("design") == "crossed"
+    keys = [f["key"] for f in study["factors"]] if crossed else []
+    columns = keys + COLUMNS[2:] if crossed else COLUMNS
     out = []
     for row in rows:
+        lead = dict(row["settings"]) if crossed else {"factor": row["factor"], "value": row["value_label"]}
         for features in study["features"]:
             for fraction in study["fractions"]:
                 where = dict(language=study["language"], features=features, negatives=study["negatives"])
@@ -57,8 +65,7 @@ def study_table(scores: dict[str, pd.DataFrame], rows: list[dict], study: dict, 
                 ).iloc[0]
                 out.append(
                     {
-                        "factor": row["factor"],
-                        "value": row["value_label"],
+                        **lead,
                         "default": bool(row["default"]),
                         "features": features,
                         "fraction": float(fraction),
@@ -69,10 +76,13 @@ def study_table(scores: dict[str, pd.DataFrame], rows: list[dict], study: dict, 
                         "ci_low": paired["ci_low"],
                         "ci_high": paired["ci_high"],
                         "p_value": paired["p_value"],
+                        "wins": int(paired["wins"]),
+                        "ties": int(paired["ties"]),
+                        "losses": int(paired["losses"]),
                         "udm_seed_sd": seed_spread(udm),
                     }
                 )
-    return pd.DataFrame(out, columns=COLUMNS)
+    return pd.DataFrame(out, columns=columns)
 
 
 def verdict(row: pd.Series) -> str:

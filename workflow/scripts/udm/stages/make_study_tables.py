@@ -22,13 +22,19 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     study = params["study"]
     table = study_table(scores, params["rows"], study, seed=params["seed"])
     log.info("%s: %d rows over %d runs", wildcards["study"], len(table), len(runs))
+    design = (
+        "every combination of the factors' values (crossed); UDM's settings vary, LR keeps the dataset's own"
+        if study.get("design") == "crossed"
+        else "one factor at a time around the default settings"
+    )
     notes = [
         f"dataset {study['dataset']}; language {study['language']}; negatives {study['negatives']}; "
         f"UDM with latent size {study['latent_dim']} unless the factor is latent_dim",
-        "one factor at a time around the default settings; every row scores UDM and category-free LR "
+        f"{design}; every row scores UDM and category-free LR "
         "on the same sampled test images, over all concepts both evaluated",
         "difference = mean over concepts of UDM F1 - LR F1 (UDM: mean over the VAE seeds), with its 95% "
         "percentile-bootstrap interval over concepts and the Wilcoxon signed-rank p-value",
+        "wins / ties / losses: concepts where UDM's F1 is above / equal to / below LR's, whatever the margin",
         "udm_seed_sd: standard deviation over VAE seeds of UDM's mean concept F1",
     ]
     write_csv_md(table, outputs["table"], outputs["markdown"], f"{wildcards['study']}: UDM against LR", notes=notes)
