@@ -14,7 +14,7 @@ sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 
 from udm.core.deploy import Deploy  # noqa: E402
 from udm.core.plan import Plan  # noqa: E402
-from udm.core.studies import base_dataset, format_value, predefined_runs  # noqa: E402
+from udm.core.studies import base_dataset, embedding_scale_runs, format_value, predefined_runs  # noqa: E402
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
 from udm.data.ingest.manifest import image_manifest_digest, source_files  # noqa: E402
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
@@ -212,11 +212,30 @@ def study_row_params(study):
     ]
 
 
+def embedding_scale_inputs(wc):
+    """What measure_embedding_scale reads: the study's dataset's embeddings and
+    the classifiers of the runs that read them raw and rescaled."""
+    study = config["studies"][wc.study]
+    runs = embedding_scale_runs(config, wc.study)
+    return {
+        "embeddings": [
+            expand(rules.pretrain_vae.output.embeddings, dataset=PLAN.vae_run(wc.dataset), fs=fs)[0]
+            for fs in study["features"]
+        ],
+        **{
+            label: [expand(rules.train_classifiers.output.classifiers, dataset=run, fs=fs)[0] for fs in study["features"]]
+            for label, run in runs.items()
+        },
+    }
+
+
 def study_outputs(study):
     """A study's table and figure: a forest plot of its rows, or for a crossed
     study a heat map of its cells."""
     d = config["studies"][study]["dataset"]
     tables = [f"results/{d}/tables/{study}.{ext}" for ext in ("csv", "md")]
+    if embedding_scale_runs(config, study):
+        tables += [f"results/{d}/tables/{study}_scale.{ext}" for ext in ("csv", "md")]
     if config["studies"][study]["design"] == "crossed":
         return tables + [f"results/{d}/figures/{study}_heatmap.{ext}" for ext in ("png", "pdf")]
     tables += [f"results/{d}/tables/{study}_predefined.{ext}" for ext in ("csv", "md")]

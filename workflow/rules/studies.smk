@@ -91,6 +91,32 @@ rule plot_study_heatmap:
         "../scripts/plot_study_heatmap.py"
 
 
+rule measure_embedding_scale:
+    input:
+        unpack(embedding_scale_inputs),
+    output:
+        table=report(
+            "results/{dataset}/tables/{study}_scale.csv",
+            caption="../report/study_scale.rst",
+            category="Studies",
+            subcategory="{study}",
+        ),
+        markdown="results/{dataset}/tables/{study}_scale.md",
+    log:
+        "logs/{dataset}/measure_embedding_scale/{study}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/measure_embedding_scale/{study}.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=5,
+    params:
+        study=lambda wc: stage_params(config["studies"][wc.study]),
+        vae_subset=lambda wc: PLAN.vae_subset(wc.dataset, "p100"),
+    script:
+        "../scripts/measure_embedding_scale.py"
+
+
 rule studies:
     input:
         [study_outputs(name) for name in config["run_studies"]],

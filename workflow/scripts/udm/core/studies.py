@@ -189,3 +189,29 @@ def _crossed_rows(config: dict, name: str, overrides: dict[str, dict[str, dict]]
         label = ", ".join(format_value(v) for v in combo)
         rows.append(StudyRow(name, " x ".join(keys), label, default, run, dataset, latent_dim, tuple(chosen.items())))
     return rows
+
+
+SCALE_FACTOR = "classifier.standardize_embedding"
+
+
+def embedding_scale_runs(config: dict, name: str) -> dict[str, str]:
+    """For a crossed study that varies `classifier.standardize_embedding`: the
+    runs whose UDM classifiers read the raw and the rescaled embedding, every
+    other setting at the config's own ({} for any other study)."""
+    study = config["studies"][name]
+    if study.get("design") != "crossed":
+        return {}
+    factor = next((f for f in study["factors"] if f["key"] == SCALE_FACTOR), None)
+    if factor is None or set(factor["values"]) != {True, False}:
+        return {}
+    others = [f for f in study["factors"] if f["key"] not in (SCALE_FACTOR, LATENT_FACTOR)]
+    missing = [f["key"] for f in others if setting(config, f["key"]) not in f["values"]]
+    if missing:
+        _fail(
+            f"studies.{name}.factors",
+            f"'{missing[0]}' does not include the config's own value, so no run reads the embedding both ways "
+            "with every other setting at its default",
+        )
+    default = bool(setting(config, SCALE_FACTOR))
+    other = variant_run(study["dataset"], SCALE_FACTOR, not default)
+    return {"raw": other if default else study["dataset"], "standardized": study["dataset"] if default else other}

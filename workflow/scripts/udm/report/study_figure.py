@@ -95,8 +95,9 @@ def plot_study_heatmap(
     fig, axes = plt.subplots(
         len(slices),
         len(panel_values),
-        figsize=(1.05 * len(col_values) * len(panel_values) + 2.6, 0.55 * len(row_values) * len(slices) + 1.4),
+        figsize=(1.05 * len(col_values) * len(panel_values) + 3.2, 0.6 * len(row_values) * len(slices) + 1.6),
         squeeze=False,
+        constrained_layout=True,
     )
     image = None
     for i, (features, fraction) in enumerate(slices):
@@ -123,7 +124,8 @@ def plot_study_heatmap(
             image = ax.imshow(grid, cmap="RdBu", vmin=-limit, vmax=limit, aspect="auto")
             ax.set_xticks(range(len(col_values)))
             ax.set_xticklabels(col_values, fontsize=6)
-            ax.set_xlabel(_short(column), fontsize=7)
+            if i == len(slices) - 1:
+                ax.set_xlabel(_short(column), fontsize=7)
             ax.set_yticks(range(len(row_values)))
             ax.set_yticklabels(
                 [", ".join(f"{_short(k)}={v}" for k, v in zip(row_keys, rv)) for rv in row_values] if j == 0 else [],
@@ -132,7 +134,7 @@ def plot_study_heatmap(
             heading = f"{features}, {int(round(fraction * 100))}% data"
             ax.set_title(heading + (f", {_short(panel)} {pv}" if panel else ""), fontsize=7)
     if image is not None:
-        bar = fig.colorbar(image, ax=axes, shrink=0.6, pad=0.01)
+        bar = fig.colorbar(image, ax=axes, shrink=0.6)
         bar.set_label("UDM - LR, mean concept F1", fontsize=7)
     fig.suptitle(title + "\n(bold: 95% interval excludes zero; outlined: the default settings)", fontsize=9)
     save(fig, png_path, pdf_path)

@@ -8,5 +8,7 @@ import pandas as pd
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.report.study_figure import plot_study_heatmap
 
-    table = pd.read_csv(inputs["table"])
-    plot_study_heatmap(table, list(params["factor_keys"]), outputs["png"], outputs["pdf"], title=params["title"])
+    keys = list(params["factor_keys"])
+    # the factor columns as written ("false", "0.01"), not parsed into bools and floats
+    table = pd.read_csv(inputs["table"], dtype={k: str for k in keys})
+    plot_study_heatmap(table, keys, outputs["png"], outputs["pdf"], title=params["title"])
