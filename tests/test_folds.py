@@ -36,5 +36,12 @@ def test_small_classes_go_to_distinct_folds_with_a_warning(caplog):
 
 
 def test_a_fold_without_instances_is_an_error():
-    with pytest.raises(InputError, match=r"fold\(s\) \[3\] without any instance"):
+    with pytest.raises(InputError, match=r"cv.n_folds=4 is too large .*3 instances.*needs at least 4 instances"):
         assign_folds(instances({"apple": 1, "binder": 1, "camera": 1}), 4, seed=0)
+
+
+def test_folds_of_fewer_than_two_instances_are_an_error_naming_the_largest_value():
+    """8 instances: 4 folds of 2 work, 5 folds would leave folds of one."""
+    assert len(assign_folds(instances({"apple": 4, "binder": 4}), 4, seed=0)) == 8
+    with pytest.raises(InputError, match=r"cv.n_folds=5 is too large .*8 instances.*largest workable value is 4"):
+        assign_folds(instances({"apple": 4, "binder": 4}), 5, seed=0)

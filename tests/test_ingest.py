@@ -146,7 +146,13 @@ def test_uw_layout_with_gls_descriptions(tmp_path):
     assert first["text"].iloc[0] == "a picture of an apple, red, round"  # split at the first comma only
     assert d["annotator"].isna().all() and d["description_id"].is_unique
     assert len(d) == 8
-    assert out["summary"]["descriptions"]["en"] == {"n": 8, "blank_lines": 1, "skipped_empty": 1, "duplicates": 0}
+    assert out["summary"]["descriptions"]["en"] == {
+        "n": 8,
+        "blank_lines": 1,
+        "skipped_empty": 1,
+        "nul_bytes": 0,
+        "duplicates": 0,
+    }
     assert out["ground_truth"].empty and out["concept_categories"].empty
     assert "feature_table" not in out
     for name in ("instances", "images", "descriptions", "ground_truth", "concept_categories"):
@@ -686,7 +692,13 @@ def test_dataset_stage_writes_the_summary_to_its_log_and_summary_json(uw, monkey
             wildcards={"dataset": "d"},
         )
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["descriptions"]["en"] == {"n": 9, "blank_lines": 0, "skipped_empty": 1, "duplicates": 1}
+    assert summary["descriptions"]["en"] == {
+        "n": 9,
+        "blank_lines": 0,
+        "skipped_empty": 1,
+        "nul_bytes": 0,
+        "duplicates": 1,
+    }
     assert summary["unused_image_files"] == 4
     assert summary["category_conflicts"] == {"en": ["orange"]}
     assert summary["n_instances"] == 4 and summary["n_images"] == 8 and summary["source"] == "files"

@@ -20,7 +20,7 @@ from udm.data.ingest.manifest import image_manifest_digest, source_files  # noqa
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
 
 PLAN = Plan(config)
-check_synthetic_datasets(config["datasets"])
+check_synthetic_datasets(config["datasets"], config["cv"]["n_folds"])
 DATASETS = PLAN.datasets()
 # the final models (`models`) and what `predict` applies them to
 DEPLOY = Deploy(config, PLAN)

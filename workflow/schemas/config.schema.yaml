@@ -65,6 +65,7 @@ $defs:
           rgb_pattern: {type: string}
           depth_pattern: {type: string}
           verify: {type: string, enum: [decode, exists], default: decode}
+          allow_blank_depth: {type: boolean, default: false}
       features:
         type: object
         additionalProperties: false
@@ -414,6 +415,7 @@ properties:
           rgb_pattern: {type: string}
           depth_pattern: {type: string}
           verify: {type: string, enum: [decode, exists], default: decode}
+          allow_blank_depth: {type: boolean, default: false}
       instance_regex:
         description: image id -> instance id, for images without an {instance} field (default - the image id)
         type: string

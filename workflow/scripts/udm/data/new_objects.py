@@ -38,7 +38,7 @@ def read_new_images(spec: Mapping, base_dir: str | Path = ".") -> pd.DataFrame:
         Path(base_dir) / img["root"], img["rgb_pattern"], img.get("depth_pattern"), instance_regex(spec)
     )
     if img.get("verify", "decode") == "decode":
-        verify_readable(images)
+        verify_readable(images, bool(img.get("allow_blank_depth", False)))
     else:
         verify_depth_headers(images)
     return assign_views(images)

@@ -64,11 +64,17 @@ def summary_lines(summary: dict) -> list[str]:
             parts.append(f"{c['skipped_empty']} skipped (empty text)")
         if "blank_lines" in c:
             parts.append(f"{c['blank_lines']} blank lines")
+        if c.get("nul_bytes"):
+            parts.append(f"{c['nul_bytes']} with a NUL byte (read as a space; warnings name the lines)")
         if "duplicates" in c:
             parts.append(f"{c['duplicates']} duplicates of an earlier line of the same instance (kept)")
         lines.append(f"descriptions {lang}: " + ", ".join(parts))
     if "images_verified" in summary:
         lines.append(f"image files checked by: {summary['images_verified']}")
+    if summary.get("grey_rgb_images"):
+        lines.append(f"RGB images with one grey channel (colour features grey): {summary['grey_rgb_images']}")
+    if summary.get("blank_depth_maps"):
+        lines.append(f"all-zero depth maps kept (images.allow_blank_depth): {summary['blank_depth_maps']}")
     if "unused_image_files" in summary:
         lines.append(f"image files not in the feature table (ignored): {summary['unused_image_files']}")
     if summary.get("feature_groups"):

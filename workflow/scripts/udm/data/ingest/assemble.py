@@ -20,6 +20,7 @@ The spec (``datasets.<name>`` in the config, ``source: files``)::
       rgb_pattern: "{class}/{instance}/{image}_crop.png"
       depth_pattern: "{class}/{instance}/{image}_depthcrop.png"   # optional
       verify: decode                               # decode (default) | exists
+      allow_blank_depth: false                     # an all-zero depth map: error (default) or warning
     features:                                      # optional
       path: d/features.csv                         # .csv or .parquet (or format: csv|parquet)
       id_column: image_name
@@ -61,7 +62,7 @@ ALLOWED_KEYS: dict[str, set[str]] = {
         "class_regex",
     },
     "descriptions": {"path", "format", "id_column", "text_column", "delimiter", "encoding"},
-    "images": {"root", "rgb_pattern", "depth_pattern", "verify"},
+    "images": {"root", "rgb_pattern", "depth_pattern", "verify", "allow_blank_depth"},
     "features": {"path", "format", "id_column", "instance_regex", "groups"},
     "categories": {"path", "format", "delimiter", "token_column", "category_column"},
 }
@@ -113,9 +114,9 @@ def ingest_dataset(spec: Mapping[str, Any], languages: list[str], base_dir: str 
         if features is not None:
             images = _match_files_to_features(images, features, base / feat["path"], summary)
         if img.get("verify", "decode") == "decode":
-            verify_readable(images)
+            summary.update(verify_readable(images, bool(img.get("allow_blank_depth", False))))
         else:
-            verify_depth_headers(images)
+            summary.update(verify_depth_headers(images))
         summary["images_verified"] = img.get("verify", "decode")
     else:
         images = _images_from_features(features)
@@ -135,13 +136,15 @@ def ingest_dataset(spec: Mapping[str, Any], languages: list[str], base_dir: str 
     summary["descriptions"] = counts
 
     # 3. categories; an annotation also gives ground truth and states classes
+    class_rx = compile_id_regex(spec["class_regex"], "class", "class_regex") if spec.get("class_regex") else None
+    known = stated_classes(images, described, class_rx)  # the object word of a bare-id annotation line
     cat_tables, annotated, conflicts, unannotated = [], [], {}, {}
     for lang in languages:
         entry = (spec.get("categories") or {}).get(lang)
         if not entry:
             continue
         path = base / entry["path"]
-        cats, gt, clash = load_categories(entry, path, lang, index)
+        cats, gt, clash = load_categories(entry, path, lang, index, known)
         cat_tables.append(cats)
         conflicts.update(clash)
         if gt is not None:
@@ -155,7 +158,6 @@ def ingest_dataset(spec: Mapping[str, Any], languages: list[str], base_dir: str 
         check_coverage(index.instances, set(d["instance_id"]), path, lang)
 
     # 5. classes, from every source that states one, must agree
-    class_rx = compile_id_regex(spec["class_regex"], "class", "class_regex") if spec.get("class_regex") else None
     classes = resolve_classes(sorted(index.instances), images, described + annotated, class_rx)
 
     images = assign_views(images)
@@ -261,6 +263,27 @@ def _match_files_to_features(
                 "by the feature table's instance_regex",
             )
     return out
+
+
+def stated_classes(
+    images: pd.DataFrame, described: list[tuple[Path, pd.DataFrame]], class_rx: re.Pattern | None
+) -> dict[str, str]:
+    """instance -> the first class a folder, class_regex or description id states
+    (`resolve_classes` checks later that they all agree)."""
+    known: dict[str, str] = {}
+    for instance, cls in zip(images["instance_id"], images["image_class"]):
+        if isinstance(cls, str):
+            known.setdefault(instance, cls)
+    if class_rx is not None:
+        for instance in set(images["instance_id"]):
+            cls = captured(class_rx, instance, "class")
+            if cls is not None:
+                known.setdefault(instance, cls)
+    for _, df in described:
+        for instance, cls in zip(df["instance_id"], df["item_class"]):
+            if isinstance(cls, str):
+                known.setdefault(instance, cls)
+    return known
 
 
 def resolve_classes(

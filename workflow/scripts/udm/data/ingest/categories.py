@@ -11,7 +11,11 @@ publishes it (two or more words, not always in one order):
   two colours), and when no other word is left the object word is also the colour
   (``orange/orange_1,orange ellipsoid``);
 - a line whose words do not contain its class name is read as
-  ``<colour>... <object> <shape>`` and logged as a warning.
+  ``<colour>... <object> <shape>`` and logged as a warning;
+- a bare id (``apple_1,apple red ellipsoid``) takes the class the dataset
+  already knows for the instance (image folder, class_regex or a description
+  id's ``<class>/``); a bare id of an instance with no known class is an error
+  naming file and line (its words could not be told apart).
 
 An annotation gives the ground truth and, from its words, the categories.  A word
 annotated in several categories (e.g. "orange" as colour and as object) takes the
@@ -78,8 +82,12 @@ def read_category_table(
     )
 
 
-def read_annotation(path: str | os.PathLike, language: str, index: InstanceIndex) -> pd.DataFrame:
-    """Ground truth rows (GT_COLUMNS plus item_class, line) from an annotation file."""
+def read_annotation(
+    path: str | os.PathLike, language: str, index: InstanceIndex, known_classes: Mapping[str, str] | None = None
+) -> pd.DataFrame:
+    """Ground truth rows (GT_COLUMNS plus item_class, line) from an annotation file.
+    `known_classes` (instance -> class) gives the class of a bare id's line."""
+    known_classes = known_classes or {}
     rows, first_line = [], {}
     for line, content in read_lines(path):
         if not content.strip():
@@ -91,7 +99,16 @@ def read_annotation(path: str | os.PathLike, language: str, index: InstanceIndex
         instance = index.resolve(item)
         if instance is None:
             raise InputError(path, f"id {item!r} names no known instance", line)
-        colours, obj, shape = annotation_words(words, cls or "", path, line)
+        name = cls or known_classes.get(instance)
+        if name is None:
+            raise InputError(
+                path,
+                f"id {item!r} has no '<class>/' prefix and no class is known for instance {instance!r} "
+                "(image folder, class_regex or description ids), so its object word cannot be found; "
+                f"write '<class>/{item}'",
+                line,
+            )
+        colours, obj, shape = annotation_words(words, name, path, line)
         parts = (" ".join(colours), obj, shape)
         if instance in first_line:
             problem = f"instance {instance!r} is annotated twice (first on line {first_line[instance]})"
@@ -151,9 +168,14 @@ def merge_categories(tables: list[pd.DataFrame]) -> pd.DataFrame:
 
 
 def load_categories(
-    entry: Mapping, path: os.PathLike, language: str, index: InstanceIndex
+    entry: Mapping,
+    path: os.PathLike,
+    language: str,
+    index: InstanceIndex,
+    known_classes: Mapping[str, str] | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame | None, dict[str, list[str]]]:
-    """(categories, ground truth or None, conflicts) for one language's config entry."""
+    """(categories, ground truth or None, conflicts) for one language's config entry;
+    `known_classes` as `read_annotation`."""
     fmt = entry.get("format", "table")
     if fmt == "table":
         table = read_category_table(
@@ -165,7 +187,7 @@ def load_categories(
         )
         return table, None, {}
     if fmt == "annotation":
-        gt = read_annotation(path, language, index)
+        gt = read_annotation(path, language, index, known_classes)
         cats, conflicts = categories_from_ground_truth(gt)
         return cats, gt, conflicts
     raise InputError(None, f"categories.{language}: unknown format {fmt!r} (table or annotation)")

@@ -10,6 +10,7 @@ annotator may well write "red apple" too, and counted for the log.
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -19,6 +20,8 @@ import pandas as pd
 from udm.core.errors import InputError
 from udm.data.ingest.ids import InstanceIndex, check_class_name, check_item_id
 from udm.data.ingest.textio import read_lines, read_table_rows
+
+log = logging.getLogger(__name__)
 
 RAW_COLUMNS = ["line", "item_class", "item", "text"]
 
@@ -53,7 +56,7 @@ def read_gls(path: str | os.PathLike) -> tuple[pd.DataFrame, dict[str, int]]:
             empty += 1
             continue
         rows.append((line, cls, ident, text))
-    return _raw_frame(rows), {"blank_lines": blank, "skipped_empty": empty}
+    return _clean_nul(_raw_frame(rows), path, {"blank_lines": blank, "skipped_empty": empty})
 
 
 def read_description_table(
@@ -72,7 +75,7 @@ def read_description_table(
             empty += 1
             continue
         rows.append((line, cls, ident, text))
-    return _raw_frame(rows), {"blank_lines": 0, "skipped_empty": empty}
+    return _clean_nul(_raw_frame(rows), path, {"blank_lines": 0, "skipped_empty": empty})
 
 
 def load_descriptions(entry: Mapping, path: Path) -> tuple[pd.DataFrame, dict[str, int]]:
@@ -126,6 +129,20 @@ def count_duplicates(resolved: pd.DataFrame) -> int:
     """Descriptions that repeat an earlier one's text for the same instance
     (compared after trimming, case-sensitive), in a `resolve_descriptions` frame."""
     return int(resolved.duplicated(["instance_id", "text"]).sum())
+
+
+def _clean_nul(raw: pd.DataFrame, path, counts: dict[str, int]) -> tuple[pd.DataFrame, dict[str, int]]:
+    """A NUL byte inside a text (a binary paste, a broken export) is read as a
+    space, logged with its lines and counted (`nul_bytes` in the summary): left
+    in, it would silently split a word in two at tokenizing."""
+    has_nul = raw["text"].str.contains("\x00", regex=False)
+    n = int(has_nul.sum())
+    if n:
+        lines = raw.loc[has_nul, "line"].tolist()
+        shown = ", ".join(str(x) for x in lines[:10]) + (", ..." if n > 10 else "")
+        log.warning("%s: %d description(s) hold a NUL byte, read as a space: line(s) %s", path, n, shown)
+        raw = raw.assign(text=raw["text"].str.replace("\x00", " ", regex=False).str.strip())
+    return raw, {**counts, "nul_bytes": n}
 
 
 def _raw_frame(rows: list[tuple]) -> pd.DataFrame:

@@ -12,11 +12,20 @@ millimetres, the size of its RGB view.  An 8-bit or a 3-channel depth file, or a
 depth file of another size than its RGB view (the features would stretch one onto
 the other), is an error naming the file; with ``verify: exists`` these checks
 read only the PNG headers.
+
+Two more things decode to numbers the features would use without a word: a
+depth map that is all zeros (no depth at all: every shape feature of the view
+becomes an artefact) is an error unless ``images.allow_blank_depth`` is true
+(then a warning), and an RGB file with one grey channel (its colour features
+become grey) is a warning. Both are counted in the dataset summary
+(``blank_depth_maps``, ``grey_rgb_images``); with ``verify: exists`` only the
+grey check runs (from the header), as a blank depth map needs decoding.
 """
 
 from __future__ import annotations
 
 import glob as globlib
+import logging
 import re
 import string
 import struct
@@ -28,6 +37,8 @@ import pandas as pd
 
 from udm.core.errors import InputError
 from udm.data.ingest.ids import captured, check_class_name, check_item_id
+
+log = logging.getLogger(__name__)
 
 PLACEHOLDERS = ("class", "instance", "image")
 IMAGE_COLUMNS = ["image_id", "instance_id", "image_class", "rgb_path", "depth_path"]
@@ -139,28 +150,59 @@ def _check_depth_pairs(root: Path, images: pd.DataFrame, depth_pattern: str) -> 
         )
 
 
-def verify_readable(images: pd.DataFrame) -> None:
+def verify_readable(images: pd.DataFrame, allow_blank_depth: bool = False) -> dict[str, int]:
     """Decode every RGB and depth file; the first one OpenCV cannot read is an
     error, and so is a depth file that is not 16-bit, one-channel and the size of
-    its RGB view (`check_depth`)."""
+    its RGB view (`check_depth`), or all zeros (unless `allow_blank_depth`).
+    Returns the counts of grey RGB files and (allowed) blank depth maps."""
+    grey, blank = [], []
     for rgb_path, depth_path in zip(images["rgb_path"], images["depth_path"]):
         rgb = _decode(rgb_path)
+        if rgb.ndim == 2 or rgb.shape[2] < 3:
+            grey.append(rgb_path)
         if isinstance(depth_path, str):
             depth = _decode(depth_path)
             channels = 1 if depth.ndim == 2 else depth.shape[2]
             check_depth(depth_path, rgb_path, depth.shape[:2], rgb.shape[:2], channels, depth.dtype.itemsize * 8)
+            if not depth.any():
+                if not allow_blank_depth:
+                    raise InputError(
+                        depth_path,
+                        "depth map is all zeros (no depth measured): its shape features would be artefacts; "
+                        "fix or remove the view, or set images.allow_blank_depth: true to keep it",
+                    )
+                blank.append(depth_path)
+    _warn_files(grey, "RGB image(s) have one grey channel, not three colours: their colour features are grey")
+    _warn_files(blank, "depth map(s) are all zeros, kept as images.allow_blank_depth is true")
+    return {"grey_rgb_images": len(grey), "blank_depth_maps": len(blank)}
 
 
-def verify_depth_headers(images: pd.DataFrame) -> None:
+def verify_depth_headers(images: pd.DataFrame) -> dict[str, int]:
     """`check_depth` without decoding (``verify: exists``), from the PNG headers:
     sizes, channels and bit depth. Files without a PNG header are not checked
-    here (feature extraction still rejects a depth image with several channels)."""
+    here (feature extraction still rejects a depth image with several channels).
+    Returns the count of grey RGB files (a blank depth map needs decoding)."""
+    grey = []
     for rgb_path, depth_path in zip(images["rgb_path"], images["depth_path"]):
+        rgb = png_header(rgb_path)
+        if rgb is not None and rgb[1] < 3:
+            grey.append(rgb_path)
         if not isinstance(depth_path, str):
             continue
-        depth, rgb = png_header(depth_path), png_header(rgb_path)
+        depth = png_header(depth_path)
         if depth is not None:
             check_depth(depth_path, rgb_path, depth[0], depth[0] if rgb is None else rgb[0], depth[1], depth[2])
+    _warn_files(grey, "RGB image(s) have one grey channel, not three colours: their colour features are grey")
+    return {"grey_rgb_images": len(grey)}
+
+
+def _warn_files(paths: list, problem: str, shown: int = 10) -> None:
+    """One warning naming the first `shown` files (a folder of thousands would flood the log)."""
+    if paths:
+        listed = ", ".join(str(p) for p in paths[:shown]) + (
+            f", ... ({len(paths) - shown} more)" if len(paths) > shown else ""
+        )
+        log.warning("%d %s: %s", len(paths), problem, listed)
 
 
 def check_depth(depth_path, rgb_path, size: tuple, rgb_size: tuple, channels: int, bits: int) -> None:

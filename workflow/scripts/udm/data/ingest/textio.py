@@ -29,6 +29,9 @@ def read_text(path: str | os.PathLike) -> str:
         raise InputError(path, f"cannot read file ({exc.strerror or exc})") from None
     if data.startswith(BOM):
         data = data[len(BOM) :]
+    utf16 = utf16_guess(data)
+    if utf16:
+        raise InputError(path, f"file is not UTF-8 (looks like {utf16}); save the file as UTF-8")
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -39,6 +42,28 @@ def read_text(path: str | os.PathLike) -> str:
         raise InputError(
             path, f"invalid UTF-8 at byte {column} of the line ({bad!r}); save the file as UTF-8", line
         ) from None
+
+
+def utf16_guess(data: bytes) -> str | None:
+    """ "UTF-16 LE"/"UTF-16 BE" when the bytes look like UTF-16 text, else None.
+
+    BOM-less UTF-16 of ASCII text is valid UTF-8 (every other byte a NUL), so
+    decoding alone would pass it on as words full of NULs: NULs at most of the
+    odd (LE) or even (BE) positions and almost none at the others give it away."""
+    if data.startswith(b"\xff\xfe"):
+        return "UTF-16 LE, with a byte-order mark"
+    if data.startswith(b"\xfe\xff"):
+        return "UTF-16 BE, with a byte-order mark"
+    sample = data[:4096]
+    half = len(sample) // 2
+    if half < 2 or b"\x00" not in sample:
+        return None
+    odd, even = sample[1::2].count(0), sample[0::2].count(0)
+    if odd >= 0.3 * half and even <= 0.05 * half:
+        return "UTF-16 LE"
+    if even >= 0.3 * half and odd <= 0.05 * half:
+        return "UTF-16 BE"
+    return None
 
 
 def read_lines(path: str | os.PathLike) -> list[tuple[int, str]]:

@@ -152,13 +152,24 @@ def _validate(p: dict) -> None:
         raise InputError(None, "synthetic.background_mm must start at least 300 mm behind the object")
 
 
-def check_synthetic_datasets(datasets: dict) -> None:
+def check_synthetic_datasets(datasets: dict, n_folds: int | None = None) -> None:
     """The generator's parameters of every synthetic dataset in the config,
-    checked at DAG parse time so a typo stops the run before any job starts."""
+    checked at DAG parse time so a typo stops the run before any job starts;
+    and, given `n_folds`, that its instances fill that many folds (`check_n_folds`)."""
+    from udm.data.folds import check_n_folds
+
     for name, spec in datasets.items():
         if spec["source"] != "synthetic":
             continue
         try:
-            resolve_params(spec.get("synthetic", {}))
+            p = resolve_params(spec.get("synthetic", {}))
         except InputError as err:
             raise InputError(None, f"config key 'datasets.{name}.synthetic': {err.problem}") from None
+        if n_folds is not None:
+            check_n_folds(n_folds, synthetic_instance_count(p), f"dataset '{name}'")
+
+
+def synthetic_instance_count(p: dict) -> int:
+    """How many instances the generator makes (`generate.make_instances`)."""
+    classes = p["classes"] or PRESET_CLASSES[p["preset"]]
+    return max(int(p["n_instances"]), int(p["min_instances_per_class"]) * len(classes))
