@@ -274,3 +274,37 @@ def test_files_of_one_artifact_are_read_as_one_table_if_their_types_agree(tmp_pa
         artifacts.ArtifactError, match=r"c\.parquet: 'concept_categories' column types differ .*category double"
     ):
         artifacts.read_arrow_files(paths, "concept_categories")
+
+
+def test_every_rule_output_maps_to_its_rule():
+    """`producing_rule` (named in the error for a broken artifact) agrees with
+    the rules' output paths, so a new rule or a moved output cannot go stale."""
+    import re
+    from pathlib import Path
+
+    rules_dir = Path(__file__).resolve().parents[1] / "workflow" / "rules"
+    checked = 0
+    for smk in sorted(rules_dir.glob("*.smk")):
+        for block in re.split(r"^rule ", smk.read_text(), flags=re.M)[1:]:
+            name = block.split(":", 1)[0].strip()
+            output = re.search(r"^    output:\n(.*?)^    \w+:", block, flags=re.M | re.S)
+            if output is None:
+                continue
+            for path in re.findall(r'"(results/\{dataset\}/[^"]+)"', output.group(1)):
+                if Path(path).suffix not in (".parquet", ".pt", ""):  # tables, figures: never read back
+                    continue
+                filled = re.sub(r"\{[a-z]+\}", "x", path.replace("{dataset}", "d"))
+                assert artifacts.producing_rule(filled) == name, (smk.name, path)
+                checked += 1
+    assert checked > 20
+
+
+def test_a_truncated_artifact_names_the_file_and_the_rule_to_rerun(tmp_path):
+    path = tmp_path / "results" / "d" / "tokens" / "en.parquet"
+    path.parent.mkdir(parents=True)
+    path.write_bytes(b"PAR1 truncated")
+    for read in (lambda: artifacts.read_table(path, "tokens"), lambda: artifacts.read_metadata(path)):
+        with pytest.raises(
+            artifacts.ArtifactError, match=r"en\.parquet: cannot be read as Parquet.*--forcerun tokenize"
+        ):
+            read()

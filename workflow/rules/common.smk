@@ -18,12 +18,15 @@ from udm.core.studies import base_dataset, format_value, predefined_runs  # noqa
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
 from udm.data.ingest.manifest import image_manifest_digest, source_files  # noqa: E402
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
+from udm.data.table_header import check_predict_table  # noqa: E402
 
 PLAN = Plan(config)
 check_synthetic_datasets(config["datasets"], config["cv"]["n_folds"])
 DATASETS = PLAN.datasets()
 # the final models (`models`) and what `predict` applies them to
 DEPLOY = Deploy(config, PLAN)
+# a prediction table the final models cannot read fails now, not after training them
+check_predict_table(config, DEPLOY.predict, DEPLOY.feature_sets(DEPLOY.predict["dataset"]) if DEPLOY.predict else [])
 
 
 wildcard_constraints:

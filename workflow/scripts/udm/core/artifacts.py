@@ -14,6 +14,7 @@ import contextlib
 import errno
 import json
 import os
+import re
 import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
@@ -231,7 +232,61 @@ SCHEMAS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 
 
 class ArtifactError(ValueError):
-    """An artifact on disk does not have the columns its schema promises."""
+    """An artifact on disk does not have the columns its schema promises, or
+    cannot be read at all."""
+
+
+# which rule writes the files under results/<dataset>[/variants/<v>]/<here>: the
+# first match wins (models/final/labels before models/final/<fs>); a test checks
+# it against the rules' outputs
+PRODUCERS: tuple[tuple[str, str], ...] = (
+    ("dataset/", "prepare_dataset"),
+    ("tokens/", "tokenize_descriptions"),
+    ("labels/", "select_negatives"),
+    ("negatives/", "select_negatives"),
+    ("features/", "extract_features"),
+    ("embeddings/", "pretrain_vae"),
+    ("models/vae/", "pretrain_vae"),
+    ("models/final/labels/", "select_final_negatives"),
+    ("models/final/negatives/", "select_final_negatives"),
+    ("models/final/", "train_final_models"),
+    ("predictions/", "train_classifiers"),
+    ("classifiers/", "train_classifiers"),
+    ("metrics/", "evaluate_predictions"),
+    ("predict/", "predict_words"),
+)
+_RESULT_PATH = re.compile(r"(?:^|/)results/[A-Za-z0-9_]+(?:/variants/[A-Za-z0-9_.+-]+)?/(?P<rest>.+)$")
+
+
+def producing_rule(path: str | os.PathLike) -> str | None:
+    """The rule that writes an artifact path, or None for a file it does not know."""
+    m = _RESULT_PATH.search(Path(path).as_posix())
+    if m is None:
+        return None
+    return next((rule for prefix, rule in PRODUCERS if m["rest"].startswith(prefix)), None)
+
+
+def unreadable(path: str | os.PathLike, exc: BaseException, kind: str = "Parquet") -> ArtifactError:
+    """The error for an artifact Parquet cannot read (truncated, overwritten):
+    it names the file and the rule to rerun, as Snakemake's timestamps may well
+    say the file is up to date."""
+    rule = producing_rule(path)
+    rerun = (
+        f"rerun the rule that wrote it: snakemake --forcerun {rule} (with your usual target and options)"
+        if rule
+        else "delete it and rerun the workflow"
+    )
+    return ArtifactError(f"{path}: cannot be read as {kind}, the file is truncated or corrupt ({exc}); {rerun}")
+
+
+def _parquet(read, path: str | os.PathLike, **kwargs):
+    """`read(path, **kwargs)`, a broken file raised as `unreadable`."""
+    try:
+        return read(path, **kwargs)
+    except (pa.ArrowInvalid, OSError) as exc:
+        if isinstance(exc, FileNotFoundError):
+            raise
+        raise unreadable(path, exc) from None
 
 
 def order_table(df: pd.DataFrame, artifact: str) -> pd.DataFrame:
@@ -404,7 +459,9 @@ def read_table(
     `rows` keeps only the rows whose column equals the value (None: is null;
     floats within 1e-6, so that 0.1 from YAML finds 0.1 from Parquet), before
     anything is converted: reading a slice of millions of rows costs the slice."""
-    table = pq.read_table(path, columns=list(columns) if columns else None, filters=_row_filter(rows) if rows else None)
+    table = _parquet(
+        pq.read_table, path, columns=list(columns) if columns else None, filters=_row_filter(rows) if rows else None
+    )
     _check_artifact_columns(table, path, artifact, columns)
     return frame_of(table)
 
@@ -413,7 +470,7 @@ def read_arrow(path: str | os.PathLike, artifact: str, dictionaries: Sequence[st
     """An artifact as the Arrow table Parquet gives, its columns checked.
     `dictionaries` are read dictionary-encoded (each row group's distinct values
     once: an id column of millions of rows then costs its few thousand ids)."""
-    table = pq.read_table(path, read_dictionary=list(dictionaries) or None)
+    table = _parquet(pq.read_table, path, read_dictionary=list(dictionaries) or None)
     _check_artifact_columns(table, path, artifact, None)
     return table
 
@@ -470,7 +527,7 @@ def _row_filter(rows: Mapping[str, object]) -> pc.Expression:
 
 
 def read_metadata(path: str | os.PathLike) -> dict:
-    meta = pq.read_schema(path).metadata or {}
+    meta = _parquet(pq.read_schema, path).metadata or {}
     raw = meta.get(b"udm")
     return json.loads(raw) if raw else {}
 

@@ -29,14 +29,15 @@ def setup_logging(log_path: str | None) -> None:
 def run(smk: Any, main: Callable[..., Any], **kwargs: Any) -> Any:
     """Call `main(**kwargs)` with logging routed to the rule's log.
 
-    A bad-input error or a full disk is logged as one clear line (and printed to
-    stderr, which Snakemake shows) instead of a long traceback; other errors
-    keep theirs.
+    A bad-input error, a broken artifact (naming the rule to rerun) or a full
+    disk is logged as one clear line (and printed to stderr, which Snakemake
+    shows) instead of a long traceback; other errors keep theirs.
     """
     log = smk.log[0] if len(smk.log) else None
     setup_logging(log)
     use_retaining_pool()
     logger = logging.getLogger(smk.rule)
+    from udm.core.artifacts import ArtifactError
     from udm.core.errors import DiskFullError, InputError
 
     start = time.perf_counter()
@@ -46,7 +47,7 @@ def run(smk: Any, main: Callable[..., Any], **kwargs: Any) -> Any:
         logger.error("bad input: %s", err)
         print(f"\nERROR (rule {smk.rule}): {err}\n", file=sys.stderr)
         sys.exit(1)
-    except DiskFullError as err:
+    except (DiskFullError, ArtifactError) as err:
         logger.error("%s", err)
         print(f"\nERROR (rule {smk.rule}): {err}\n", file=sys.stderr)
         sys.exit(1)

@@ -20,6 +20,7 @@ from udm.core.errors import InputError
 from udm.data.ingest.feature_table import read_feature_table
 from udm.data.ingest.ids import compile_id_regex
 from udm.data.ingest.images import assign_views, discover_images, verify_depth_headers, verify_readable
+from udm.data.table_header import table_header  # noqa: F401 (re-exported)
 
 # without {instance} in the pattern or an instance_regex, every image is its own object
 WHOLE_ID = r"^(?P<instance>.+)$"
@@ -56,25 +57,6 @@ def require_depth(images: pd.DataFrame, trained_with_depth: bool, feature_set: s
             f"no depth image: feature set '{feature_set}' was trained on RGB-D views, so every new image needs "
             "its depth file (set predict.images.depth_pattern)",
         )
-
-
-def table_header(path: str | Path, fmt: str | None = None) -> list[str]:
-    """The column names of a CSV or Parquet table (nothing else is read)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(path, "feature table file does not exist")
-    fmt = fmt or ("parquet" if path.suffix.lower() in (".parquet", ".pq") else "csv")
-    if fmt == "parquet":
-        import pyarrow.parquet as pq
-
-        try:
-            return [str(n) for n in pq.read_schema(path).names if not str(n).startswith("__index_level_")]
-        except Exception as exc:  # pyarrow raises several types for bad files
-            raise InputError(path, f"cannot read Parquet file: {exc}") from None
-    try:
-        return [str(c) for c in pd.read_csv(path, nrows=0, encoding="utf-8").columns]
-    except (UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise InputError(path, f"cannot read the CSV header: {exc}") from None
 
 
 def check_columns(

@@ -11,7 +11,7 @@ import time
 
 import pandas as pd
 
-from udm.core.artifacts import read_table, write_table, write_text_atomic
+from udm.core.artifacts import read_table, unreadable, write_table, write_text_atomic
 from udm.core.errors import InputError
 from udm.core.vocab import feature_set_bases
 
@@ -72,7 +72,12 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     start = time.perf_counter()
     classifiers = read_table(inputs["classifiers"], "classifiers")
     standardization = read_table(inputs["standardization"], "standardization")
-    states = torch.load(inputs["vae"], map_location="cpu", weights_only=True)
+    try:
+        states = torch.load(inputs["vae"], map_location="cpu", weights_only=True)
+    except (RuntimeError, EOFError, OSError) as exc:  # a truncated zip archive
+        if isinstance(exc, FileNotFoundError):
+            raise
+        raise unreadable(inputs["vae"], exc, "a torch model file") from None
     loaded = time.perf_counter()
     features, images = new_features(spec, inputs, params, standardization, threads)
     extracted = time.perf_counter()
