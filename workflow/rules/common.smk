@@ -12,11 +12,17 @@ validate(config, schema="../schemas/config.schema.yaml")
 # the library lives next to the rule scripts
 sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 
+from udm.core.code_digest import Library  # noqa: E402
 from udm.core.deploy import Deploy  # noqa: E402
 from udm.core.plan import Plan  # noqa: E402
 from udm.core.studies import base_dataset, format_value, predefined_runs  # noqa: E402
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
-from udm.data.ingest.manifest import image_manifest_digest, source_files  # noqa: E402
+from udm.data.ingest.manifest import (  # noqa: E402
+    image_manifest_digest,
+    source_digest,
+    source_files,
+    visual_inputs_digest,
+)
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
 from udm.data.table_header import check_predict_table  # noqa: E402
 
@@ -42,6 +48,18 @@ wildcard_constraints:
     experiment="|".join(sorted(config["experiments"], key=len, reverse=True)),
     figure="|".join(FIGURES),
     study="|".join(sorted(config["studies"], key=len, reverse=True)) or "no_study",
+
+
+# the rule scripts and the library they import
+SCRIPTS = Path(workflow.basedir) / "workflow" / "scripts"
+LIBRARY = Library(SCRIPTS)
+
+
+def code_digest(script):
+    """Params: a digest of the library modules a rule script imports, at any
+    depth (udm.core.code_digest). Editing one reruns exactly the jobs whose
+    stage imports it, and what follows; comments and formatting do not count."""
+    return LIBRARY.digest(SCRIPTS / f"{script}.py")
 
 
 def stage_params(value):

@@ -4,8 +4,9 @@
 
 rule prepare_dataset:
     input:
-        # a real dataset's description, feature and category files
-        sources=lambda wc: source_files(config["datasets"][wc.dataset]),
+        # a real dataset's description, feature and category files; ancient: their
+        # bytes count (params source_digest), not their timestamps
+        sources=lambda wc: [ancient(f) for f in source_files(config["datasets"][wc.dataset])],
     output:
         instances="results/{dataset}/dataset/instances.parquet",
         images="results/{dataset}/dataset/images.parquet",
@@ -29,8 +30,11 @@ rule prepare_dataset:
         n_folds=config["cv"]["n_folds"],
         seed=config["seed"],
         image_dir=lambda wc: f"results/{wc.dataset}/dataset/images",
-        # changes when an image file is edited, added or removed (a params change reruns the job)
+        # digests of the files' bytes: they change when a file is edited, added or
+        # removed, whatever its timestamps (a params change reruns the job)
+        source_digest=lambda wc: source_digest(config["datasets"][wc.dataset]),
         image_manifest=lambda wc: image_manifest_digest(config["datasets"][wc.dataset]),
+        code=code_digest("prepare_dataset"),
     script:
         "../scripts/prepare_dataset.py"
 
@@ -55,6 +59,8 @@ rule plot_contact_sheet:
     resources:
         mem_mb=1000,
         runtime=5,
+    params:
+        code=code_digest("plot_contact_sheet"),
     script:
         "../scripts/plot_contact_sheet.py"
 

@@ -27,6 +27,7 @@ rule pretrain_vae:
         runs=lambda wc: PLAN.vae_runs(wc.dataset, wc.fs),
         vae=section("vae"),
         seed=config["seed"],
+        code=code_digest("pretrain_vae"),
     script:
         "../scripts/pretrain_vae.py"
 

@@ -2,10 +2,29 @@
 # like kernel+cnn are joined by the stages that read them.
 
 
+# The digest of what the images and feature-table artifacts are made of (image
+# bytes, feature table bytes, the dataset's image settings), as a file: it is
+# rewritten, and the features rerun, exactly when that digest changes. The
+# features read those artifacts as `ancient` inputs, so a dataset-stage rerun for
+# a description edit (same images) does not recompute them.
+rule record_visual_inputs:
+    output:
+        digest="results/{dataset}/dataset/visual_inputs.txt",
+    log:
+        "logs/{dataset}/record_visual_inputs.log",
+    localrule: True
+    params:
+        digest=lambda wc: visual_inputs_digest(config["datasets"][wc.dataset], config["seed"]),
+    shell:
+        "echo {params.digest} > {output.digest} 2> {log}"
+
+
 rule extract_features:
+    # str(): ancient() flags its argument in place, and the dataset rule's own output must stay plain
     input:
-        images=rules.prepare_dataset.output.images,
-        feature_table=rules.prepare_dataset.output.feature_table,
+        images=ancient(str(rules.prepare_dataset.output.images)),
+        feature_table=ancient(str(rules.prepare_dataset.output.feature_table)),
+        visual_inputs=rules.record_visual_inputs.output.digest,
     output:
         table="results/{dataset}/features/{base}.parquet",
     log:
@@ -22,6 +41,7 @@ rule extract_features:
         runtime=30,
     params:
         options=lambda wc: stage_params(config["features"].get(wc.base, {})),
+        code=code_digest("extract_features"),
     script:
         "../scripts/extract_features.py"
 

@@ -29,6 +29,7 @@ rule plot_figure:
         runtime=5,
     params:
         experiment=figure_params,
+        code=code_digest("plot_figure"),
     script:
         "../scripts/plot_figure.py"
 

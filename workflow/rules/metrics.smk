@@ -26,6 +26,7 @@ rule evaluate_predictions:
         # test images are sampled by dataset name: a variant run draws its dataset's
         sampling_dataset=lambda wc: base_dataset(wc.dataset),
         seed=config["seed"],
+        code=code_digest("evaluate_predictions"),
     script:
         "../scripts/evaluate_predictions.py"
 

@@ -22,6 +22,7 @@ rule select_final_negatives:
         labels=stage_params(config["labels"]),
         negatives=stage_params(config["negatives"]),
         seed=config["seed"],
+        code=code_digest("select_final_negatives"),
     script:
         "../scripts/select_final_negatives.py"
 
@@ -58,6 +59,7 @@ rule train_final_models:
         vae=stage_params({k: v for k, v in config["vae"].items() if k not in ("n_seeds", "pretrain_on")}),
         tokenize=stage_params(config["tokenize"]),
         seed=config["seed"],
+        code=code_digest("train_final_models"),
     script:
         "../scripts/train_final_models.py"
 

@@ -29,6 +29,7 @@ rule select_negatives:
         labels=section("labels"),
         negatives=section("negatives"),
         seed=config["seed"],
+        code=code_digest("select_negatives"),
     script:
         "../scripts/select_negatives.py"
 

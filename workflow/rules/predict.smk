@@ -28,6 +28,7 @@ rule predict_words:
         dataset_features=lambda wc: stage_params(config["datasets"][wc.dataset].get("features") or {}),
         # changes when a new image is edited, added or removed (a params change reruns the job)
         image_manifest=image_manifest_digest({"source": "files", "images": (DEPLOY.predict or {}).get("images")}),
+        code=code_digest("predict_words"),
     script:
         "../scripts/predict_words.py"
 
@@ -52,6 +53,7 @@ rule plot_predictions:
         runtime=10,
     params:
         predict=stage_params(DEPLOY.predict),
+        code=code_digest("plot_predictions"),
     script:
         "../scripts/plot_predictions.py"
 

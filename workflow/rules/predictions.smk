@@ -19,6 +19,8 @@ rule compile_solver:
     resources:
         mem_mb=1000,
         runtime=5,
+    params:
+        code=code_digest("compile_solver"),
     script:
         "../scripts/compile_solver.py"
 
@@ -47,6 +49,7 @@ rule train_classifiers:
         classifier=section("classifier"),
         tokenize=stage_params(config["tokenize"]),
         seed=config["seed"],
+        code=code_digest("train_classifiers"),
     script:
         "../scripts/train_classifiers.py"
 

@@ -20,6 +20,7 @@ rule make_report:
     params:
         config=config,
         snakefile=workflow.main_snakefile,
+        code=code_digest("make_report"),
     script:
         "../scripts/make_report.py"
 

@@ -36,6 +36,7 @@ rule make_study_tables:
         rows=lambda wc: study_row_params(wc.study),
         study=lambda wc: stage_params(config["studies"][wc.study]),
         seed=config["seed"],
+        code=code_digest("make_study_tables"),
     script:
         "../scripts/make_study_tables.py"
 
@@ -61,6 +62,7 @@ rule plot_study:
         runtime=5,
     params:
         title=lambda wc: f"{wc.study}: when is UDM ahead of category-free LR? ({config['studies'][wc.study]['dataset']})",
+        code=code_digest("plot_study"),
     script:
         "../scripts/plot_study.py"
 

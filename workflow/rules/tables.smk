@@ -20,6 +20,7 @@ rule make_tables:
     params:
         experiment=table_params,
         seed=config["seed"],
+        code=code_digest("make_tables"),
     script:
         "../scripts/make_tables.py"
 

@@ -18,6 +18,7 @@ rule tokenize_descriptions:
         runtime=5,
     params:
         tokenize=stage_params(config["tokenize"]),
+        code=code_digest("tokenize_descriptions"),
     script:
         "../scripts/tokenize_descriptions.py"
 

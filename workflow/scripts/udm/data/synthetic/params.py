@@ -156,7 +156,7 @@ def check_synthetic_datasets(datasets: dict, n_folds: int | None = None) -> None
     """The generator's parameters of every synthetic dataset in the config,
     checked at DAG parse time so a typo stops the run before any job starts;
     and, given `n_folds`, that its instances fill that many folds (`check_n_folds`)."""
-    from udm.data.folds import check_n_folds
+    from udm.data.fold_count import check_n_folds
 
     for name, spec in datasets.items():
         if spec["source"] != "synthetic":
