@@ -57,6 +57,8 @@ class Library:
         self.root = Path(scripts_dir)
         self.cache_path = Path(cache_path) if cache_path else None
         self._parsed: dict[str, tuple[list[str], str]] = {}
+        self._resolved: dict[str, list[Path]] = {}
+        self._closures: dict[Path, list[Path]] = {}
         self._entries: dict[str, list] = {}
         self._changed = False
         if self.cache_path is not None:
@@ -78,12 +80,15 @@ class Library:
     def resolve(self, name: str) -> list[Path]:
         """The files an import of `name` runs: the module (or, for a name inside
         a module, that module) and the packages above it."""
+        if name in self._resolved:
+            return self._resolved[name]
         parts = name.split(".")
         files = []
         for i in range(1, len(parts) + 1):
             path = self.module_file(".".join(parts[:i]))
             if path is not None:
                 files.append(path)
+        self._resolved[name] = files
         return files
 
     def parse(self, path: Path) -> tuple[list[str], str]:
@@ -106,6 +111,8 @@ class Library:
         """Every library file `path` (a rule script or a module) imports, at any
         depth, sorted; `path` itself is left out."""
         start = Path(path)
+        if start in self._closures:
+            return self._closures[start]
         seen: set[Path] = set()
         todo = [start]
         while todo:
@@ -115,7 +122,8 @@ class Library:
                     if dep not in seen and dep != start:
                         seen.add(dep)
                         todo.append(dep)
-        return sorted(seen)
+        self._closures[start] = sorted(seen)
+        return self._closures[start]
 
     def digest(self, path: str | os.PathLike) -> str:
         """One digest of the syntax trees of every library module `path` imports."""
