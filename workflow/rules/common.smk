@@ -31,8 +31,8 @@ check_synthetic_datasets(config["datasets"], config["cv"]["n_folds"])
 DATASETS = PLAN.datasets()
 # the final models (`models`) and what `predict` applies them to
 DEPLOY = Deploy(config, PLAN)
-# a prediction table the final models cannot read fails now, not after training them
-check_predict_table(config, DEPLOY.predict, DEPLOY.feature_sets(DEPLOY.predict["dataset"]) if DEPLOY.predict else [])
+if DEPLOY.predict:  # a prediction table the final models cannot read fails now, not after training them
+    check_predict_table(config, DEPLOY.predict, DEPLOY.feature_sets(DEPLOY.predict["dataset"]))
 
 
 wildcard_constraints:

@@ -61,12 +61,12 @@ def table_fits(columns: list[str], feature_set: str, train_columns: list[str] | 
     return None
 
 
-def check_predict_table(config: dict, spec: dict | None, sets: list[str]) -> None:
+def check_predict_table(config: dict, spec: dict, sets: list[str]) -> None:
     """At DAG parse time: a `predict.features` table that the chosen final
     models (`spec["feature_set"]`) cannot read fails before they are trained,
     naming the file and the model feature sets that could (`sets`: the dataset's).
     A table not there yet is left to Snakemake's missing-input error."""
-    if not spec or not spec.get("features"):
+    if not spec.get("features"):
         return
     table = spec["features"]
     path = Path(table["path"])
