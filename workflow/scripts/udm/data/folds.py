@@ -6,8 +6,8 @@ import logging
 
 import pandas as pd
 
-from udm.core.errors import InputError
 from udm.core.seeds import rng
+from udm.data.fold_count import check_n_folds
 
 log = logging.getLogger(__name__)
 
@@ -21,11 +21,10 @@ def assign_folds(instances: pd.DataFrame, n_folds: int, seed: int) -> pd.DataFra
     instance follow it into its fold.  A class with fewer instances than folds
     (the public 300-object set has classes of 3 for 4 folds) still has its
     instances in distinct folds; it has no test instance in some folds, and a
-    warning lists such classes.  Only a split that leaves a fold without any
-    instance is an error.
+    warning lists such classes.  Only a split that leaves a fold fewer than two
+    test instances is an error (`check_n_folds`).
     """
-    if n_folds < 2:
-        raise InputError(None, f"cv.n_folds must be at least 2, got {n_folds}")
+    check_n_folds(n_folds, len(instances), "the dataset")
     sizes = instances.groupby("class", sort=True)["instance_id"].count()
     too_small = sizes[sizes < n_folds]
     if len(too_small):
@@ -45,12 +44,5 @@ def assign_folds(instances: pd.DataFrame, n_folds: int, seed: int) -> pd.DataFra
             rows.append((ids[idx], cls, int((rank + offset) % n_folds)))
         offset += len(ids)
     out = pd.DataFrame(rows, columns=["instance_id", "class", "fold"])
-    empty = sorted(set(range(n_folds)) - set(out["fold"]))
-    if empty:
-        raise InputError(
-            None,
-            f"cv.n_folds={n_folds} leaves fold(s) {empty} without any instance ({len(out)} instances in all); "
-            "lower cv.n_folds",
-        )
     out["fold"] = out["fold"].astype("int16")
     return out.sort_values("instance_id").reset_index(drop=True)
