@@ -89,6 +89,7 @@ rule plot_study_heatmap:
     params:
         factor_keys=lambda wc: [f["key"] for f in config["studies"][wc.study]["factors"]],
         title=lambda wc: f"{wc.study}: UDM - LR per crossed setting ({config['studies'][wc.study]['dataset']})",
+        code=code_digest("plot_study_heatmap"),
     script:
         "../scripts/plot_study_heatmap.py"
 
@@ -115,6 +116,7 @@ rule measure_embedding_scale:
     params:
         study=lambda wc: stage_params(config["studies"][wc.study]),
         vae_subset=lambda wc: PLAN.vae_subset(wc.dataset, "p100"),
+        code=code_digest("measure_embedding_scale"),
     script:
         "../scripts/measure_embedding_scale.py"
 
