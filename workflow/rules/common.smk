@@ -223,6 +223,31 @@ def study_outputs(study):
     ]
 
 
+def calibration_inputs(wc):
+    """What calibrate_final_models reads: the final labels (base rates) and,
+    where the cross-validation ran the feature set, its out-of-fold
+    probabilities with the test labels (none: every map is the identity)."""
+    d, fs = wc.dataset, wc.fs
+    languages = DEPLOY.languages(d)
+    inputs = {
+        "final_labels": per_language(rules.select_final_negatives.output.labels, d, languages),
+        "images": dataset_file(d, "images"),
+    }
+    if fs in PLAN.feature_sets(d):
+        cv_languages = [lang for lang in PLAN.classifier_languages(d, fs) if lang in languages]
+        inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=fs)
+        inputs["labels"] = per_language(rules.select_negatives.output.labels, PLAN.labels_run(d), cv_languages)
+    return inputs
+
+
+def calibration_outputs(kind):
+    """The calibration table (kind "tables") or figure ("figures") of every
+    dataset with final models."""
+    if kind == "tables":
+        return [f"results/{d}/tables/calibration.{ext}" for d in DEPLOY.datasets for ext in ("csv", "md")]
+    return [f"results/{d}/figures/calibration.{ext}" for d in DEPLOY.datasets for ext in ("png", "pdf")]
+
+
 def predict_inputs(wc):
     """What predict_words reads: the final models of the prediction's dataset
     and feature set, the dataset's images table (did training have depth?), the
@@ -230,7 +255,8 @@ def predict_inputs(wc):
     spec = DEPLOY.predict
     d, fs = spec["dataset"], spec["feature_set"]
     models = {k: expand(v, dataset=d, fs=fs)[0] for k, v in rules.train_final_models.output.items()}
-    inputs = {**models, "train_images": dataset_file(d, "images")}
+    calibration = expand(rules.calibrate_final_models.output.calibration, dataset=d, fs=fs)[0]
+    inputs = {**models, "calibration": calibration, "train_images": dataset_file(d, "images")}
     if spec.get("features"):
         inputs["new_features"] = spec["features"]["path"]
         if "external" in feature_set_bases(fs):

@@ -41,3 +41,5 @@ rule figures:
             for e, fig in PLAN.figures(d)
             for ext in ("png", "pdf")
         ],
+        # the final models' reliability curves (models.smk)
+        calibration_outputs("figures"),

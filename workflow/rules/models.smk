@@ -62,6 +62,63 @@ rule train_final_models:
         "../scripts/train_final_models.py"
 
 
+rule calibrate_final_models:
+    input:
+        unpack(calibration_inputs),
+    output:
+        # one map raw -> calibrated probability per final classifier, and the concept's base rate
+        calibration="results/{dataset}/models/final/{fs}/calibration.parquet",
+        # the calibration scored on held-out folds (maps fit on the other folds)
+        scores="results/{dataset}/models/final/{fs}/calibration_scores.parquet",
+        bins="results/{dataset}/models/final/{fs}/calibration_bins.parquet",
+    log:
+        "logs/{dataset}/calibrate_final_models/{fs}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/calibrate_final_models/{fs}.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=15,
+    params:
+        settings=stage_params(DEPLOY.settings()),
+        calibration=stage_params(config["models"]["calibration"]),
+    script:
+        "../scripts/calibrate_final_models.py"
+
+
+rule tabulate_calibration:
+    input:
+        scores=lambda wc: expand(
+            rules.calibrate_final_models.output.scores, dataset=wc.dataset, fs=DEPLOY.feature_sets(wc.dataset)
+        ),
+        bins=lambda wc: expand(
+            rules.calibrate_final_models.output.bins, dataset=wc.dataset, fs=DEPLOY.feature_sets(wc.dataset)
+        ),
+    output:
+        csv="results/{dataset}/tables/calibration.csv",
+        md="results/{dataset}/tables/calibration.md",
+        png=report(
+            "results/{dataset}/figures/calibration.png",
+            caption="../report/calibration.rst",
+            category="Calibration",
+            labels={"figure": "reliability of the final models", "dataset": "{dataset}"},
+        ),
+        pdf="results/{dataset}/figures/calibration.pdf",
+    log:
+        "logs/{dataset}/tabulate_calibration.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/tabulate_calibration.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/tabulate_calibration.py"
+
+
 rule models:
     input:
         [expand(rules.train_final_models.output, dataset=d, fs=fs) for d, fs in DEPLOY.jobs()],
+        [expand(rules.calibrate_final_models.output, dataset=d, fs=fs) for d, fs in DEPLOY.jobs()],
+        calibration_outputs("tables"),
+        calibration_outputs("figures"),

@@ -27,3 +27,5 @@ rule make_tables:
 rule tables:
     input:
         [table_outputs(d, e) for d in DATASETS for e in PLAN.experiment_names(d)],
+        # the final models' calibration on held-out folds (models.smk)
+        calibration_outputs("tables"),

@@ -389,6 +389,25 @@ properties:
         minimum: 1
         maximum: 100
         default: 1
+      calibration:
+        description: >
+          how each final classifier's probabilities are calibrated, on the cross-validation's out-of-fold
+          probabilities of the same setting (config/README.md)
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          method: {type: string, enum: [platt, isotonic], default: platt}
+          min_positives:
+            description: fewer positive out-of-fold images than this - the map pooled over the method's concepts
+            type: integer
+            minimum: 1
+            default: 5
+          min_negatives:
+            description: fewer negative out-of-fold images than this - the map pooled over the method's concepts
+            type: integer
+            minimum: 1
+            default: 5
   predict:
     description: >
       new images or a feature table to apply a dataset's final models to (the `predict` target);
@@ -446,3 +465,22 @@ properties:
         items: {type: string}
         default: []
       retrieval_k: {type: integer, minimum: 1, maximum: 50, default: 6}
+      rank_by:
+        description: >
+          what orders an image's words (and a word's images): the raw probability, the calibrated one, its lift
+          over the word's base rate among the training objects, or its log-odds against that base rate
+        enum: [probability, calibrated, lift, log_odds]
+        default: lift
+      common_base_rate:
+        description: words positive for at least this share of the training objects are marked common
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.5
+      leave_out:
+        description: words left out of the top words and the contact sheet (kept, flagged, in the probabilities)
+        type: array
+        uniqueItems: true
+        items: {type: string}
+        default: []
+      leave_out_common: {type: boolean, default: false}

@@ -210,7 +210,56 @@ SCHEMAS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
         ("features", "fraction", "fold", "input", "latent_dim", "vae_seed", "columns", "mean", "scale"),
         ("features", "fraction", "fold", "input", "latent_dim", "vae_seed"),
     ),
+    # the final models' calibration (udm.models.calibration): one map per final
+    # classifier, fit on the cross-validation's out-of-fold probabilities, and
+    # the concept's base rate among the training instances
+    "calibration": (
+        (
+            "language",
+            "features",
+            "method",
+            "latent_dim",
+            "concept",
+            "kind",
+            "source",
+            "n_oof",
+            "n_oof_pos",
+            "a",
+            "b",
+            "x",
+            "y",
+            "fraction",
+            "n_pos_instances",
+            "n_instances",
+            "base_rate",
+        ),
+        ("language", "features", "method", "latent_dim", "concept"),
+    ),
+    # the calibration on held-out folds: scores per method, reliability curves
+    "calibration_scores": (
+        (
+            "language",
+            "features",
+            "method",
+            "latent_dim",
+            "fraction",
+            "n_concepts",
+            "share_pooled",
+            "n_predictions",
+            "ece_raw",
+            "ece_calibrated",
+            "brier_raw",
+            "brier_calibrated",
+        ),
+        ("language", "features", "method", "latent_dim"),
+    ),
+    "calibration_bins": (
+        ("language", "features", "method", "latent_dim", "probabilities", "bin", "weight", "confidence", "frequency"),
+        ("language", "features", "method", "latent_dim", "probabilities", "bin"),
+    ),
     # predict: every new image's probability for every concept of the final models
+    # (predict_words adds what its ranks order by: calibrated, base_rate, score,
+    # rank_by, common, left_out; udm.models.word_ranking)
     "word_probabilities": (
         (
             "language",

@@ -39,3 +39,85 @@ def top_k_rates(probabilities: pd.DataFrame, summary: pd.DataFrame, truth: pd.Da
             rates[f"frequency_{category}_within"] = float(np.mean([order_within.index(w) < k for w in own[category]]))
             rates[f"n_images_{category}"] = int(true["image_id"].nunique())
     return rates
+
+
+# the ground truth's word columns the ranking measurement reads
+TRUE_WORDS = ("colour", "shape", "object")
+
+
+def ranking_quality(
+    probabilities: pd.DataFrame,
+    summary: pd.DataFrame,
+    truth: pd.DataFrame,
+    rank_by: str,
+    *,
+    k: int = 5,
+    retrieval_k: int = 10,
+    leave_out: set[str] | None = None,
+) -> list[dict]:
+    """How well one ranking (`udm.models.word_ranking`) names new objects, per
+    method and true-word category (colour, shape, object), on new objects only:
+    top-k rate of the true word among all words (``top_k``) and within its
+    category (``top_k_within``), its mean rank among all words and within its
+    category, the frequency-only ranking's top-k rates, and the retrieval
+    precision: for every true word, the share of its `retrieval_k`
+    best-ranked new images whose object it names, averaged over the words.
+
+    `probabilities`: predict's word_probabilities rows of one language and
+    feature set, with calibrated and base_rate; `summary`: the final models'
+    classifier_summary of that language; `truth`: instance_id -> colour,
+    shape, object. `leave_out`: words left out of the word ranking (not of
+    retrieval)."""
+    from udm.models.word_ranking import ranking_score
+
+    leave_out = leave_out or set()
+    by_frequency = summary.sort_values(["n_pos_instances", "concept"], ascending=[False, True], kind="mergesort")
+    order = [w for w in by_frequency["concept"] if w not in leave_out]
+    out = []
+    for method, rows in probabilities.groupby("method"):
+        rows = rows.assign(score=ranking_score(rows["probability"], rows["calibrated"], rows["base_rate"], rank_by))
+        rows = rows.merge(truth, on="instance_id")
+        kept = rows[~rows["concept"].isin(leave_out)].copy()
+        # rank by score, ties by the raw probability then the name (as word_ranking)
+        kept = kept.sort_values(["image_id", "score", "probability", "concept"], ascending=[True, False, False, True])
+        kept["r_all"] = kept.groupby("image_id").cumcount() + 1
+        for category in TRUE_WORDS:
+            if category not in rows.columns:
+                continue
+            known = kept[kept[category].isin(set(kept["concept"]))]
+            true = known[known["concept"] == known[category]]
+            own = known[known["category"] == category].copy()
+            own["r_within"] = own.groupby("image_id").cumcount() + 1
+            own = own[own["concept"] == own[category]]
+            order_within = [
+                w for w in order if w in set(by_frequency.loc[by_frequency["category"] == category, "concept"])
+            ]
+            # retrieval: each true word's best images by this score (ties: raw probability, image id)
+            words = sorted(set(rows[category]) & set(rows["concept"]))
+            precisions = []
+            for w in words:
+                cand = rows[rows["concept"] == w].sort_values(
+                    ["score", "probability", "image_id"], ascending=[False, False, True]
+                )
+                precisions.append(float((cand[category].head(retrieval_k) == w).mean()))
+            out.append(
+                {
+                    "method": method,
+                    "rank_by": rank_by,
+                    "category": category,
+                    "n_images": int(true["image_id"].nunique()),
+                    "top_k": float((true["r_all"] <= k).mean()) if len(true) else float("nan"),
+                    "top_k_within": float((own["r_within"] <= k).mean()) if len(own) else float("nan"),
+                    "mean_rank": float(true["r_all"].mean()) if len(true) else float("nan"),
+                    "mean_rank_within": float(own["r_within"].mean()) if len(own) else float("nan"),
+                    "frequency_top_k": float(np.mean([order.index(w) < k for w in true[category]]))
+                    if len(true)
+                    else float("nan"),
+                    "frequency_top_k_within": float(np.mean([order_within.index(w) < k for w in own[category]]))
+                    if len(own)
+                    else float("nan"),
+                    "n_words": len(words),
+                    "retrieval_precision": float(np.mean(precisions)) if precisions else float("nan"),
+                }
+            )
+    return out

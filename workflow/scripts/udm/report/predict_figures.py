@@ -25,6 +25,23 @@ TILE = 96  # pixels of a thumbnail
 MAX_IMAGES = 96  # the contact sheet shows at most this many images
 
 
+RANK_LABELS = {
+    "probability": "raw probability",
+    "calibrated": "calibrated probability",
+    "lift": "lift over the base rate",
+    "log_odds": "log-odds against the base rate",
+}
+
+
+def score_text(value: float, rank_by: str) -> str:
+    """A ranking score as the contact sheet prints it."""
+    if rank_by == "lift":
+        return f"x{value:.1f}"
+    if rank_by == "log_odds":
+        return f"{value:+.1f}"
+    return f"{value:.3f}"
+
+
 def model_label(method: str, latent_dim) -> str:
     if method == "udm":
         return f"UDM-{int(latent_dim)}" if latent_dim is not None and not pd.isna(latent_dim) else "UDM"
@@ -63,18 +80,21 @@ def contact_sheet(
     columns: int = 8,
 ) -> None:
     """One tile per new image (image id order, at most MAX_IMAGES): its RGB
-    view and its top words with their probabilities (`top`: the top-words rows
-    of one language and method)."""
+    view, its top words with the score they are ranked by (``*``: a common
+    word) and, where concepts have categories, its best colour, shape and
+    object word (`top`: the top-words rows of one language and method)."""
     ids = sorted(top["image_id"].astype(str).unique())
     if not ids:
         raise InputError(None, "contact sheet: no predictions to show")
     shown = ids[:MAX_IMAGES]
-    k = int(top["rank"].max())
+    categories = [c for c in top.columns if c.startswith("top_")]
+    rank_by = str(top["rank_by"].iloc[0]) if "rank_by" in top.columns else "probability"
+    k = int(top.groupby("image_id").size().max()) + len(categories)
     columns = min(columns, len(shown))
     rows = math.ceil(len(shown) / columns)
     words = {i: g.sort_values("rank") for i, g in top.groupby("image_id")}
     # inches: a tile is its title, the image and k lines of words
-    tile_w, image_h, title_h, line_h, head = 1.3, 1.1, 0.16, 0.115, 0.4
+    tile_w, image_h, title_h, line_h, head = 1.3, 1.1, 0.16, 0.115, 0.55
     tile_h = title_h + image_h + line_h * k + 0.08
     width, height = columns * tile_w + 0.1, rows * tile_h + head
     with plt.rc_context(STYLE):
@@ -87,10 +107,21 @@ def contact_sheet(
             ax.imshow(thumbnail(rgb_paths[image_id]))
             ax.set_axis_off()
             ax.set_title(image_id, fontsize=6, pad=2)
-            lines = [f"{w} {p:.3f}" for w, p in zip(words[image_id]["concept"], words[image_id]["probability"])]
+            picked = words[image_id]
+            common = picked["common"] if "common" in picked.columns else [False] * len(picked)
+            score = picked["score"] if "score" in picked.columns else picked["probability"]
+            lines = [
+                f"{w}{'*' if c else ''} {score_text(v, rank_by)}" for w, c, v in zip(picked["concept"], common, score)
+            ]
+            first = picked.iloc[0]
+            lines += [f"{c[4:]}: {first[c]}" for c in categories if isinstance(first[c], str)]
             fig.text(x / width, (y - 0.03) / height, "\n".join(lines), va="top", ha="left", fontsize=6.5)
         more = f" (the first {len(shown)} of {len(ids)} images)" if len(ids) > len(shown) else ""
-        fig.suptitle(f"{title}: top {k} words per image{more}", fontsize=9, y=1 - 0.12 / height, va="top")
+        n_top = k - len(categories)
+        heading = f"{title}: top {n_top} words per image by {RANK_LABELS.get(rank_by, rank_by)}{more}"
+        if "common" in top.columns and top["common"].any():
+            heading += "\n* common: positive for most training objects"
+        fig.suptitle(heading, fontsize=9, y=1 - 0.08 / height, va="top")
         _save(fig, path)
 
 

@@ -1,5 +1,6 @@
-"""Tables of a prediction run: the top words of every new image, and the new
-images ranked for chosen words (from the ``word_probabilities`` artifact)."""
+"""Tables of a prediction run: the top words of every new image (with its best
+word of each category), and the new images ranked for chosen words (from the
+``word_probabilities`` artifact, ranked by `udm.models.word_ranking`)."""
 
 from __future__ import annotations
 
@@ -20,6 +21,11 @@ TOP_WORD_COLUMNS = [
     "concept",
     "category",
     "probability",
+    "calibrated",
+    "base_rate",
+    "score",
+    "rank_by",
+    "common",
 ]
 RETRIEVAL_COLUMNS = [
     "language",
@@ -31,6 +37,9 @@ RETRIEVAL_COLUMNS = [
     "image_id",
     "instance_id",
     "probability",
+    "calibrated",
+    "score",
+    "rank_by",
 ]
 
 
@@ -43,9 +52,19 @@ def select_model(probabilities: pd.DataFrame, language: str, method: str) -> pd.
 
 
 def top_words(probabilities: pd.DataFrame, k: int) -> pd.DataFrame:
-    """Per new image (and language and method), its k most probable words."""
-    top = probabilities[probabilities["rank"] <= k]
-    return top.sort_values(["language", "method", "image_id", "rank"], kind="mergesort")[TOP_WORD_COLUMNS]
+    """Per new image (and language and method), its k best-ranked words that
+    are not left out, and on every row the image's best word of each category
+    (``top_colour``, ... where concepts have categories)."""
+    from udm.core.vocab import CATEGORIES
+    from udm.models.word_ranking import category_tops
+
+    # left-out words rank after every kept one: ranks 1..k are the kept words'
+    top = probabilities[(probabilities["rank"] <= k) & ~probabilities["left_out"]]
+    top = top.sort_values(["language", "method", "image_id", "rank"], kind="mergesort")
+    tops = category_tops(probabilities, CATEGORIES)
+    keys = ["language", "features", "method", "latent_dim", "image_id"]
+    extra = [c for c in tops.columns if c not in keys]
+    return top[TOP_WORD_COLUMNS].merge(tops, on=keys, how="left")[[*TOP_WORD_COLUMNS, *extra]]
 
 
 def default_words(summary: pd.DataFrame, language: str, n: int = 6) -> list[str]:

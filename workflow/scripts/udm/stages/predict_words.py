@@ -62,6 +62,29 @@ def new_features(spec: dict, inputs: dict, params: dict, standardization: pd.Dat
     return features, images
 
 
+def ranked_words(probabilities: pd.DataFrame, calibration: pd.DataFrame, spec: dict, inputs) -> pd.DataFrame:
+    """The probabilities calibrated and ranked as config `predict` says
+    (rank_by, common_base_rate, leave_out, leave_out_common)."""
+    from udm.models.word_ranking import rank_words, with_calibration
+
+    out = with_calibration(probabilities, calibration, source=inputs["calibration"])
+    unknown = sorted(set(spec["leave_out"]) - set(out["concept"]))
+    if unknown:
+        raise InputError(None, f"config key 'predict.leave_out': {unknown[0]!r} has no final classifier")
+    out = rank_words(
+        out,
+        spec["rank_by"],
+        common_base_rate=spec["common_base_rate"],
+        leave_out=spec["leave_out"],
+        leave_out_common=spec["leave_out_common"],
+    )
+    common = sorted(set(out.loc[out["common"], "concept"]))
+    left = sorted(set(out.loc[out["left_out"], "concept"]))
+    log.info("ranked by %s; common words (base rate >= %s): %s", spec["rank_by"], spec["common_base_rate"], common)
+    log.info("left out of the top words: %s", left or "none")
+    return out
+
+
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     import torch
 
@@ -78,6 +101,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     extracted = time.perf_counter()
     torch.set_num_threads(max(1, int(threads)))
     probabilities = word_probabilities(features, classifiers, standardization, states, source=inputs["classifiers"])
+    probabilities = ranked_words(probabilities, read_table(inputs["calibration"], "calibration"), spec, inputs)
     scored = time.perf_counter()
     log.info(
         "%d new images, %d classifiers: models read in %.2f s, features in %.2f s, probabilities in %.2f s",
