@@ -8,7 +8,9 @@ of the same classes drawn with another synthetic seed, and for each feature set
 one `predict` run. Prints the models' time, and per feature set the predict
 run's wall time (Snakemake included), the predict_words job's own time and its
 split (models read, features, probabilities), the plot job's time, and the
-top-5 rates of the colour and object words against the frequency-only ranking.
+top-5 rates of the colour and object words under the default ranking
+(`predict.rank_by`) against the frequency-only ranking. Every ranking's
+figures: perf/predict_ranking.py.
 """
 
 from __future__ import annotations

@@ -147,8 +147,18 @@ def test_predict_writes_probabilities_top_words_retrieval_and_figures(run):
     assert probabilities["probability"].between(0, 1).all()
     top = pd.read_csv(out / "fresh.csv")
     assert top.groupby(["image_id", "method"])["rank"].apply(lambda r: list(r) == [1, 2, 3, 4, 5]).all()
-    first = probabilities[probabilities["rank"] == 1].set_index(["method", "image_id"])["probability"]
-    assert (probabilities.groupby(["method", "image_id"])["probability"].max() == first).all()
+    # rank 1 is the best score of the configured ranking (predict.rank_by)
+    first = probabilities[probabilities["rank"] == 1].set_index(["method", "image_id"])["score"]
+    assert (probabilities.groupby(["method", "image_id"])["score"].max() == first).all()
+    assert set(probabilities["rank_by"]) == {"lift"}
+    # every image's best colour and object word, on each of its rows
+    colour = (
+        probabilities[probabilities["category"] == "colour"].sort_values("rank").drop_duplicates(["method", "image_id"])
+    )
+    best = colour.set_index(["method", "image_id"])["concept"]
+    got = top.drop_duplicates(["method", "image_id"]).set_index(["method", "image_id"])["top_colour"]
+    assert (got == best.reindex(got.index)).all()
+    assert {"top_object", "top_shape", "calibrated", "base_rate", "common"} <= set(top.columns)
     ranked = pd.read_csv(out / "fresh_retrieval.csv")
     assert list(dict.fromkeys(ranked["concept"])) == ["red", "yellow", "banana", "cube"]
     assert (ranked["method"] == "udm").all() and len(ranked) == 4 * n_images
@@ -169,6 +179,26 @@ def test_top5_rates_on_new_objects_beat_the_frequency_ranking(run):
         assert (rates[f"{method}_colour"] + rates[f"{method}_object"]) / 2 > frequency, rates
 
 
+def test_final_models_are_calibrated_on_out_of_fold_probabilities_only(run):
+    """LR's maps come from the cross-validation's LR classifiers; the tiny
+    config's cross-validation has no UDM-50, so UDM keeps its raw probability
+    (source none); the held-out ECE table covers what was calibrated."""
+    workdir, _ = run
+    r = workdir / "results" / "tiny"
+    maps = read_table(r / "models" / "final" / "kernel" / "calibration.parquet", "calibration")
+    lr, udm = maps[maps["method"] == "lr"], maps[maps["method"] == "udm"]
+    assert set(lr["source"]) <= {"concept", "pooled"} and (lr["source"] == "concept").any()
+    assert (udm["source"] == "none").all() and (udm["kind"] == "identity").all()
+    assert (lr["n_oof"] > 0).any() and lr["base_rate"].between(0, 1, inclusive="neither").all()
+    probabilities = read_table(r / "predict" / "fresh.parquet", "word_probabilities")
+    rows = probabilities[probabilities["method"] == "udm"]
+    np.testing.assert_allclose(rows["calibrated"], rows["probability"], rtol=1e-6)
+    table = pd.read_csv(r / "tables" / "calibration.csv")
+    assert table["method"].tolist() == ["lr"]
+    assert table["ece_calibrated"].iloc[0] < table["ece_raw"].iloc[0], table
+    assert (r / "figures" / "calibration.png").stat().st_size > 10_000
+
+
 def test_predict_from_a_feature_table_and_column_errors(run, tmp_path):
     """A feature table instead of images: the training images' own features
     give their words; a table missing a column or with one too many stops
@@ -177,10 +207,18 @@ def test_predict_from_a_feature_table_and_column_errors(run, tmp_path):
     features = read_table(workdir / "results" / "tiny" / "features" / "kernel.parquet", "feature_table")
     table = features.drop(columns="instance_id").head(10)
     table.to_csv(workdir / "table.csv", index=False)
-    config = predict_config(workdir, "table", features={"path": "table.csv", "id_column": "image_id"})
+    spec = {"features": {"path": "table.csv", "id_column": "image_id"}, "leave_out": ["red"], "leave_out_common": True}
+    config = predict_config(workdir, "table", **spec)
     snakemake(workdir, "predict", "--configfile", str(TINY_CONFIG), str(config))
     probabilities = read_table(workdir / "results" / "tiny" / "predict" / "table.parquet", "word_probabilities")
     assert probabilities["image_id"].nunique() == 10
+    # left-out words stay, flagged and ranked last, and leave the top words
+    left = probabilities[probabilities["left_out"]]
+    assert set(left["concept"]) == {"red"} | set(probabilities.loc[probabilities["common"], "concept"])
+    n_kept = probabilities.loc[~probabilities["left_out"], "concept"].nunique()
+    assert (left["rank"] > n_kept).all()
+    top = pd.read_csv(workdir / "results" / "tiny" / "predict" / "table.csv")
+    assert not set(top["concept"]) & set(left["concept"]) and not set(top["top_colour"]) & set(left["concept"])
     assert not (workdir / "results" / "tiny" / "predict" / "table_contact_sheet.png").exists()
 
     table.drop(columns="shape__7").to_csv(workdir / "missing.csv", index=False)

@@ -1,0 +1,123 @@
+"""Measure how well each `predict.rank_by` ranking names new objects (asserts nothing).
+
+    python perf/predict_ranking.py [--images 100] [--features kernel] [--keep DIR] [--forcerun RULE ...]
+
+In a working directory (fresh, or --keep DIR holding a run of the default
+config: its results are reused): the default config's `synthetic` dataset and
+its final models (English), the calibration of those models, then `--images`
+new RGB-D views of the same classes drawn with another synthetic seed (new
+objects only: no image or object is shared with training), and one `predict`
+run per feature set. From its probabilities (raw, calibrated, base rate) it
+prints, per ranking and method, for the true colour, shape and object word of
+every new image: the top-5 rate among all words and within its category, the
+mean rank, the frequency-only ranking's top-5 rates, and the retrieval
+precision (the share of a true word's 10 best-ranked new images that it
+names); then the same with the common words left out; then the calibration
+table (held-out folds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "workflow" / "scripts"))
+sys.path.insert(0, str(REPO / "perf"))
+DEFAULT = str(REPO / "config" / "config.yaml")
+LAYOUT = {
+    "root": "new_objects",
+    "rgb_pattern": "{class}/{instance}/{image}_rgb.png",
+    "depth_pattern": "{class}/{instance}/{image}_depth.png",
+}
+
+
+def quality_table(probabilities: pd.DataFrame, summary: pd.DataFrame, truth: pd.DataFrame, leave_out=None):
+    from udm.evaluation.ranking import ranking_quality
+    from udm.models.word_ranking import RANKINGS
+
+    rows = [
+        r for rank_by in RANKINGS for r in ranking_quality(probabilities, summary, truth, rank_by, leave_out=leave_out)
+    ]
+    return pd.DataFrame(rows)
+
+
+def print_table(table: pd.DataFrame) -> None:
+    wide = table.pivot_table(
+        index=["method", "rank_by"],
+        columns="category",
+        values=["top_k", "top_k_within", "mean_rank", "retrieval_precision"],
+    )
+    wide.columns = [f"{v}_{c}" for v, c in wide.columns]
+    order = [
+        f"{v}_{c}"
+        for v in ("top_k", "top_k_within", "mean_rank", "retrieval_precision")
+        for c in ("colour", "object", "shape")
+    ]
+    wide = wide[[c for c in order if c in wide.columns]]
+    both = table[table["category"].isin(["colour", "object"])].pivot_table(index=["method", "rank_by"], values="top_k")
+    wide.insert(0, "top5_colour+object", both["top_k"])
+    with pd.option_context("display.width", 250, "display.max_columns", 30, "display.float_format", "{:.2f}".format):
+        print(wide.to_string())
+    freq = table.drop_duplicates("category").set_index("category")
+    n = table.drop_duplicates("category").set_index("category")["n_images"].to_dict()
+    print(
+        "  frequency-only ranking, top 5 of all words: "
+        + ", ".join(f"{c} {freq.loc[c, 'frequency_top_k']:.2f}" for c in freq.index)
+        + "; within the category: "
+        + ", ".join(f"{c} {freq.loc[c, 'frequency_top_k_within']:.2f}" for c in freq.index)
+        + f" (images with a classifier for the true word: {n})"
+    )
+
+
+def main() -> None:
+    from predict_speed import new_objects, snakemake
+
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--images", type=int, default=100)
+    parser.add_argument("--features", nargs="+", default=["kernel"])
+    parser.add_argument("--seed", type=int, default=777)
+    parser.add_argument("--keep", type=Path, help="working directory to use and keep")
+    parser.add_argument("--forcerun", nargs="*", default=[], help="rules to rerun (e.g. train_classifiers)")
+    args = parser.parse_args()
+    workdir = args.keep or Path(tempfile.mkdtemp(prefix="udm-ranking-"))
+    workdir.mkdir(parents=True, exist_ok=True)
+    truth = new_objects(workdir, args.images, args.seed)
+    models = {"datasets": ["synthetic"], "languages": ["en"], "features": args.features}
+    (workdir / "models.yaml").write_text(yaml.safe_dump({"models": models}))
+    force = ["--forcerun", *args.forcerun] if args.forcerun else []
+    for fs in args.features:
+        name = f"ranking_{fs}"
+        spec = {"name": name, "dataset": "synthetic", "images": LAYOUT, "feature_set": fs}
+        (workdir / f"{name}.yaml").write_text(yaml.safe_dump({"predict": spec}))
+        wall = snakemake(workdir, "predict", *force, "--configfile", DEFAULT, "models.yaml", f"{name}.yaml")
+        force = []  # once is enough
+        r = workdir / "results" / "synthetic"
+        probabilities = pd.read_parquet(r / "predict" / f"{name}.parquet")
+        probabilities = probabilities[probabilities["language"] == "en"]
+        summary = pd.read_parquet(r / "models" / "final" / fs / "summary.parquet")
+        summary = summary[(summary["language"] == "en") & summary["trained"]]
+        en = truth[truth["language"] == "en"]
+        n_words = probabilities["concept"].nunique()
+        default = probabilities["rank_by"].iloc[0]
+        print(
+            f"\n== {fs}: {args.images} new views, {n_words} words, predict {wall:.0f} s wall; default rank_by {default}"
+        )
+        print_table(quality_table(probabilities, summary, en))
+        common = sorted(set(probabilities.loc[probabilities["common"], "concept"]))
+        print(f"\n-- the same with the {len(common)} common words left out ({', '.join(common)}):")
+        print_table(quality_table(probabilities, summary[~summary["concept"].isin(common)], en, leave_out=set(common)))
+        calibration = pd.read_parquet(r / "models" / "final" / fs / "calibration_scores.parquet")
+        print("\n-- calibration on held-out folds:")
+        with pd.option_context("display.width", 250, "display.float_format", "{:.3f}".format):
+            print(calibration[calibration["language"] == "en"].to_string(index=False))
+    print(f"working directory: {workdir}")
+
+
+if __name__ == "__main__":
+    main()

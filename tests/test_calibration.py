@@ -1,0 +1,243 @@
+"""Calibration of the final models from out-of-fold probabilities, and the
+word rankings of `predict` (udm.models.calibration, udm.evaluation.calibration,
+udm.models.word_ranking)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.optimize import minimize
+
+from udm.evaluation.calibration import base_rates, held_out, out_of_fold, scores
+from udm.models.calibration import (
+    apply_map,
+    calibrate,
+    expected_calibration_error,
+    fit_maps,
+    fit_platt,
+    logit,
+    smoothed_targets,
+)
+from udm.models.word_ranking import category_tops, rank_words, ranking_score
+
+
+def test_platt_fits_every_group_at_once_as_a_one_group_optimizer_does():
+    rng = np.random.default_rng(0)
+    xs, ts, gs = [], [], []
+    for g, (slope, shift) in enumerate([(0.3, 0.5), (2.0, -1.0), (0.05, 0.0)]):
+        x = rng.normal(size=150) * 6
+        y = (rng.random(150) < 1 / (1 + np.exp(-(slope * x + shift)))).astype(int)
+        xs.append(x)
+        ts.append(smoothed_targets(y, np.ones(150)))
+        gs.append(np.full(150, g))
+    x, t, groups = np.concatenate(xs), np.concatenate(ts), np.concatenate(gs)
+    a, b = fit_platt(x, t, np.ones(len(x)), groups, 3)
+    for g in range(3):
+        sel = groups == g
+
+        def loss(v, sel=sel):
+            m = v[0] * x[sel] + v[1]
+            return np.sum(t[sel] * np.logaddexp(0, -m) + (1 - t[sel]) * np.logaddexp(0, m))
+
+        ref = minimize(loss, [0.0, 0.0], method="BFGS", options={"gtol": 1e-10}).x
+        assert a[g] == pytest.approx(ref[0], abs=1e-5) and b[g] == pytest.approx(ref[1], abs=1e-5)
+
+
+def test_a_perfectly_separated_concept_gets_a_finite_increasing_map():
+    p = np.array([0.001, 0.01, 0.02, 0.98, 0.99, 0.999])
+    y = np.array([0, 0, 0, 1, 1, 1])
+    a, b = fit_platt(logit(p), smoothed_targets(y, np.ones(6)), np.ones(6), np.zeros(6, int), 1)
+    assert np.isfinite(a[0]) and a[0] > 0
+    out = apply_map(p, "platt", a[0], b[0], None, None)
+    assert np.all(np.diff(out) > 0) and out.max() < 1 and out.min() > 0
+
+
+def oof_rows(concept, fold, probabilities, labels, method="lr"):
+    n = len(probabilities)
+    return pd.DataFrame(
+        {
+            "language": "en",
+            "method": method,
+            "latent_dim": pd.array([None] * n, dtype="Int16"),
+            "fraction": 1.0,
+            "fold": fold,
+            "concept": concept,
+            "image_id": [f"{concept}_{fold}_{i}" for i in range(n)],
+            "probability": probabilities,
+            "label": np.asarray(labels, dtype=np.int8),
+            "weight": 1.0,
+        }
+    )
+
+
+def test_too_few_out_of_fold_positives_fall_back_to_the_pooled_map_and_no_predictions_to_identity():
+    rng = np.random.default_rng(1)
+    many = oof_rows("red", 0, rng.random(40), rng.random(40) < 0.5)
+    few = oof_rows("banana", 0, rng.random(12), [1, 1] + [0] * 10)
+    wanted = pd.DataFrame(
+        {
+            "language": "en",
+            "method": ["lr", "lr", "lr", "udm"],
+            "latent_dim": pd.array([None, None, None, 50], dtype="Int16"),
+            "concept": ["red", "banana", "unseen", "red"],
+        }
+    )
+    maps = fit_maps(pd.concat([many, few]), wanted, kind="platt", min_positives=5, min_negatives=5)
+    source = dict(zip(maps["method"] + "/" + maps["concept"], maps["source"]))
+    assert source == {"lr/red": "concept", "lr/banana": "pooled", "lr/unseen": "pooled", "udm/red": "none"}
+    pooled = maps[maps["concept"].isin(["banana", "unseen"])]
+    assert pooled["a"].nunique() == 1 and pooled["b"].nunique() == 1
+    udm = maps[maps["method"] == "udm"].iloc[0]
+    assert apply_map(np.array([0.3]), udm["kind"], udm["a"], udm["b"], udm["x"], udm["y"])[0] == 0.3
+    # a concept's own map reads its own rows only
+    other = fit_maps(
+        pd.concat([many, few.assign(probability=0.5)]), wanted, kind="platt", min_positives=5, min_negatives=5
+    )
+    assert other.loc[0, "a"] == maps.loc[0, "a"] and other.loc[0, "b"] == maps.loc[0, "b"]
+
+
+def test_held_out_calibration_never_sees_the_fold_it_scores():
+    rng = np.random.default_rng(2)
+    oof = pd.concat([oof_rows("red", f, rng.random(30), rng.random(30) < 0.4) for f in range(4)], ignore_index=True)
+    first = held_out(oof, kind="platt", min_positives=3, min_negatives=3)
+    flipped = oof.copy()
+    flipped.loc[flipped["fold"] == 0, "label"] = 1 - flipped.loc[flipped["fold"] == 0, "label"]
+    second = held_out(flipped, kind="platt", min_positives=3, min_negatives=3)
+    f0 = first["fold"] == 0
+    np.testing.assert_array_equal(first.loc[f0, "calibrated"], second.loc[second["fold"] == 0, "calibrated"])
+    assert not np.array_equal(first.loc[~f0, "calibrated"], second.loc[second["fold"] != 0, "calibrated"])
+
+
+def test_calibration_lowers_the_held_out_ece_of_overconfident_probabilities():
+    rng = np.random.default_rng(3)
+    parts = []
+    for f in range(4):
+        truth = rng.random(200)  # the real chance; the classifier claims it far more sharply
+        y = (rng.random(200) < truth).astype(int)
+        parts.append(oof_rows("red", f, 1 / (1 + np.exp(-12 * (truth - 0.5))), y))
+    held = held_out(pd.concat(parts, ignore_index=True), kind="platt", min_positives=5, min_negatives=5)
+    row = scores(held).iloc[0]
+    assert row["ece_calibrated"] < row["ece_raw"] / 2, row
+
+
+def test_expected_calibration_error_by_hand():
+    # bin 0.1-0.2: p 0.15, 0.15 with one positive (|0.15 - 0.5| = 0.35); bin 0.9-1: p 0.95, positive (0.05)
+    p, y = np.array([0.15, 0.15, 0.95]), np.array([0, 1, 1])
+    assert expected_calibration_error(p, y, np.ones(3)) == pytest.approx((2 * 0.35 + 0.05) / 3)
+
+
+def test_out_of_fold_takes_the_final_setting_the_largest_fraction_and_weighs_vae_seeds():
+    images = pd.DataFrame({"image_id": ["a1", "a2", "b1"], "instance_id": ["a", "a", "b"]})
+    rows = []
+    for fraction in (0.5, 0.7):
+        for method, latent, seed in [("lr", None, None), ("udm", 50, 0), ("udm", 50, 1), ("udm", 12, 0)]:
+            for image, fold in [("a1", 0), ("a2", 0), ("b1", 1)]:
+                rows.append(("en", "pvdm", fraction, fold, "red", method, latent, seed, image, 0.9))
+    columns = ["language", "negatives", "fraction", "fold", "concept", "method", "latent_dim", "vae_seed", "image_id"]
+    predictions = pd.DataFrame(rows, columns=[*columns, "probability"])
+    labels = {"en": pd.DataFrame({"fold": [0, 1], "concept": "red", "instance_id": ["a", "b"], "label": [1, -1]})}
+    oof = out_of_fold(predictions, labels, images, {"methods": ["lr", "udm"], "latent_dim": 50, "negatives": "pvdm"})
+    assert set(oof["fraction"]) == {0.7}
+    assert set(oof["image_id"]) == {"a1", "a2"}  # b is ambiguous (-1) for red
+    assert set(oof.loc[oof["method"] == "udm", "latent_dim"]) == {50}
+    assert oof.groupby("method")["weight"].sum().to_dict() == {"lr": 2.0, "udm": 2.0}
+
+
+def test_base_rates_count_labelled_instances_only():
+    lab = pd.DataFrame({"concept": ["red"] * 4, "instance_id": list("abcd"), "label": [1, 0, -1, 1]})
+    rates = base_rates({"en": lab})
+    assert rates.iloc[0]["base_rate"] == pytest.approx(2 / 3) and rates.iloc[0]["n_instances"] == 3
+
+
+def word_rows():
+    """Two images, four words: 'image' is common, 'purple' rare."""
+    words = {"image": ("", 0.9), "purple": ("colour", 0.05), "red": ("colour", 0.3), "eggplant": ("object", 0.06)}
+    raw = {"x": [0.999, 0.98, 0.99, 0.97], "y": [0.999, 0.2, 0.95, 0.1]}
+    calibrated = {"x": [0.9, 0.6, 0.5, 0.5], "y": [0.9, 0.05, 0.6, 0.02]}
+    rows = []
+    for image in ("x", "y"):
+        for i, (w, (category, base)) in enumerate(words.items()):
+            rows.append(
+                (
+                    "en",
+                    "kernel",
+                    "udm",
+                    50,
+                    image,
+                    image,
+                    w,
+                    category or None,
+                    raw[image][i],
+                    calibrated[image][i],
+                    base,
+                )
+            )
+    columns = ["language", "features", "method", "latent_dim", "image_id", "instance_id", "concept", "category"]
+    out = pd.DataFrame(rows, columns=[*columns, "probability", "calibrated", "base_rate"])
+    out["latent_dim"] = pd.array(out["latent_dim"], dtype="Int16")
+    return out.assign(rank=0, image_rank=0)
+
+
+def test_lift_and_log_odds_put_the_rare_true_words_above_the_common_one():
+    rows = word_rows()
+    ranked = rank_words(rows, "lift", common_base_rate=0.5)
+    x = ranked[ranked["image_id"] == "x"].set_index("concept")
+    assert x.loc["purple", "rank"] == 1 and x.loc["eggplant", "rank"] == 2 and x.loc["image", "rank"] == 4
+    assert x.loc["purple", "score"] == pytest.approx(0.6 / 0.05)
+    assert (
+        ranked.loc[ranked["concept"] == "image", "common"].all()
+        and not ranked.loc[ranked["concept"] != "image", "common"].any()
+    )
+    raw = rank_words(rows, "probability", common_base_rate=0.5)
+    assert raw[(raw["image_id"] == "x") & (raw["rank"] == 1)]["concept"].item() == "image"
+    odds = ranking_score(rows["probability"], rows["calibrated"], rows["base_rate"], "log_odds")
+    assert odds[1] == pytest.approx(np.log(0.6 / 0.4) - np.log(0.05 / 0.95))
+
+
+def test_left_out_words_rank_last_but_stay_and_category_tops_skip_them():
+    ranked = rank_words(word_rows(), "calibrated", common_base_rate=0.5, leave_out=["purple"], leave_out_common=True)
+    x = ranked[ranked["image_id"] == "x"].set_index("concept")
+    assert sorted(x["rank"]) == [1, 2, 3, 4]
+    assert set(x.index[x["rank"] > 2]) == {"image", "purple"} and x.loc[["image", "purple"], "left_out"].all()
+    tops = category_tops(ranked, ("colour", "shape", "object")).set_index("image_id")
+    assert tops.loc["x", "top_colour"] == "red" and tops.loc["x", "top_object"] == "eggplant"
+    assert "top_shape" not in tops.columns  # no word is a shape
+
+
+def test_a_words_order_of_images_is_the_raw_one_under_platt_maps():
+    rng = np.random.default_rng(4)
+    n = 30
+    rows = pd.DataFrame(
+        {
+            "language": "en",
+            "features": "kernel",
+            "method": "lr",
+            "latent_dim": pd.array([None] * n, dtype="Int16"),
+            "image_id": [f"i{i:02d}" for i in range(n)],
+            "instance_id": [f"i{i:02d}" for i in range(n)],
+            "concept": "red",
+            "category": "colour",
+            "probability": rng.random(n).astype(np.float32),
+        }
+    )
+    maps = pd.DataFrame(
+        {"language": ["en"], "method": ["lr"], "latent_dim": pd.array([None], dtype="Int16"), "concept": ["red"]}
+    ).assign(kind="platt", a=0.4, b=-1.0, x=None, y=None)
+    rows["calibrated"] = calibrate(rows, maps)
+    rows["base_rate"] = 0.2
+    orders = {}
+    for rank_by in ("probability", "calibrated", "lift", "log_odds"):
+        ranked = rank_words(rows.assign(rank=0, image_rank=0), rank_by, common_base_rate=0.5)
+        orders[rank_by] = ranked.sort_values("image_rank")["image_id"].tolist()
+    assert all(o == orders["probability"] for o in orders.values())
+
+
+def test_isotonic_maps_are_non_decreasing_and_stay_inside_the_smoothed_targets():
+    rng = np.random.default_rng(5)
+    oof = oof_rows("red", 0, rng.random(60), rng.random(60) < 0.5)
+    wanted = oof[["language", "method", "latent_dim", "concept"]].drop_duplicates()
+    m = fit_maps(oof, wanted, kind="isotonic", min_positives=5, min_negatives=5).iloc[0]
+    out = apply_map(np.linspace(0, 1, 101), m["kind"], m["a"], m["b"], m["x"], m["y"])
+    assert m["source"] == "concept" and np.all(np.diff(out) >= 0)
+    assert out.min() > 0 and out.max() < 1  # smoothed targets: never a certain 0 or 1
