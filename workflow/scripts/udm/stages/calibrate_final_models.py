@@ -28,6 +28,19 @@ def wanted_maps(rates: pd.DataFrame, settings: dict) -> pd.DataFrame:
     return out
 
 
+def final_setting_predictions(path: str, settings: dict) -> pd.DataFrame:
+    """The out-of-fold rows of the final models' negatives, methods and UDM
+    latent size, read slice by slice (the file holds every experiment's)."""
+    columns = ["language", "negatives", "fraction", "fold", "concept", "method", "latent_dim", "vae_seed"]
+    parts = []
+    for method in sorted(settings["methods"]):
+        rows = {"negatives": settings["negatives"], "method": method}
+        if method == "udm":
+            rows["latent_dim"] = int(settings["latent_dim"])
+        parts.append(read_table(path, "predictions", columns=[*columns, "image_id", "probability"], rows=rows))
+    return pd.concat(parts, ignore_index=True)
+
+
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.evaluation.calibration import base_rates, bins, held_out, out_of_fold, scores
     from udm.models.calibration import fit_maps
@@ -39,8 +52,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     rates = base_rates(final_labels)
     paths = as_paths(inputs.get("predictions", []))
     if paths:
-        wanted_columns = ["language", "negatives", "fraction", "fold", "concept", "method", "latent_dim", "vae_seed"]
-        predictions = read_table(paths[0], "predictions", columns=[*wanted_columns, "image_id", "probability"])
+        predictions = final_setting_predictions(paths[0], settings)
         predictions = predictions[predictions["language"].isin(list(final_labels))]
         labels = {Path(p).stem: test_labels(read_table(p, "labels")) for p in as_paths(inputs["labels"])}
         oof = out_of_fold(predictions, labels, read_table(inputs["images"], "images"), settings)
