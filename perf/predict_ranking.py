@@ -37,6 +37,17 @@ LAYOUT = {
 }
 
 
+# the printed columns: top-5 among all words, within the category, the
+# category's best word (the CSV's top_<category>), mean rank, retrieval
+VALUES = {
+    "top_k": "top5",
+    "top_k_within": "top5cat",
+    "top_1_within": "top1cat",
+    "mean_rank": "rank",
+    "retrieval_precision": "P@10",
+}
+
+
 def quality_table(probabilities: pd.DataFrame, summary: pd.DataFrame, truth: pd.DataFrame, leave_out=None):
     from udm.evaluation.ranking import ranking_quality
     from udm.models.word_ranking import RANKINGS
@@ -51,17 +62,11 @@ def print_table(table: pd.DataFrame) -> None:
     wide = table.pivot_table(
         index=["method", "rank_by"],
         columns="category",
-        values=["top_k", "top_k_within", "mean_rank", "retrieval_precision"],
+        values=list(VALUES),
     )
-    wide.columns = [f"{v}_{c}" for v, c in wide.columns]
-    order = [
-        f"{v}_{c}"
-        for v in ("top_k", "top_k_within", "mean_rank", "retrieval_precision")
-        for c in ("colour", "object", "shape")
-    ]
+    wide.columns = [f"{VALUES[v]} {c}" for v, c in wide.columns]
+    order = [f"{VALUES[v]} {c}" for v in VALUES for c in ("colour", "object", "shape")]
     wide = wide[[c for c in order if c in wide.columns]]
-    both = table[table["category"].isin(["colour", "object"])].pivot_table(index=["method", "rank_by"], values="top_k")
-    wide.insert(0, "top5_colour+object", both["top_k"])
     with pd.option_context("display.width", 250, "display.max_columns", 30, "display.float_format", "{:.2f}".format):
         print(wide.to_string())
     freq = table.drop_duplicates("category").set_index("category")
@@ -71,7 +76,8 @@ def print_table(table: pd.DataFrame) -> None:
         + ", ".join(f"{c} {freq.loc[c, 'frequency_top_k']:.2f}" for c in freq.index)
         + "; within the category: "
         + ", ".join(f"{c} {freq.loc[c, 'frequency_top_k_within']:.2f}" for c in freq.index)
-        + f" (images with a classifier for the true word: {n})"
+        + f" (images with a classifier for the true word: {n}); retrieval P@10 ceiling: "
+        + ", ".join(f"{c} {freq.loc[c, 'retrieval_ceiling']:.2f}" for c in freq.index)
     )
 
 

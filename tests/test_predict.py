@@ -150,7 +150,7 @@ def test_predict_writes_probabilities_top_words_retrieval_and_figures(run):
     # rank 1 is the best score of the configured ranking (predict.rank_by)
     first = probabilities[probabilities["rank"] == 1].set_index(["method", "image_id"])["score"]
     assert (probabilities.groupby(["method", "image_id"])["score"].max() == first).all()
-    assert set(probabilities["rank_by"]) == {"lift"}
+    assert set(probabilities["rank_by"]) == {"log_odds"}
     # every image's best colour and object word, on each of its rows
     colour = (
         probabilities[probabilities["category"] == "colour"].sort_values("rank").drop_duplicates(["method", "image_id"])

@@ -125,6 +125,11 @@ def test_tiny_run_produces_every_artifact(tiny_run):
         "figures/tiny_table_vae_loss.png",
         "figures/tiny_table_probability_matrix.pdf",
         "figures/tiny_low_low_resource_curves.png",
+        # the final models' calibration on held-out folds (a table and figure of the default target)
+        "models/final/kernel/calibration.parquet",
+        "tables/calibration.csv",
+        "tables/calibration.md",
+        "figures/calibration.png",
     ]:
         assert (r / rel).exists(), rel
     scores = pd.read_parquet(r / "metrics" / "scores.parquet")
@@ -210,6 +215,9 @@ def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_pat
         "evaluate_predictions",
         "make_tables",
         "plot_figure",
+        # the calibration reads the out-of-fold probabilities
+        "calibrate_final_models",
+        "tabulate_calibration",
         "all",
     }
     assert jobs["pretrain_vae"] == 1  # one job trains every VAE of the kernel feature set
@@ -399,6 +407,7 @@ def test_report_target_writes_html_with_every_table_and_figure(tiny_report):
         "tiny_table_vae_loss.png",
         "tiny_low_low_resource_curves.png",
         "contact_sheet.png",
+        "calibration.png",  # the final models' reliability curves
         "What the pipeline does",  # the workflow description page (workflow/report/workflow.rst)
         "F1 per concept by category",  # files named by what they are
     ]:

@@ -470,7 +470,7 @@ properties:
           what orders an image's words (and a word's images): the raw probability, the calibrated one, its lift
           over the word's base rate among the training objects, or its log-odds against that base rate
         enum: [probability, calibrated, lift, log_odds]
-        default: lift
+        default: log_odds
       common_base_rate:
         description: words positive for at least this share of the training objects are marked common
         type: number

@@ -59,9 +59,12 @@ def ranking_quality(
     method and true-word category (colour, shape, object), on new objects only:
     top-k rate of the true word among all words (``top_k``) and within its
     category (``top_k_within``), its mean rank among all words and within its
-    category, the frequency-only ranking's top-k rates, and the retrieval
-    precision: for every true word, the share of its `retrieval_k`
-    best-ranked new images whose object it names, averaged over the words.
+    category, the share of images whose category's best word is the true one
+    (``top_1_within``), the frequency-only ranking's top-k rates, and the
+    retrieval precision: for every true word, the share of its `retrieval_k`
+    best-ranked new images whose object it names, averaged over the words
+    (``retrieval_ceiling``: the best any ranking could get, as a word may be
+    true of fewer new images).
 
     `probabilities`: predict's word_probabilities rows of one language and
     feature set, with calibrated and base_rate; `summary`: the final models'
@@ -94,12 +97,14 @@ def ranking_quality(
             ]
             # retrieval: each true word's best images by this score (ties: raw probability, image id)
             words = sorted(set(rows[category]) & set(rows["concept"]))
-            precisions = []
+            precisions, ceilings = [], []
             for w in words:
                 cand = rows[rows["concept"] == w].sort_values(
                     ["score", "probability", "image_id"], ascending=[False, False, True]
                 )
                 precisions.append(float((cand[category].head(retrieval_k) == w).mean()))
+                # a word true of fewer new images than retrieval_k cannot reach 1
+                ceilings.append(min(retrieval_k, int((cand[category] == w).sum())) / min(retrieval_k, len(cand)))
             out.append(
                 {
                     "method": method,
@@ -108,6 +113,8 @@ def ranking_quality(
                     "n_images": int(true["image_id"].nunique()),
                     "top_k": float((true["r_all"] <= k).mean()) if len(true) else float("nan"),
                     "top_k_within": float((own["r_within"] <= k).mean()) if len(own) else float("nan"),
+                    # what the top_<category> columns answer: the category's best word is the true one
+                    "top_1_within": float((own["r_within"] == 1).mean()) if len(own) else float("nan"),
                     "mean_rank": float(true["r_all"].mean()) if len(true) else float("nan"),
                     "mean_rank_within": float(own["r_within"].mean()) if len(own) else float("nan"),
                     "frequency_top_k": float(np.mean([order.index(w) < k for w in true[category]]))
@@ -118,6 +125,7 @@ def ranking_quality(
                     else float("nan"),
                     "n_words": len(words),
                     "retrieval_precision": float(np.mean(precisions)) if precisions else float("nan"),
+                    "retrieval_ceiling": float(np.mean(ceilings)) if ceilings else float("nan"),
                 }
             )
     return out
