@@ -22,8 +22,8 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         "Each final classifier's map raw -> calibrated probability is fit on the cross-validation's out-of-fold "
         "probabilities of its setting (models.calibration); here each fold is calibrated by maps fit on the other "
         "folds only, so no prediction is scored by a map that saw it.",
-        "ECE: expected calibration error over 10 equal-width bins; n_predictions counts held-out test images "
-        "(UDM's VAE seeds weigh 1/seeds each); share_pooled: the concept-folds with too few out-of-fold positives "
+        "ECE: expected calibration error over 10 equal-width bins; n_predictions counts the held-out (concept, "
+        "test image) pairs (UDM's VAE seeds weigh 1/seeds each); share_pooled: the concept-folds with too few out-of-fold positives "
         "or negatives, calibrated by the map pooled over the method's concepts; fraction: the training fraction of "
         "the cross-validation classifiers used.",
     ]
