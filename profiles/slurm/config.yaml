@@ -74,6 +74,10 @@ set-resources:
   evaluate_predictions:
     mem_mb: "2800 * attempt"
     runtime: "10 * attempt"
+  # the default run's kernel models: 662 MB peak, 14 s (perf/predict_ranking.py's run)
+  calibrate_final_models:
+    mem_mb: "1300 * attempt"
+    runtime: "10 * attempt"
 
 # Tokenizing a language takes seconds and only select_negatives reads it: each
 # language's tokenize_descriptions and select_negatives run as one SLURM job

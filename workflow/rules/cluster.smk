@@ -15,6 +15,7 @@ localrules:
     make_study_tables,
     plot_study,
     plot_predictions,
+    tabulate_calibration,
     all,
     dataset,
     tokens,

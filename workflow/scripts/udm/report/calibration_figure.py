@@ -11,7 +11,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from udm.core.errors import InputError  # noqa: E402
 from udm.report.figures import STYLE, method_name, save  # noqa: E402
 
 LINES = {"raw": ("#d62728", "raw"), "calibrated": ("#1f77b4", "calibrated")}
@@ -21,8 +20,19 @@ def plot_reliability(bins: pd.DataFrame, scores: pd.DataFrame, png_path, pdf_pat
     """One panel per (features, language) x (method): a curve per kind of
     probability, marker area proportional to the bin's share of predictions,
     ECE in the legend."""
-    if bins.empty:
-        raise InputError(None, "calibration figure: no out-of-fold predictions of the final models' setting")
+    if bins.empty:  # e.g. final models of a dataset no experiment cross-validates: say so, do not fail
+        with plt.rc_context(STYLE):
+            fig = plt.figure(figsize=(6, 1.5))
+            fig.text(
+                0.5,
+                0.5,
+                "no out-of-fold predictions of the final models' setting:\nnothing was calibrated",
+                ha="center",
+                va="center",
+            )
+            fig.suptitle(title, fontsize=10)
+            save(fig, png_path, pdf_path)
+        return
     rows = sorted(bins[["features", "language"]].drop_duplicates().itertuples(index=False, name=None))
     methods = sorted(
         bins[["method", "latent_dim"]].drop_duplicates().itertuples(index=False, name=None),
