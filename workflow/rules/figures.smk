@@ -42,3 +42,5 @@ rule figures:
             for e, fig in PLAN.figures(d)
             for ext in ("png", "pdf")
         ],
+        # the final models' reliability curves (models.smk)
+        calibration_outputs("figures"),
