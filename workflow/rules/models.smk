@@ -84,6 +84,7 @@ rule calibrate_final_models:
     params:
         settings=stage_params(DEPLOY.settings()),
         calibration=stage_params(config["models"]["calibration"]),
+        code=code_digest("calibrate_final_models"),
     script:
         "../scripts/calibrate_final_models.py"
 
@@ -114,6 +115,8 @@ rule tabulate_calibration:
     resources:
         mem_mb=2000,
         runtime=5,
+    params:
+        code=code_digest("tabulate_calibration"),
     script:
         "../scripts/tabulate_calibration.py"
 
