@@ -103,3 +103,9 @@ experiments:
     figures: [f1_vs_labelled_examples, f1_by_category, probability_matrix, vae_loss]
 
 run_experiments: [table1, low_resource, multilingual, larger]
+
+# every job's numeric libraries on their AVX2 code path, so another x86-64 CPU
+# (with AVX2 and FMA; with or without AVX-512) computes the same bits: false lets
+# each library pick the fastest path of its CPU (docs/reproducibility.md)
+numerics:
+  portable: true

@@ -250,3 +250,20 @@ def predict_outputs(wc=None):
     if spec.get("images"):
         files += expand(rules.plot_predictions.output, dataset=spec["dataset"], name=spec["name"])
     return files
+
+
+# --- numeric platform (config `numerics`, udm.core.platform) ---
+# Set here, at parse time, so every job inherits it before torch, OpenBLAS or
+# numba load: local jobs are children of this process, and a SLURM job parses
+# this file again on its node before it runs its script.
+import os  # noqa: E402
+
+from udm.core.platform import PORTABLE_ENV, cpu_info, parse_identity, portable_problem  # noqa: E402
+
+NUMERICS = stage_params(config["numerics"])
+if NUMERICS["portable"]:
+    if portable_problem(cpu_info()):
+        raise ValueError(portable_problem(cpu_info()))
+    os.environ.update(PORTABLE_ENV)
+# the platform as the DAG sees it (a change reruns the platform record)
+PLATFORM = parse_identity(NUMERICS["portable"])

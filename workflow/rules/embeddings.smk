@@ -24,6 +24,8 @@ rule pretrain_vae:
         mem_mb=3000,
         runtime=60,
     params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
         runs=lambda wc: PLAN.vae_runs(wc.dataset, wc.fs),
         vae=section("vae"),
         seed=config["seed"],

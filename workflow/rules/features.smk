@@ -21,6 +21,8 @@ rule extract_features:
         mem_mb=4000,
         runtime=30,
     params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
         options=lambda wc: stage_params(config["features"].get(wc.base, {})),
     script:
         "../scripts/extract_features.py"

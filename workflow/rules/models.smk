@@ -18,6 +18,8 @@ rule select_final_negatives:
         mem_mb=2000,
         runtime=15,
     params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
         strategy=config["models"]["negatives"],
         labels=stage_params(config["labels"]),
         negatives=stage_params(config["negatives"]),
@@ -52,6 +54,8 @@ rule train_final_models:
         mem_mb=3000,
         runtime=30,
     params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
         settings=stage_params(DEPLOY.settings()),
         classifier=stage_params(config["classifier"]),
         # the VAE's training settings (which VAEs: models.n_seeds)

@@ -24,6 +24,8 @@ rule select_negatives:
         mem_mb=2000,
         runtime=15,
     params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
         fractions=lambda wc: PLAN.fractions(wc.dataset, wc.lang),
         strategies=lambda wc: PLAN.strategies(wc.dataset, wc.lang),
         labels=section("labels"),

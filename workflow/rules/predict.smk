@@ -23,6 +23,8 @@ rule predict_words:
         mem_mb=3000,
         runtime=15,
     params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
         predict=stage_params(DEPLOY.predict),
         features=stage_params(config["features"]),
         dataset_features=lambda wc: stage_params(config["datasets"][wc.dataset].get("features") or {}),

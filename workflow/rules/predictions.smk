@@ -19,6 +19,9 @@ rule compile_solver:
     resources:
         mem_mb=1000,
         runtime=5,
+    params:
+        # numba compiles for this target (numerics.portable pins it)
+        numerics=NUMERICS,
     script:
         "../scripts/compile_solver.py"
 
@@ -43,6 +46,8 @@ rule train_classifiers:
         mem_mb=4000,
         runtime=60,
     params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
         runs=lambda wc: PLAN.classifier_runs(wc.dataset, wc.fs),
         classifier=section("classifier"),
         tokenize=stage_params(config["tokenize"]),

@@ -446,3 +446,15 @@ properties:
         items: {type: string}
         default: []
       retrieval_k: {type: integer, minimum: 1, maximum: 50, default: 6}
+  numerics:
+    description: the numeric platform of every job (config/README.md, "numerics"; docs/reproducibility.md)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      portable:
+        description: >
+          pin MKL, oneDNN, torch's kernels, OpenBLAS and numba to their AVX2 code path, so that any
+          x86-64 CPU with AVX2 and FMA computes the same bits
+        type: boolean
+        default: true

@@ -5,7 +5,8 @@ the same machine loads the build instead of compiling it again (about 25 s).
 numba's own default caches in `__pycache__` beside the source, which a fresh
 clone does not have, and its user-wide locators key the cache by the source's
 absolute directory, which differs between clones. Here the directory is
-`<cache root>/<sha256 of the source>[:16]`; numba itself still checks, on
+`<cache root>/<sha256 of the source>[:16]-<target CPU>` (the target is
+`NUMBA_CPU_NAME`, which `numerics.portable` sets, else "host"); numba itself still checks, on
 every load, the source's content hash, its own version and the CPU, and
 recompiles when any of them differs. Cache root: `$UDM_CACHE_DIR`, else
 `$XDG_CACHE_HOME/udm`, else `~/.cache/udm`; `NUMBA_CACHE_DIR`, when set,
@@ -35,7 +36,13 @@ def cache_root() -> Path:
 def cache_dir(source: str | os.PathLike) -> Path:
     """The directory the compiled functions of `source` are cached in."""
     digest = hashlib.sha256(Path(source).read_bytes()).hexdigest()[:16]
-    return cache_root() / "numba" / f"{Path(source).stem}-{digest}"
+    return cache_root() / "numba" / f"{Path(source).stem}-{digest}-{target_cpu()}"
+
+
+def target_cpu() -> str:
+    """The CPU numba compiles for: a pinned one (numerics.portable) gets a
+    cache of its own, so switching the setting does not overwrite the host's build."""
+    return os.environ.get("NUMBA_CPU_NAME") or "host"
 
 
 class ContentKeyedCacheLocator(_SourceFileBackedLocatorMixin, _CacheLocator):
