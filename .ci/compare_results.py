@@ -1,54 +1,275 @@
 """Compare regenerated tables with the committed ones, numerically.
 
 Usage: python .ci/compare_results.py <committed results dir> <regenerated results dir>
-The pipeline is deterministic, so any difference is a bug or an uncommitted result.
+
+Each dataset's tables come with the record of the numeric platform that made
+them (`<dataset>/tables/platform.json`, rule record_platform).
+
+- Same platform (same vector extensions, code paths, library versions and
+  numeric settings): the pipeline is deterministic, so every number must be
+  equal; any difference is a bug or an uncommitted result.
+- Another platform (or a record missing): a cell's rule depends on what computes it.
+  * keys, notes and counts (concepts per table or category): exact;
+  * cells no torch stage feeds (predefined and LR on kernel features): within
+    FLIPS_PLAIN changed test trials: the solver's BLAS and PV-DM may round
+    differently (one Spanish LR cell moved by 0.0002, one trial, between an
+    AVX-512 and an AVX2 machine); `numerics.portable` pins both;
+  * cells a VAE or the CNN feeds: a platform's last bits act as another draw of
+    the VAE seeds, so two platforms' means over n_seeds seeds differ by about
+    sqrt(2 / n_seeds) x seed_sd; the tolerance is Z_SEED times that (seed_sd of
+    the row, else the experiment's largest, scaled to the cell's concept
+    count), and at least FLIPS_CNN changed trials (LR on CNN features has no
+    seed spread of its own);
+  * noise by nature (min / max over concepts, seed spreads, intervals,
+    Wilcoxon statistics, p-values) of torch-fed rows: reported, never failed.
+It prints the rule applied to each table and its largest deviation relative to
+its tolerance; docs/reproducibility.md gives the measurements behind the numbers.
 """
 
+from __future__ import annotations
+
+import json
+import math
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import yaml
 
-TOLERANCE = 1e-9
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
+
+from udm.core.platform import same_platform  # noqa: E402
+
+EXACT = 1e-9
+# cross-platform tolerances (docs/reproducibility.md, "How the comparison decides")
+Z_SEED = 4.0  # the measured cross-machine deviations are at most ~2.2 of sqrt(2/n_seeds) seed_sd
+FLIPS_PLAIN = 3  # changed trials allowed in a cell no torch stage feeds (measured: 1)
+FLIPS_CNN = 8  # changed trials allowed in a CNN-fed LR cell (measured: up to 3)
+
+TABLE_SUFFIXES = ("_all_concepts", "_each_fraction", "_paired", "_per_category", "_predefined")
+SEED_COLUMNS = ("seed_sd", "seed_sd_max", "udm_seed_sd")
+NOISE_COLUMNS = {"min_f1", "max_f1", "ci_low", "ci_high", "wilcoxon_statistic", "p_value", *SEED_COLUMNS}
+COMPARISON_COLUMNS = {"difference", "mean_difference", "ci_low", "ci_high", "wilcoxon_statistic", "p_value"}
 
 
-def compare(committed: Path, regenerated: Path) -> list[str]:
-    problems = []
+@dataclass
+class Settings:
+    """What the tolerances need of the run's config."""
+
+    n_seeds: int = 3
+    n_trials: int = 10
+    n_folds: int = 4
+    # experiment name -> its feature sets (tables without a features column)
+    experiment_features: dict[str, list[str]] = field(default_factory=dict)
+
+    @classmethod
+    def from_config(cls, path: Path = ROOT / "config" / "config.yaml") -> Settings:
+        config = yaml.safe_load(path.read_text(encoding="utf-8"))
+        return cls(
+            n_seeds=int(config.get("vae", {}).get("n_seeds", 3)),
+            n_trials=int(config.get("evaluation", {}).get("n_trials", 10)),
+            n_folds=int(config.get("cv", {}).get("n_folds", 4)),
+            experiment_features={k: list(v.get("features", [])) for k, v in config.get("experiments", {}).items()},
+        )
+
+
+def read_record(results: Path, dataset: str) -> dict | None:
+    path = results / dataset / "tables" / "platform.json"
+    return json.loads(path.read_text(encoding="utf-8")) if path.exists() else None
+
+
+def experiment_of(stem: str) -> str:
+    for suffix in TABLE_SUFFIXES:
+        if stem.endswith(suffix):
+            return stem[: -len(suffix)]
+    return stem
+
+
+def is_count(column: str) -> bool:
+    return column.startswith("n_") or column.endswith("_n")
+
+
+def cell_methods(row: pd.Series, column: str) -> set[str]:
+    """The methods whose numbers a cell is (or compares)."""
+    if column.startswith("udm_"):
+        return {"udm"}
+    if column.startswith("lr_"):
+        return {"lr"}
+    if column.startswith("predefined_"):
+        return {"predefined"}
+    if column == "mean_reference" and "reference" in row:
+        return {str(row["reference"])}
+    if column == "mean_baseline" and "baseline" in row:
+        return {str(row["baseline"])}
+    if column in COMPARISON_COLUMNS:  # a paired comparison: both of its sides
+        sides = {str(row[c]) for c in ("reference", "baseline") if c in row}
+        return sides | {m for m in ("udm", "lr", "predefined") if f"{m}_f1" in row}
+    if "method" in row:
+        return {str(row["method"])}
+    return {"udm"}  # unknown: assume a VAE behind it
+
+
+def torch_fed(row: pd.Series, column: str, features: list[str]) -> bool:
+    feats = [str(row["features"])] if "features" in row and pd.notna(row["features"]) else features
+    return any(m.startswith("udm") for m in cell_methods(row, column)) or any("cnn" in f for f in feats)
+
+
+def seed_spread(df: pd.DataFrame) -> tuple[float, float]:
+    """The table's largest seed spread and its smallest concept count (nan where none)."""
+    spreads = [pd.to_numeric(df[c], errors="coerce").max() for c in SEED_COLUMNS if c in df]
+    counts = [pd.to_numeric(df[c], errors="coerce").min() for c in ("n_concepts", "n_concepts_min") if c in df]
+    return max([s for s in spreads if pd.notna(s)], default=math.nan), min(counts, default=math.nan)
+
+
+@dataclass
+class Verdict:
+    table: str
+    rule: str
+    problems: list[str] = field(default_factory=list)
+    worst: tuple[float, str] = (0.0, "")  # largest |deviation| / tolerance of a checked cell
+    reported: tuple[float, str] = (0.0, "")  # largest |deviation| of a reported-only cell
+
+    def check(self, deviation: float, tolerance: float, where: str) -> None:
+        ratio = deviation / tolerance if tolerance > 0 else (math.inf if deviation > EXACT else 0.0)
+        if ratio > self.worst[0]:
+            self.worst = (ratio, where)
+        if deviation > tolerance + EXACT:
+            self.problems.append(f"{where}: deviation {deviation:.4g} > tolerance {tolerance:.4g}")
+
+    def report(self, deviation: float, where: str) -> None:
+        if deviation > self.reported[0]:
+            self.reported = (deviation, where)
+
+
+def compare_table(
+    rel: Path, old: pd.DataFrame, new: pd.DataFrame, *, same: bool, settings: Settings, fallback: tuple[float, float]
+) -> Verdict:
+    verdict = Verdict(str(rel), "exact (same numeric platform)" if same else "cross-platform")
+    if list(old.columns) != list(new.columns) or old.shape != new.shape:
+        verdict.problems.append(
+            f"shape/columns changed {old.shape} {list(old.columns)} -> {new.shape} {list(new.columns)}"
+        )
+        return verdict
+    features = settings.experiment_features.get(experiment_of(rel.stem), ["cnn"])  # unknown: may be torch-fed
+    trials = settings.n_trials * settings.n_folds
+    noise_scale = math.sqrt(2.0 / settings.n_seeds)
+    for col in old.columns:
+        a, b = old[col], new[col]
+        numeric = all(pd.api.types.is_numeric_dtype(c) and not pd.api.types.is_bool_dtype(c) for c in (a, b))
+        if not numeric:
+            differs = a.astype(object).fillna("").astype(str) != b.astype(object).fillna("").astype(str)
+            for i in np.flatnonzero(differs.to_numpy()):
+                verdict.problems.append(f"column {col!r} row {i}: {a.iloc[i]!r} -> {b.iloc[i]!r}")
+            continue
+        x, y = a.to_numpy(float), b.to_numpy(float)
+        for i in range(len(x)):
+            where = f"column {col!r} row {i}: {x[i]!r} -> {y[i]!r}"
+            if np.isnan(x[i]) or np.isnan(y[i]):
+                if np.isnan(x[i]) != np.isnan(y[i]):
+                    verdict.problems.append(where)
+                continue
+            deviation = abs(x[i] - y[i])
+            if same or is_count(col) or col in ("latent_dim", "fraction", "value"):
+                verdict.check(deviation, 0.0, where)
+                continue
+            row = old.iloc[i]
+            n_cell = _concepts(old, i, col)
+            if not torch_fed(row, col, features):
+                # a changed trial moves one concept's F1 by at most 1 / trials, the mean by 1 / (trials n)
+                per_concept = col in NOISE_COLUMNS
+                verdict.check(deviation, FLIPS_PLAIN / (trials * (1 if per_concept else n_cell)), where)
+            elif col in NOISE_COLUMNS:
+                verdict.report(deviation, where)
+            else:
+                sd, n_ref = _row_spread(old.iloc[i], new.iloc[i], fallback)
+                seed_tol = Z_SEED * noise_scale * sd * math.sqrt(max(n_ref, 1) / n_cell) if sd == sd else 0.0
+                verdict.check(deviation, max(seed_tol, FLIPS_CNN / (trials * n_cell)), where)
+    return verdict
+
+
+def _concepts(df: pd.DataFrame, i: int, col: str) -> float:
+    """The concepts a cell averages over (its category's for <category>_f1)."""
+    row = df.iloc[i]
+    if col.endswith("_f1") and f"{col[:-3]}_n" in df:
+        n = row[f"{col[:-3]}_n"]
+    else:
+        n = next((row[c] for c in ("n_concepts", "n_concepts_min") if c in df and pd.notna(row[c])), 1)
+    return float(max(n, 1)) if pd.notna(n) else 1.0
+
+
+def _row_spread(old_row: pd.Series, new_row: pd.Series, fallback: tuple[float, float]) -> tuple[float, float]:
+    """The row's own seed spread (the larger of the two runs') and its concept count,
+    else the experiment's."""
+    spreads = [float(r[c]) for r in (old_row, new_row) for c in SEED_COLUMNS if c in r and pd.notna(r[c])]
+    if spreads:
+        n = next((old_row[c] for c in ("n_concepts", "n_concepts_min") if c in old_row), fallback[1])
+        return max(spreads), float(n)
+    return fallback
+
+
+def compare(committed: Path, regenerated: Path, settings: Settings | None = None) -> tuple[list[str], list[Verdict]]:
+    settings = settings or Settings.from_config()
+    problems, verdicts = [], []
     tables = sorted(committed.glob("*/tables/*.csv"))
     if not tables:
-        return ["no committed tables found under " + str(committed)]
+        return ["no committed tables found under " + str(committed)], []
+    platforms = {}
+    for dataset in sorted({p.relative_to(committed).parts[0] for p in tables}):
+        old, new = read_record(committed, dataset), read_record(regenerated, dataset)
+        platforms[dataset] = old is not None and new is not None and same_platform(old, new)
+        why = "same" if platforms[dataset] else ("a record is missing" if old is None or new is None else "differ")
+        print(
+            f"{dataset}: numeric platforms {why}: {'exact comparison' if platforms[dataset] else 'cross-platform rules'}"
+        )
+    frames = {}
     for old_path in tables:
         rel = old_path.relative_to(committed)
         new_path = regenerated / rel
         if not new_path.exists():
             problems.append(f"{rel}: not regenerated")
             continue
-        old, new = pd.read_csv(old_path), pd.read_csv(new_path)
-        if list(old.columns) != list(new.columns) or old.shape != new.shape:
-            problems.append(
-                f"{rel}: shape/columns changed {old.shape} {list(old.columns)} -> {new.shape} {list(new.columns)}"
-            )
-            continue
-        for col in old.columns:
-            a, b = old[col], new[col]
-            if pd.api.types.is_numeric_dtype(a) and pd.api.types.is_numeric_dtype(b):
-                same = np.isclose(a.to_numpy(float), b.to_numpy(float), atol=TOLERANCE, rtol=0, equal_nan=True)
-            else:
-                same = (a.astype(object).fillna("").astype(str) == b.astype(object).fillna("").astype(str)).to_numpy()
-            if not same.all():
-                row = int(np.flatnonzero(~same)[0])
-                problems.append(f"{rel}: column {col!r} row {row}: {a.iloc[row]!r} -> {b.iloc[row]!r}")
+        frames[rel] = (pd.read_csv(old_path), pd.read_csv(new_path))
+    # each experiment's largest seed spread: the fallback of its tables without one
+    spreads: dict[tuple[str, str], tuple[float, float]] = {}
+    for rel, (old, new) in frames.items():
+        key = (rel.parts[0], experiment_of(rel.stem))
+        s_old, n_old = seed_spread(old)
+        s_new, _ = seed_spread(new)
+        s = np.nanmax([s_old, s_new, spreads.get(key, (math.nan, math.nan))[0]])
+        n = np.nanmin([n_old, spreads.get(key, (math.nan, math.nan))[1]])
+        spreads[key] = (float(s), float(n))
+    for rel, (old, new) in frames.items():
+        fallback = spreads.get((rel.parts[0], experiment_of(rel.stem)), (math.nan, math.nan))
+        verdict = compare_table(rel, old, new, same=platforms[rel.parts[0]], settings=settings, fallback=fallback)
+        verdicts.append(verdict)
+        problems += [f"{rel}: {p}" for p in verdict.problems]
     for fig in sorted(committed.glob("*/figures/*")):
         if not (regenerated / fig.relative_to(committed)).exists():
             problems.append(f"{fig.relative_to(committed)}: figure not regenerated")
-    return problems
+    return problems, verdicts
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 2:
+        print(__doc__.splitlines()[2], file=sys.stderr)
+        return 2
+    problems, verdicts = compare(Path(argv[0]), Path(argv[1]))
+    for v in verdicts:
+        line = f"{v.table}: {v.rule}; largest deviation / tolerance {v.worst[0]:.2f}"
+        if v.worst[1] and v.worst[0] > 0:
+            line += f" ({v.worst[1]})"
+        if v.reported[0] > 0:
+            line += f"; reported, not failed: largest {v.reported[0]:.4g} ({v.reported[1]})"
+        print(line)
+    for p in problems:
+        print("DIFFERS:", p)
+    n = len(list(Path(argv[0]).glob("*/tables/*.csv")))
+    print(f"compared {n} tables: {'OK' if not problems else f'{len(problems)} differences'}")
+    return 1 if problems else 0
 
 
 if __name__ == "__main__":
-    problems = compare(Path(sys.argv[1]), Path(sys.argv[2]))
-    for p in problems:
-        print("DIFFERS:", p)
-    n = len(list(Path(sys.argv[1]).glob("*/tables/*.csv")))
-    print(f"compared {n} tables: {'OK' if not problems else f'{len(problems)} differences'}")
-    sys.exit(1 if problems else 0)
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,143 @@
+"""CI's table comparison (.ci/compare_results.py) on the committed tables: exact on
+one numeric platform; across platforms it lets VAE noise through and still
+fails on a real regression."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("compare_results", ROOT / ".ci" / "compare_results.py")
+compare_results = importlib.util.module_from_spec(spec)
+sys.modules["compare_results"] = compare_results  # dataclasses look their module up
+spec.loader.exec_module(compare_results)
+
+SETTINGS = compare_results.Settings(
+    n_seeds=3,
+    n_trials=10,
+    n_folds=4,
+    experiment_features={"table1": ["kernel"], "low_resource": ["kernel", "cnn", "kernel+cnn"], "larger": ["cnn"]},
+)
+
+
+def platform(model: str, extensions: list[str]) -> dict:
+    return {
+        "cpu": {"model": model, "vendor": "x", "vector_extensions": extensions},
+        "libraries": {"torch": "2.13.0+cpu"},
+        "numerics": {"portable": False, "environment": {}},
+        "code_paths": {"torch_cpu_capability": "AVX512" if "avx512f" in extensions else "AVX2"},
+        "threads": {},
+    }
+
+
+AVX512 = platform("Intel Xeon", ["avx", "fma", "avx2", "avx512f"])
+AVX2 = platform("AMD EPYC", ["avx", "fma", "avx2"])
+
+
+@pytest.fixture
+def runs(tmp_path):
+    """Two copies of the committed synthetic tables (table1 and low_resource)."""
+    dirs = []
+    for name in ("committed", "regenerated"):
+        tables = tmp_path / name / "synthetic" / "tables"
+        tables.mkdir(parents=True)
+        for stem in ("table1", "table1_paired", "table1_per_category", "low_resource", "low_resource_paired"):
+            shutil.copy(ROOT / "results" / "synthetic" / "tables" / f"{stem}.csv", tables)
+        dirs.append(tmp_path / name)
+    return dirs
+
+
+def set_platforms(runs, old: dict, new: dict) -> None:
+    for run, record in zip(runs, (old, new)):
+        (run / "synthetic" / "tables" / "platform.json").write_text(json.dumps(record))
+
+
+def edit(run: Path, stem: str, row: dict, column: str, change) -> float:
+    """Change one cell of a table (the row picked by its key columns); returns the old value."""
+    path = run / "synthetic" / "tables" / f"{stem}.csv"
+    df = pd.read_csv(path)
+    mask = pd.Series(True, index=df.index)
+    for k, v in row.items():
+        mask &= df[k].astype(str) == str(v)
+    assert mask.sum() == 1, (stem, row)
+    old = float(df.loc[mask, column].iloc[0])
+    df.loc[mask, column] = change(old)
+    df.to_csv(path, index=False)
+    return old
+
+
+def problems(runs) -> list[str]:
+    return compare_results.compare(*runs, settings=SETTINGS)[0]
+
+
+def test_identical_tables_pass_on_either_platform_relation(runs):
+    set_platforms(runs, AVX2, AVX2)
+    assert problems(runs) == []
+    set_platforms(runs, AVX512, AVX2)
+    assert problems(runs) == []
+
+
+def test_within_seed_noise_passes_across_platforms_but_not_on_one(runs):
+    # the issue's cross-machine changes: UDM-50 mean 0.6383 -> 0.6435, UDM-12 min, a p-value by 0.30
+    edit(runs[1], "table1", {"method": "udm-50"}, "mean_f1", lambda v: v + 0.0052)
+    edit(runs[1], "table1", {"method": "udm-12"}, "min_f1", lambda v: v - 0.0192)
+    edit(runs[1], "table1_paired", {"reference": "udm-50", "baseline": "lr"}, "p_value", lambda v: min(1.0, v + 0.3))
+    edit(runs[1], "low_resource", {"features": "cnn", "negatives": "all", "method": "lr"}, "20%", lambda v: v - 0.0007)
+    set_platforms(runs, AVX512, AVX2)
+    assert problems(runs) == []
+    set_platforms(runs, AVX2, AVX2)
+    found = problems(runs)
+    assert len(found) == 4 and all("synthetic/tables/table1" in p or "low_resource" in p for p in found)
+
+
+def test_missing_record_means_cross_platform_rules(runs):
+    edit(runs[1], "table1", {"method": "udm-50"}, "mean_f1", lambda v: v + 0.0052)
+    assert problems(runs) == []
+
+
+def test_udm_mean_beyond_its_seed_noise_fails(runs):
+    set_platforms(runs, AVX512, AVX2)
+    sd = edit(runs[0], "table1", {"method": "udm-50"}, "seed_sd", lambda v: v)
+    tolerance = compare_results.Z_SEED * (2 / 3) ** 0.5 * sd
+    edit(runs[1], "table1", {"method": "udm-50"}, "mean_f1", lambda v: v + 1.5 * tolerance)
+    found = problems(runs)
+    assert len(found) == 1 and "mean_f1" in found[0] and "table1.csv" in found[0]
+
+
+def test_changed_kernel_lr_row_fails(runs):
+    set_platforms(runs, AVX512, AVX2)
+    edit(
+        runs[1], "low_resource", {"features": "kernel", "negatives": "pvdm", "method": "lr"}, "40%", lambda v: v + 0.01
+    )
+    found = problems(runs)
+    assert len(found) == 1 and "'40%'" in found[0]
+
+
+def test_changed_predefined_row_fails(runs):
+    set_platforms(runs, AVX512, AVX2)
+    edit(runs[1], "table1_per_category", {"method": "predefined"}, "shape_f1", lambda v: v - 0.01)
+    assert len(problems(runs)) == 1
+
+
+def test_missing_concept_fails(runs):
+    set_platforms(runs, AVX512, AVX2)
+    edit(runs[1], "table1", {"method": "udm-50"}, "n_concepts", lambda v: v - 1)
+    found = problems(runs)
+    assert len(found) == 1 and "n_concepts" in found[0]
+
+
+def test_missing_row_or_table_fails(runs):
+    set_platforms(runs, AVX512, AVX2)
+    path = runs[1] / "synthetic" / "tables" / "low_resource.csv"
+    pd.read_csv(path).iloc[:-1].to_csv(path, index=False)
+    (runs[1] / "synthetic" / "tables" / "table1_paired.csv").unlink()
+    found = problems(runs)
+    assert any("low_resource.csv: shape/columns changed" in p for p in found)
+    assert any("table1_paired.csv: not regenerated" in p for p in found)
