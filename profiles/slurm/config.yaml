@@ -51,6 +51,11 @@ set-resources:
   compile_solver:
     mem_mb: "900 * attempt"
     runtime: "10 * attempt"
+  # the platform record (a job, so it records a compute node): 300 MB peak
+  # measured, plus a probe process of the same size, plus the 450 MB
+  record_platform:
+    mem_mb: "1200 * attempt"
+    runtime: "10 * attempt"
   prepare_dataset:
     mem_mb: "800 * attempt"
     runtime: "15 * attempt"
