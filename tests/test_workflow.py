@@ -401,6 +401,8 @@ def test_report_target_writes_html_with_every_table_and_figure(tiny_report):
         "contact_sheet.png",
         "What the pipeline does",  # the workflow description page (workflow/report/workflow.rst)
         "F1 per concept by category",  # files named by what they are
+        "platform.html",  # the numeric platform of the run (rule record_platform)
+        "The numeric platform that computed dataset",  # its caption (workflow/report/platform.rst)
     ]:
         assert name in html, name
 
