@@ -184,9 +184,13 @@ def compare_table(
             elif col in NOISE_COLUMNS:
                 verdict.report(deviation, where)
             else:
-                sd, n_ref = _row_spread(old.iloc[i], new.iloc[i], fallback)
-                seed_tol = Z_SEED * noise_scale * sd * math.sqrt(max(n_ref, 1) / n_cell) if sd == sd else 0.0
-                verdict.check(deviation, max(seed_tol, FLIPS_CNN / (trials * n_cell)), where)
+                # CNN features' last bits flip a few predictions; a VAE's act as other seeds
+                tolerance = FLIPS_CNN / (trials * n_cell)
+                if any(m.startswith("udm") for m in cell_methods(row, col)):
+                    sd, n_ref = _row_spread(old.iloc[i], new.iloc[i], fallback)
+                    if sd == sd:  # not nan
+                        tolerance = max(tolerance, Z_SEED * noise_scale * sd * math.sqrt(max(n_ref, 1) / n_cell))
+                verdict.check(deviation, tolerance, where)
     return verdict
 
 

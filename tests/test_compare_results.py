@@ -141,3 +141,14 @@ def test_missing_row_or_table_fails(runs):
     found = problems(runs)
     assert any("low_resource.csv: shape/columns changed" in p for p in found)
     assert any("table1_paired.csv: not regenerated" in p for p in found)
+
+
+def test_cnn_lr_row_gets_prediction_flips_not_vae_noise(runs):
+    set_platforms(runs, AVX512, AVX2)
+    row = {"features": "cnn", "negatives": "pvdm", "method": "lr"}
+    # 8 changed trials of 31 concepts x 40 trials: 0.0065; a VAE row of this table allows far more
+    edit(runs[1], "low_resource", row, "30%", lambda v: v + 0.005)
+    assert problems(runs) == []
+    edit(runs[1], "low_resource", row, "30%", lambda v: v + 0.01)
+    found = problems(runs)
+    assert len(found) == 1 and "'30%'" in found[0]
