@@ -8,7 +8,7 @@ AVX2.  For every setting it prints the seconds of each stage and whether each
 output is bit-identical to the host's default run (else the largest absolute
 difference).  Asserts nothing.
 
-    python perf/portable_numerics.py [--repeat 2] [--epochs 50] [--images 16]
+    python perf/portable_numerics.py [--repeat 2] [--epochs 50] [--images 16] [--settings "host default;host, portable"]
 
 The shapes are the pipeline's: the default dataset's kernel features (703
 features on 540 training images, latent size 50) for the VAE, EfficientNet-Lite0
@@ -171,6 +171,9 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=2)
     parser.add_argument("--epochs", type=int, default=50)
     parser.add_argument("--images", type=int, default=16)
+    parser.add_argument(
+        "--settings", default=";".join(SETTINGS), help="the settings to run, ';'-separated (default: all)"
+    )
     parser.add_argument("--probe", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.probe:
@@ -180,9 +183,10 @@ def main() -> None:
     print(f"CPU: {cpu['model']}; vector extensions: {', '.join(cpu['vector_extensions'])}")
     print(f"VAE: {args.epochs} epochs, 540 x 703, latent 50; CNN: {args.images} images; one thread each\n")
     with tempfile.TemporaryDirectory() as tmp:
-        dirs, times = {}, {name: {s: [] for s in STAGES} for name in SETTINGS}
+        chosen = {name: SETTINGS[name] for name in args.settings.split(";")}
+        dirs, times = {}, {name: {s: [] for s in STAGES} for name in chosen}
         for r in range(args.repeat):
-            for name, env in SETTINGS.items():  # interleaved: load drifts hit every setting alike
+            for name, env in chosen.items():  # interleaved: load drifts hit every setting alike
                 out = Path(tmp) / f"{r}-{name.replace(' ', '_').replace(',', '')}"
                 out.mkdir()
                 for stage, s in run_setting(env, out, args).items():
@@ -195,11 +199,13 @@ def main() -> None:
             + "   vs host default: "
             + ", ".join(STAGES)
         )
-        for name in SETTINGS:
+        for name in chosen:
             cells = "".join(f"{min(times[name][s]):10.2f}" for s in STAGES)
             same = "; ".join(f"{s} {compare(base, dirs[name], s)}" for s in STAGES)
             print(f"{name:22s}{cells}   {same}")
         for a, b in (("host, pinned AVX", "capped AVX, pinned AVX"), ("host, pinned AVX", "capped AVX")):
+            if a not in dirs or b not in dirs:
+                continue
             same = "; ".join(f"{s} {compare(dirs[a], dirs[b], s)}" for s in STAGES)
             print(f"\n{a} vs {b}: {same}")
         print(f"(seconds: best of {args.repeat}; the solver's first run includes numba's compile for its target)")
