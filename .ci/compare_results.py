@@ -156,6 +156,13 @@ def compare_table(
     features = settings.experiment_features.get(experiment_of(rel.stem), ["cnn"])  # unknown: may be torch-fed
     trials = settings.n_trials * settings.n_folds
     noise_scale = math.sqrt(2.0 / settings.n_seeds)
+    # a row's seed_sd comes from n_seeds VAEs, a rough estimate (3 seeds: 2 degrees of
+    # freedom); the table's rows and both runs pooled (root mean square) floor it
+    seeds = np.array(
+        [v for t in (old, new) for c in SEED_COLUMNS if c in t for v in pd.to_numeric(t[c], errors="coerce")]
+    )
+    seeds = seeds[~np.isnan(seeds)]
+    pooled = float(np.sqrt(np.mean(seeds**2))) if len(seeds) else math.nan
     for col in old.columns:
         a, b = old[col], new[col]
         numeric = all(pd.api.types.is_numeric_dtype(c) and not pd.api.types.is_bool_dtype(c) for c in (a, b))
@@ -188,6 +195,7 @@ def compare_table(
                 tolerance = FLIPS_CNN / (trials * n_cell)
                 if any(m.startswith("udm") for m in cell_methods(row, col)):
                     sd, n_ref = _row_spread(old.iloc[i], new.iloc[i], fallback)
+                    sd = np.nanmax([sd, pooled])
                     if sd == sd:  # not nan
                         tolerance = max(tolerance, Z_SEED * noise_scale * sd * math.sqrt(max(n_ref, 1) / n_cell))
                 verdict.check(deviation, tolerance, where)
