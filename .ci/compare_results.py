@@ -1,6 +1,6 @@
 """Compare regenerated tables with the committed ones, numerically.
 
-Usage: python .ci/compare_results.py <committed results dir> <regenerated results dir>
+Usage: python .ci/compare_results.py <committed results dir> <regenerated results dir> [--configfile FILE ...]
 
 Each dataset's tables come with the record of the numeric platform that made
 them (`<dataset>/tables/platform.json`, rule record_platform).
@@ -28,6 +28,7 @@ its tolerance; docs/reproducibility.md gives the measurements behind the numbers
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -45,9 +46,9 @@ from udm.core.platform import same_platform  # noqa: E402
 
 EXACT = 1e-9
 # cross-platform tolerances (docs/reproducibility.md, "How the comparison decides")
-Z_SEED = 4.0  # the measured cross-machine deviations are at most ~2.2 of sqrt(2/n_seeds) seed_sd
-FLIPS_PLAIN = 3  # changed trials allowed in a cell no torch stage feeds (measured: 1)
-FLIPS_CNN = 8  # changed trials allowed in a CNN-fed LR cell (measured: up to 3)
+Z_SEED = 4.0  # measured across machines: at most 2.3 x sqrt(2 / n_seeds) x seed_sd
+FLIPS_PLAIN = 3  # changed trials allowed in a cell no torch stage feeds (measured: one)
+FLIPS_CNN = 8  # changed trials allowed in a CNN-fed LR cell (measured: 0.9)
 
 TABLE_SUFFIXES = ("_all_concepts", "_each_fraction", "_paired", "_per_category", "_predefined")
 SEED_COLUMNS = ("seed_sd", "seed_sd_max", "udm_seed_sd")
@@ -66,8 +67,12 @@ class Settings:
     experiment_features: dict[str, list[str]] = field(default_factory=dict)
 
     @classmethod
-    def from_config(cls, path: Path = ROOT / "config" / "config.yaml") -> Settings:
-        config = yaml.safe_load(path.read_text(encoding="utf-8"))
+    def from_config(cls, *overrides: Path) -> Settings:
+        """From config/config.yaml with the run's --configfile files merged over it (top-level keys)."""
+        config: dict = {}
+        for path in (ROOT / "config" / "config.yaml", *overrides):
+            for key, value in (yaml.safe_load(Path(path).read_text(encoding="utf-8")) or {}).items():
+                config[key] = {**config[key], **value} if isinstance(value, dict) and key in config else value
         return cls(
             n_seeds=int(config.get("vae", {}).get("n_seeds", 3)),
             n_trials=int(config.get("evaluation", {}).get("n_trials", 10)),
@@ -265,10 +270,13 @@ def compare(committed: Path, regenerated: Path, settings: Settings | None = None
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) != 2:
-        print(__doc__.splitlines()[2], file=sys.stderr)
-        return 2
-    problems, verdicts = compare(Path(argv[0]), Path(argv[1]))
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("committed", type=Path)
+    parser.add_argument("regenerated", type=Path)
+    parser.add_argument("--configfile", type=Path, nargs="*", default=[], help="the run's --configfile files")
+    args = parser.parse_args(argv)
+    settings = Settings.from_config(*args.configfile)
+    problems, verdicts = compare(args.committed, args.regenerated, settings)
     for v in verdicts:
         line = f"{v.table}: {v.rule}; largest deviation / tolerance {v.worst[0]:.2f}"
         if v.worst[1] and v.worst[0] > 0:
@@ -278,7 +286,7 @@ def main(argv: list[str]) -> int:
         print(line)
     for p in problems:
         print("DIFFERS:", p)
-    n = len(list(Path(argv[0]).glob("*/tables/*.csv")))
+    n = len(list(args.committed.glob("*/tables/*.csv")))
     print(f"compared {n} tables: {'OK' if not problems else f'{len(problems)} differences'}")
     return 1 if problems else 0
 
