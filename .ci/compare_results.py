@@ -278,7 +278,7 @@ def main(argv: list[str]) -> int:
     settings = Settings.from_config(*args.configfile)
     problems, verdicts = compare(args.committed, args.regenerated, settings)
     for v in verdicts:
-        line = f"{v.table}: {v.rule}; largest deviation / tolerance {v.worst[0]:.2f}"
+        line = f"{v.table}: {v.rule}; largest deviation / tolerance {v.worst[0]:.3g}"
         if v.worst[1] and v.worst[0] > 0:
             line += f" ({v.worst[1]})"
         if v.reported[0] > 0:
