@@ -11,9 +11,10 @@ them (`<dataset>/tables/platform.json`, rule record_platform).
 - Another platform (or a record missing): a cell's rule depends on what computes it.
   * keys, notes and counts (concepts per table or category): exact;
   * cells no torch stage feeds (predefined and LR on kernel features): within
-    FLIPS_PLAIN changed test trials: the solver's BLAS and PV-DM may round
-    differently (one Spanish LR cell moved by 0.0002, one trial, between an
-    AVX-512 and an AVX2 machine); `numerics.portable` pins both;
+    FLIPS_PLAIN changed test trials: PV-DM runs on OpenBLAS, whose kernels
+    follow the CPU, and a last bit can swap a negative (one Spanish LR cell
+    moved by 0.0002, one trial, between two kinds of machine);
+    `numerics.portable` pins the kernels;
   * cells a VAE or the CNN feeds: a platform's last bits act as another draw of
     the VAE seeds, so two platforms' means over n_seeds seeds differ by about
     sqrt(2 / n_seeds) x seed_sd; the tolerance is Z_SEED times that (seed_sd of
