@@ -24,7 +24,7 @@ def record(**changes):
     base = {
         "cpu": {"model": "AMD EPYC 7B13", "vendor": "AuthenticAMD", "vector_extensions": ["avx", "fma", "avx2"]},
         "libraries": {"torch": "2.13.0+cpu", "numpy": "2.4.6"},
-        "numerics": {"portable": True, "environment": dict(PORTABLE_ENV)},
+        "numerics": {"portable": True, "pinned": True, "environment": dict(PORTABLE_ENV)},
         "code_paths": {
             "torch_cpu_capability": "AVX2",
             "mkl": {"build": "oneMKL 2024.2", "code_path": "Intel(R) Architecture processors"},
@@ -57,15 +57,17 @@ def test_cpu_info_reads_the_first_processor(tmp_path):
 def test_portable_needs_avx2_and_fma():
     assert portable_problem({"model": "x", "vector_extensions": ["avx", "fma", "avx2", "avx512f"]}) is None
     message = portable_problem({"model": "Old CPU", "vector_extensions": ["sse4_2", "avx"]})
-    assert "avx2, fma" in message and "numerics.portable: false" in message
+    assert "avx2, fma" in message and "run unpinned" in message
 
 
 def test_numeric_settings_record_only_what_is_set():
     env = {"MKL_CBWR": "AVX2", "HOME": "/root", "OMP_NUM_THREADS": "1"}
     assert numeric_settings(True, env) == {
         "portable": True,
+        "pinned": False,  # only one of the pins is set
         "environment": {"MKL_CBWR": "AVX2", "OMP_NUM_THREADS": "1"},
     }
+    assert numeric_settings(True, {**env, **PORTABLE_ENV})["pinned"]
 
 
 def test_same_platform_compares_code_paths_not_model_names():

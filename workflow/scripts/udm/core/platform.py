@@ -101,14 +101,20 @@ def portable_problem(cpu: dict) -> str | None:
     if missing:
         return (
             f"config numerics.portable: true pins the AVX2 code path, but this CPU ({cpu['model']}) lacks "
-            f"{', '.join(missing)}; set numerics.portable: false (config/README.md, 'numerics')"
+            f"{', '.join(missing)}: its jobs run unpinned, and its tables match other machines' within "
+            "seed noise only (docs/reproducibility.md); set numerics.portable: false to silence this"
         )
     return None
 
 
 def numeric_settings(portable: bool, environ=os.environ) -> dict:
-    """The run's numeric settings: the switch and every numeric variable set."""
-    return {"portable": bool(portable), "environment": {k: environ[k] for k in NUMERIC_ENV if k in environ}}
+    """The run's numeric settings: the switch, whether its pins are in force (not
+    on a CPU without the pinned path), and every numeric variable set."""
+    return {
+        "portable": bool(portable),
+        "pinned": all(environ.get(k) == v for k, v in PORTABLE_ENV.items()),
+        "environment": {k: environ[k] for k in NUMERIC_ENV if k in environ},
+    }
 
 
 def library_versions() -> dict:

@@ -24,7 +24,8 @@ def platform_rows(record: dict) -> pd.DataFrame:
     rows.append(("numba target", f"{numba['target_cpu']} (features: {numba['target_features'] or 'the CPU name’s'})"))
     rows.append(("libraries", ", ".join(f"{k} {v}" for k, v in record["libraries"].items())))
     rows.append(("threads", ", ".join(f"{k}: {v}" for k, v in record["threads"].items())))
-    rows.append(("numerics.portable", str(num["portable"]).lower()))
+    pinned = "pinned" if num.get("pinned") else "not pinned"
+    rows.append(("numerics.portable", f"{str(num['portable']).lower()} ({pinned})"))
     env = ", ".join(f"{k}={v!r}" for k, v in num["environment"].items()) or "none"
     rows.append(("numeric environment", env))
     return pd.DataFrame(rows, columns=["what", "value"])
