@@ -21,6 +21,8 @@ rule compile_solver:
         runtime=5,
     params:
         code=code_digest("compile_solver"),
+        # numba compiles for this target (numerics.portable pins it)
+        numerics=NUMERICS,
     script:
         "../scripts/compile_solver.py"
 
@@ -45,6 +47,8 @@ rule train_classifiers:
         mem_mb=4000,
         runtime=60,
     params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
         runs=lambda wc: PLAN.classifier_runs(wc.dataset, wc.fs),
         classifier=section("classifier"),
         tokenize=stage_params(config["tokenize"]),

@@ -494,3 +494,15 @@ properties:
         items: {type: string}
         default: []
       leave_out_common: {type: boolean, default: false}
+  numerics:
+    description: the numeric platform of every job (config/README.md, "numerics"; docs/reproducibility.md)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      portable:
+        description: >
+          pin MKL, oneDNN, torch's kernels, OpenBLAS and numba to their AVX2 code path, so that any
+          x86-64 CPU with AVX2 and FMA computes the same bits
+        type: boolean
+        default: true
