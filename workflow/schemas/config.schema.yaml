@@ -18,6 +18,28 @@ $defs:
     description: a feature extractor's output; feature sets join them with "+"
     type: string
     enum: [kernel, cnn, external]
+  method:
+    description: >
+      a word-classifier method: predefined, lr, udm (the paper's), svm, mlp, or one
+      declared under 'methods' (docs/methods.md)
+    type: string
+    pattern: "^[a-z][a-z0-9_]*$"
+  plugin_method:
+    description: a method of your own, by import path (docs/methods.md)
+    type: object
+    additionalProperties: false
+    required: [module]
+    properties:
+      module:
+        description: >
+          import path of the module (a module under the working directory, e.g.
+          my_methods.centroid for my_methods/centroid.py, or an installed package's)
+        type: string
+        pattern: "^[A-Za-z_][A-Za-z0-9_]*(\\.[A-Za-z_][A-Za-z0-9_]*)*$"
+      params:
+        description: keyword arguments of the module's fit (or fit_many)
+        type: object
+        default: {}
   probability:
     type: number
     minimum: 0
@@ -128,7 +150,7 @@ $defs:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {type: string, enum: [predefined, lr, udm]}
+        items: {$ref: "#/$defs/method"}
       figures:
         type: array
         default: []
@@ -311,6 +333,48 @@ properties:
           colour: {type: string}
           shape: {type: string}
           object: {type: string}
+  methods:
+    description: >
+      word-classifier methods beyond the paper's three (docs/methods.md): the built-in
+      svm and mlp (their parameters), and your own by import path; an experiment's
+      methods list names them
+    type: object
+    default: {}
+    propertyNames:
+      pattern: "^[a-z][a-z0-9_]*$"
+      not: {enum: [predefined, lr, udm]}
+    properties:
+      svm:
+        description: linear SVM with Platt-calibrated probabilities (scikit-learn), on the features
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          params:
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              C: {type: number, exclusiveMinimum: 0, default: 1.0}
+              class_weight: {enum: [balanced, null], default: balanced}
+              calibration_folds: {type: integer, minimum: 2, maximum: 10, default: 3}
+              max_iter: {type: integer, minimum: 1, maximum: 100000, default: 1000}
+      mlp:
+        description: a one-hidden-layer perceptron (scikit-learn, L-BFGS), on the features
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          params:
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              hidden_units: {type: integer, minimum: 1, maximum: 4096, default: 32}
+              alpha: {type: number, minimum: 0, default: 0.01}
+              class_weight: {enum: [balanced, null], default: balanced}
+              max_iter: {type: integer, minimum: 1, maximum: 100000, default: 200}
+    additionalProperties: {$ref: "#/$defs/plugin_method"}
   evaluation:
     type: object
     additionalProperties: false
@@ -379,7 +443,7 @@ properties:
         type: array
         minItems: 1
         uniqueItems: true
-        items: {type: string, enum: [predefined, lr, udm]}
+        items: {$ref: "#/$defs/method"}
         default: [udm, lr]
       latent_dim: {type: integer, minimum: 1, maximum: 4096, default: 50}
       negatives: {type: string, enum: [all, pvdm], default: pvdm}
@@ -436,7 +500,7 @@ properties:
         default: null
       method:
         description: method of the top words and figures (null - udm if trained, else the first of models.methods)
-        enum: [predefined, lr, udm, null]
+        anyOf: [{$ref: "#/$defs/method"}, {type: "null"}]
         default: null
       top_k: {type: integer, minimum: 1, maximum: 100, default: 5}
       words:

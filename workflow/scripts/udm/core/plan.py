@@ -28,19 +28,32 @@ class Experiment:
     latent_dims: tuple[int, ...]
     methods: tuple[str, ...]
     figures: tuple[str, ...] = field(default=())
+    # the methods that read the VAE embedding (udm, plug-ins with input embedding)
+    embedding_methods: tuple[str, ...] = field(default=())
 
     @property
     def udm_latents(self) -> tuple[int, ...]:
-        return self.latent_dims if "udm" in self.methods else ()
+        """The latent sizes whose VAEs the experiment needs."""
+        return self.latent_dims if self.embedding_methods else ()
 
 
 def _fail(key: str, problem: str) -> None:
     raise InputError(None, f"config key '{key}': {problem}")
 
 
-def load_experiments(config: dict) -> dict[str, Experiment]:
-    """The experiments named in `run_experiments`, checked against the datasets."""
+def method_inputs(config: dict) -> dict[str, str]:
+    """Every method the config can name (built-in or declared under `methods`)
+    and its input; a bad declaration fails here, naming its key."""
+    from udm.models.methods import resolve
+
+    return {name: m.input for name, m in resolve(config.get("methods")).items()}
+
+
+def load_experiments(config: dict, inputs: dict[str, str] | None = None) -> dict[str, Experiment]:
+    """The experiments named in `run_experiments`, checked against the datasets
+    and the methods (`inputs`: `method_inputs`, resolved when not given)."""
     datasets = config["datasets"]
+    inputs = method_inputs(config) if inputs is None else inputs
     selected = {}
     for name in config["run_experiments"]:
         if name not in config["experiments"]:
@@ -82,8 +95,16 @@ def load_experiments(config: dict) -> dict[str, Experiment]:
                         f"{key}.features", f"'{base}' features need images, and 'datasets.{dataset}.images' is not set"
                     )
         latents = tuple(raw["latent_dims"])
-        if "udm" in raw["methods"] and not latents:
-            _fail(f"{key}.latent_dims", "method 'udm' needs at least one latent size")
+        unknown = [m for m in raw["methods"] if m not in inputs]
+        if unknown:
+            _fail(
+                f"{key}.methods",
+                f"unknown method '{unknown[0]}' (known: {', '.join(sorted(inputs))}; "
+                "declare your own under 'methods', see docs/methods.md)",
+            )
+        embedded = tuple(m for m in raw["methods"] if inputs[m] == "embedding")
+        if embedded and not latents:
+            _fail(f"{key}.latent_dims", f"method '{embedded[0]}' needs at least one latent size")
         fractions = _whole_percents(raw["fractions"], f"{key}.fractions")
         if "predefined" in raw["methods"]:
             _check_category_groups(config, name, raw["features"], dataset, spec)
@@ -97,6 +118,7 @@ def load_experiments(config: dict) -> dict[str, Experiment]:
             latent_dims=latents,
             methods=tuple(raw["methods"]),
             figures=tuple(raw["figures"]),
+            embedding_methods=embedded,
         )
     for which in ("positives", "negatives"):
         lo, hi = config["evaluation"][which]
@@ -162,7 +184,7 @@ def _check_category_groups(config: dict, name: str, feature_sets, dataset: str, 
 ALL_TRAINING = "all"
 
 
-def study_experiments(config: dict, overrides: dict[str, dict]) -> list[Experiment]:
+def study_experiments(config: dict, overrides: dict[str, dict], inputs: dict[str, str]) -> list[Experiment]:
     """The slices the selected studies need: per study, one on its dataset (the
     default row and the latent sizes) and one per variant run (udm, and lr where
     the variant changes it too)."""
@@ -204,7 +226,7 @@ def study_experiments(config: dict, overrides: dict[str, dict]) -> list[Experime
                 key = f"{name}{VARIANTS}{run.split(VARIANTS)[1]}"
                 raws[key] = {**raw, "latent_dims": [int(study["latent_dim"])], "methods": methods}
                 runs[key] = run
-    checked = load_experiments({**config, "experiments": raws, "run_experiments": list(raws)})
+    checked = load_experiments({**config, "experiments": raws, "run_experiments": list(raws)}, inputs)
     return [replace(e, dataset=runs[key]) for key, e in checked.items()]
 
 
@@ -214,10 +236,16 @@ class Plan:
     (``<dataset>/variants/<name>``, see `udm.core.studies`)."""
 
     def __init__(self, config: dict):
+        from udm.models.methods import job_params, resolve
+
         self.config = config
-        self.experiments = load_experiments(config)
+        # every method the config can name, resolved once (plug-ins imported, checked)
+        self.methods = resolve(config.get("methods"))
+        self._job_params = job_params
+        inputs = {name: m.input for name, m in self.methods.items()}
+        self.experiments = load_experiments(config, inputs)
         self.study_rows, self.variant_overrides = study_rows(config)
-        self.internal = study_experiments(config, self.variant_overrides)
+        self.internal = study_experiments(config, self.variant_overrides, inputs)
 
     def datasets(self) -> list[str]:
         """The datasets (no variant runs): the dataset-level stages' targets."""
@@ -311,6 +339,13 @@ class Plan:
             {"pct": p, "vae_subset": self.vae_subset(dataset, p), "settings": self.settings(dataset, feature_set, p)}
             for p in pcts
         ]
+
+    def method_params(self, dataset: str, feature_set: str) -> dict:
+        """A classifier job's methods beyond the paper's (module, parameters,
+        plug-in source digest): a job parameter, so editing a plug-in reruns
+        exactly the jobs that use it."""
+        used = {m for run in self.classifier_runs(dataset, feature_set) for s in run["settings"] for m in s["methods"]}
+        return self._job_params({m: self.methods[m] for m in used})
 
     def classifier_languages(self, dataset: str, feature_set: str) -> list[str]:
         return sorted({s["language"] for run in self.classifier_runs(dataset, feature_set) for s in run["settings"]})

@@ -17,10 +17,22 @@ _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _SCHEMA = yaml.load(SCHEMA_PATH.read_text(encoding="utf-8"), Loader=_LOADER)
 _EXPERIMENT = _SCHEMA["$defs"]["experiment"]["properties"]
 
-# the methods, in the order tables list them
-METHODS: tuple[str, ...] = tuple(_EXPERIMENT["methods"]["items"]["enum"])
+# the built-in methods, in the order tables list them: the paper's three, then
+# two beyond it (udm.models.methods); a plug-in's name is any other (config `methods`)
+METHODS: tuple[str, ...] = ("predefined", "lr", "udm", "svm", "mlp")
 # the methods UDM is compared against
 BASELINES: tuple[str, ...] = tuple(m for m in METHODS if m != "udm")
+
+
+def ordered_methods(names) -> list[str]:
+    """`names` in table order: the built-ins as `METHODS`, then plug-ins by name."""
+    rank = {m: i for i, m in enumerate(METHODS)}
+    return sorted(dict.fromkeys(names), key=lambda m: (rank.get(m, len(rank)), m))
+
+
+def baselines_of(names) -> list[str]:
+    """The methods of `names` that UDM is compared against, in table order."""
+    return [m for m in ordered_methods(names) if m != "udm"]
 # feature sets are these names joined by "+" ("kernel+cnn")
 BASE_FEATURE_SETS: tuple[str, ...] = tuple(_SCHEMA["$defs"]["base_feature_set"]["enum"])
 FIGURES: tuple[str, ...] = tuple(_EXPERIMENT["figures"]["items"]["enum"])

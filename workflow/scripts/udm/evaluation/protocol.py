@@ -22,7 +22,6 @@ import pyarrow as pa
 from udm.core.artifacts import SCHEMAS
 from udm.core.errors import InputError
 from udm.core.seeds import rng
-from udm.core.vocab import METHODS
 from udm.evaluation.coded import CodedPredictions, code_predictions
 
 POOL_KEYS = ["language", "fold", "concept"]
@@ -344,21 +343,16 @@ def _check_predictions(coded: CodedPredictions) -> None:
         i = int(np.flatnonzero(bad)[0])
         raise InputError("predictions", f"probability {prob[i]!r} is not in [0, 1]", where=f"row {i}")
     groups = coded.groups
-    unknown = ~groups["method"].isin(METHODS).to_numpy()
-    if unknown.any():
-        g = _first_group(coded, unknown)
-        raise InputError(
-            "predictions",
-            f"unknown method {groups['method'].iloc[g]!r}; expected one of {list(METHODS)}",
-            where=f"row {coded.first_row[g]}",
-        )
+    # a method's name is any config can declare (udm.models.methods); the
+    # embedding's classifiers (udm, plug-ins reading it) have both a latent size
+    # and a VAE seed, every other classifier neither
+    latent, seed = groups["latent_dim"].notna().to_numpy(), groups["vae_seed"].notna().to_numpy()
     is_udm = (groups["method"] == "udm").to_numpy()
-    for column in ("latent_dim", "vae_seed"):
-        wrong = groups[column].notna().to_numpy() != is_udm
+    for column, wrong in (("latent_dim", latent != seed), ("vae_seed", is_udm & ~seed)):
         if wrong.any():
             raise InputError(
                 "predictions",
-                f"{column} must be set for method 'udm' and null for the baselines",
+                f"{column} must be set with the other for an embedding's classifier (udm) and null for the others",
                 where=f"row {coded.first_row[_first_group(coded, wrong)]}",
             )
 

@@ -43,11 +43,13 @@ def word_probabilities(
     standardization: pd.DataFrame,
     vae_states: Mapping[tuple, Mapping],
     source: str = "final models",
+    methods: Mapping | None = None,
 ) -> pd.DataFrame:
     """The ``word_probabilities`` artifact: one row per (language, method,
     latent_dim, image, concept) of the final `classifiers`, with the image's
     rank of the concept (1 = its most probable word) and the concept's rank of
-    the image (1 = the concept's most probable image)."""
+    the image (1 = the concept's most probable image). `methods`: the
+    `udm.models.methods.Method` of every classifier saved as a model."""
     if features.empty:
         raise InputError(source, "no new images to predict")
     names = [c for c in features.columns if c not in ID_COLUMNS]
@@ -57,10 +59,10 @@ def word_probabilities(
         L = int(latent)
         cols = [f"mu__{i}" for i in range(L)] + [f"sigma__{i}" for i in range(L)]
         inputs[(EMBEDDING_INPUT, L, int(seed))] = (cols, Z)
-    udm = classifiers["method"] == "udm"
-    if udm.any() and not vae_states:
+    embedded = classifiers["latent_dim"].notna()
+    if embedded.any() and not vae_states:
         raise InputError(source, "UDM classifiers need the VAE states they were trained on (vae.pt is empty)")
-    P = score(classifiers.reset_index(drop=True), standardization, inputs, source)
+    P = score(classifiers.reset_index(drop=True), standardization, inputs, source, methods)
     n = len(features)
     long = pd.DataFrame(
         {

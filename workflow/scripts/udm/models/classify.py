@@ -1,16 +1,17 @@
 """Per-concept classifiers for one job (dataset, feature set, training fraction).
 
 For every setting (language, negative strategy, methods), fold and concept of the
-fold's training side, one binary logistic regression per method is trained on the
-fold's kept training images and scores every test-fold image:
+fold's training side, one binary classifier per method is trained on the fold's
+kept training images and scores every test-fold image. A method
+(`udm.models.methods`) reads one of three inputs:
 
-* ``lr``         - category-free LR on all feature columns;
-* ``predefined`` - LR on the feature group of the concept's category only;
-* ``udm``        - LR on the VAE embedding [mu, sigma] of one latent size.
+* ``features``  - all feature columns (``lr``: category-free LR; svm, mlp);
+* ``group``     - the feature group of the concept's category only (``predefined``);
+* ``embedding`` - the VAE embedding [mu, sigma] of one latent size (``udm``).
 
 Inputs are standardized with the statistics of the fold's kept training images
-(never the test fold).  All concepts that share an input matrix are solved in one
-batched call (`udm.models.logistic`).  Nothing of the test fold enters training: the test
+(never the test fold).  All concepts that share an input matrix are fit in one
+call (the paper's methods: one batched solver call, `udm.models.logistic`).  Nothing of the test fold enters training: the test
 side of the labels is not even read here.
 """
 
@@ -30,8 +31,11 @@ from threadpoolctl import threadpool_limits
 
 from udm.core.artifacts import SCHEMAS, order_table, run_starts
 from udm.core.errors import InputError
-from udm.core.vocab import METHODS
-from udm.models.logistic import class_weights, fit_logistic_batched, fit_logistic_sklearn, predict_proba
+from udm.models import methods as mth
+
+# loaded with this module, not on first fit: it loads scipy's BLAS, which the
+# job's threadpoolctl limit only covers if loaded before the limit is set
+from udm.models.logistic import fit_logistic_batched  # noqa: F401
 from udm.models.saved import (
     EMBEDDING_INPUT,
     FEATURES_INPUT,
@@ -132,20 +136,26 @@ def check_params(params: Mapping) -> dict:
     return out
 
 
-def check_settings(settings: Sequence[Mapping]) -> list[dict]:
+def check_settings(settings: Sequence[Mapping], methods: Mapping[str, mth.Method] | None = None) -> list[dict]:
+    """The settings, checked against the job's `methods` (default: the paper's three)."""
+    known = dict(methods) if methods is not None else mth.from_job_params(None)
     out = []
     for i, s in enumerate(settings):
-        methods = list(s.get("methods", METHODS))
-        bad = [m for m in methods if m not in METHODS]
+        names = list(s.get("methods", mth.LOGISTIC))
+        bad = [m for m in names if m not in known]
         if bad:
-            raise InputError(None, f"unknown methods {bad}; allowed: {METHODS}", where=f"settings[{i}]")
-        dims = [int(x) for x in s.get("latent_dims", [])] if "udm" in methods else []
-        if "udm" in methods and not dims:
-            raise InputError(None, "method 'udm' needs at least one latent_dims entry", where=f"settings[{i}]")
-        if len(set(methods)) < len(methods) or len(set(dims)) < len(dims):
+            raise InputError(None, f"unknown methods {bad}; allowed: {sorted(known)}", where=f"settings[{i}]")
+        embedded = [m for m in names if known[m].input == mth.EMBEDDING]
+        dims = [int(x) for x in s.get("latent_dims", [])] if embedded else []
+        if embedded and not dims:
+            raise InputError(
+                None, f"method '{embedded[0]}' needs at least one latent_dims entry", where=f"settings[{i}]"
+            )
+        methods_ = names
+        if len(set(methods_)) < len(methods_) or len(set(dims)) < len(dims):
             raise InputError(None, "a method or latent_dims entry is listed twice", where=f"settings[{i}]")
         out.append(
-            {"language": str(s["language"]), "negatives": str(s["negatives"]), "methods": methods, "latent_dims": dims}
+            {"language": str(s["language"]), "negatives": str(s["negatives"]), "methods": methods_, "latent_dims": dims}
         )
     # a classifier's key must be unique: the predictions are laid out per classifier
     pairs = [(s["language"], s["negatives"]) for s in out]
@@ -286,48 +296,41 @@ def _category_lookup(categories: pd.DataFrame, source: str) -> dict[tuple[str, s
     return dict(zip(keys, cats["category"].astype(str)))
 
 
-def _fit_predict(Xtr: np.ndarray, Xte: np.ndarray, batch: _Batch, params: dict) -> tuple[np.ndarray, ...]:
-    """`_fit_masks` of a batch's masks."""
-    return _fit_masks(Xtr, Xte, *batch.masks(), params)
-
-
-def _fit_masks(
-    Xtr: np.ndarray, Xte: np.ndarray, pos: np.ndarray, neg: np.ndarray, params: dict
-) -> tuple[np.ndarray, ...]:
-    """Probabilities (K x n_test) of one batch of concepts sharing Xtr/Xte (its
-    positive and negative masks over the training rows, K x n_train), and the
-    fitted coefficients (K x d) and intercepts (K)."""
-    included = pos | neg
-    Y = pos.astype(np.float64)
-    S = class_weights(Y, included, params["class_weight"])
-    extra = {k: params[k] for k in ("max_iter", "tol") if params[k] is not None}
-    fit = fit_logistic_batched if params["solver"] == "batched" else fit_logistic_sklearn
-    coef, intercept = fit(Xtr, Y, S, C=float(params["C"]), **extra)
-    return predict_proba(Xte, coef, intercept), coef, intercept
-
-
 @dataclass
 class _Task:
     """One solver call of a fold: a batch's concepts on one input matrix."""
 
     rows: list[tuple]
-    method: str
+    method: mth.Method
     view: object
     vae_seed: int | None
-    own: list[str] | None  # the predefined view's columns
+    own: list[str] | None  # the group view's columns
     Xtr: np.ndarray
     Xte: np.ndarray
     pos: np.ndarray
     neg: np.ndarray
+    fold: int = 0
 
 
-def _fit_tasks(tasks: list[_Task], params: dict, threads: int) -> list[tuple[np.ndarray, ...]]:
-    """`_fit_masks` of every task, in order, on up to `threads` threads (the
-    compiled solver releases the GIL; every call is independent of the others)."""
+def _fit_tasks(tasks: list[_Task], params: dict, threads: int, seed: int = 0) -> list[tuple]:
+    """(probabilities, (coef, intercept, saved states)) of every task
+    (`udm.models.methods.fit_predict`), in order, on up to `threads` threads
+    (the compiled solver releases the GIL; every call is independent of the
+    others, and every concept's seed its own)."""
     start = time.perf_counter()
 
-    def fit(task: _Task) -> tuple[np.ndarray, ...]:
-        return _fit_masks(task.Xtr, task.Xte, task.pos, task.neg, params)
+    def fit(task: _Task) -> tuple:
+        return mth.fit_predict(
+            task.method,
+            task.Xtr,
+            task.Xte,
+            task.pos,
+            task.neg,
+            rows=task.rows,
+            fold=task.fold,
+            seed=seed,
+            classifier=params,
+        )
 
     if threads <= 1 or len(tasks) < 2:
         results = [fit(task) for task in tasks]
@@ -413,11 +416,12 @@ def _fold_tasks(
     groups: Mapping[str, list[str]],
     params: dict,
     sources: Mapping[str, str] | None,
+    inputs: Mapping[str, str] | None = None,
 ) -> tuple[dict[tuple, _Batch], list[pd.DataFrame]]:
     """`_fold_training_sets` from the labels and negatives tables per language."""
     codes, train_labels, selected = _job_codes(labels, negatives, train_instances)
     return _fold_training_sets(
-        fold, settings, codes, train_labels, selected, train_instances, cats, groups, params, sources
+        fold, settings, codes, train_labels, selected, train_instances, cats, groups, params, sources, inputs
     )
 
 
@@ -432,6 +436,7 @@ def _fold_training_sets(
     groups: Mapping[str, list[str]],
     params: dict,
     sources: Mapping[str, str] | None,
+    inputs: Mapping[str, str] | None = None,
 ) -> tuple[dict[tuple, _Batch], list[pd.DataFrame]]:
     """Training sets of every (setting, concept) of one fold, grouped by input view.
 
@@ -439,7 +444,9 @@ def _fold_training_sets(
     concept's positives are its label-1 training instances, its negatives the
     selected ones of the setting's strategy.  Masks over the training rows come
     from one (concept x instance) table per setting, in the job's integer
-    `codes`.  `labels` and `negatives` are per language, from `_job_codes`."""
+    `codes`.  `labels` and `negatives` are per language, from `_job_codes`;
+    `inputs` maps each method to its input (default: the paper's three)."""
+    inputs = dict(inputs) if inputs is not None else dict(mth.LOGISTIC)
     batches: dict[tuple, _Batch] = {}
     summary: list[pd.DataFrame] = []
     row_code = codes.instance(np.asarray(train_instances, dtype=object))
@@ -498,13 +505,14 @@ def _fold_training_sets(
         # concept, predefined those whose category has a feature group, per group
         views: dict[tuple, np.ndarray] = {}
         for method in s["methods"]:
-            if method == "lr":
-                views[("lr", None)] = trained
-            elif method == "predefined":
+            inp = inputs[method]
+            if inp == mth.FEATURES:
+                views[(method, None)] = trained
+            elif inp == mth.GROUP:
                 for g in dict.fromkeys(g for g, ok in zip(group, trained & available) if ok):
-                    views[("predefined", g)] = trained & available & (np.array(group, dtype=object) == g)
-            elif method == "udm":
-                views.update({("udm", dim): trained for dim in s["latent_dims"]})
+                    views[(method, g)] = trained & available & (np.array(group, dtype=object) == g)
+            elif inp == mth.EMBEDDING:
+                views.update({(method, dim): trained for dim in s["latent_dims"]})
         for key, chosen in views.items():
             if chosen.any():
                 keep = np.flatnonzero(chosen)
@@ -532,6 +540,8 @@ def train_and_predict(
     sources: Mapping[str, str] | None = None,
     return_models: bool = False,
     vae_subset: str | None = None,
+    methods: Mapping[str, mth.Method] | None = None,
+    seed: int = 0,
 ) -> tuple[pa.Table | pd.DataFrame, ...]:
     """Train every (setting, fold, concept, method) classifier and score the test fold.
 
@@ -547,9 +557,14 @@ def train_and_predict(
     standardization: (predictions, summary, classifiers, standardization), the
     artifacts of `udm.models.saved` (`vae_subset`: the folder of the VAEs the
     embeddings come from, recorded with the UDM classifiers).
+    `methods` are the job's methods (`udm.models.methods`; default: the
+    paper's three) and `seed` the config's, from which the seed of every
+    concept's fit of a seeded method is derived.
     """
     params = check_params(params)
-    settings = check_settings(settings)
+    methods = dict(methods) if methods is not None else mth.from_job_params(None)
+    settings = check_settings(settings, methods)
+    inputs_of = {name: m.input for name, m in methods.items()}
     columns = feature_columns(features, groups, _src(sources, "features"))
     all_columns = [c for cols in columns.values() for c in cols]
     cats = _category_lookup(categories, _src(sources, "concept_categories"))
@@ -586,7 +601,7 @@ def train_and_predict(
                 raise InputError(None, f"fold {fold}: {len(train_ids)} training and {len(test_ids)} test images")
 
             batches, summary = _fold_training_sets(
-                fold, settings, codes, train_labels, selected, train_inst, cats, columns, params, sources
+                fold, settings, codes, train_labels, selected, train_inst, cats, columns, params, sources, inputs_of
             )
             summaries.extend(summary)
             if not batches:
@@ -596,12 +611,12 @@ def train_and_predict(
             Xtr_all, Xte_all, scaler = _standardized(Xall[tr], Xall[te])
             scalings.append(Scaling(fold, FEATURES_INPUT, None, None, all_columns, scaler.mean_, scaler.scale_))
             tasks: list[_Task] = []  # the fold's solver calls, fitted together below
-            for method, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
-                batch = batches[(method, view)]
+            for name, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
+                batch, method = batches[(name, view)], methods[name]
                 pos, neg = batch.masks()
-                if method == "lr":
+                if method.input == mth.FEATURES:
                     inputs = {None: (Xtr_all, Xte_all)}
-                elif method == "predefined":
+                elif method.input == mth.GROUP:
                     idx = [col_pos[c] for c in group_view(columns, view)]
                     inputs = {None: (Xtr_all[:, idx], Xte_all[:, idx])}
                     view_columns = [all_columns[i] for i in idx]
@@ -620,17 +635,18 @@ def train_and_predict(
                         Xtr, Xte, scaling = _embedding_view(parts, fold, view, k, train_ids, test_ids, where, params)
                         inputs[k] = (Xtr, Xte)
                         scalings.append(scaling)
-                own = view_columns if method == "predefined" else None
+                own = view_columns if method.input == mth.GROUP else None
                 for vae_seed, (Xtr, Xte) in inputs.items():
-                    tasks.append(_Task(batch.rows, method, view, vae_seed, own, Xtr, Xte, pos, neg))
-            for task, (probs, coef, intercept) in zip(tasks, _fit_tasks(tasks, params, threads)):
-                scores.append(_Scores(task.rows, task.method, task.view, task.vae_seed, fold, test_ids, probs))
+                    tasks.append(_Task(batch.rows, method, view, vae_seed, own, Xtr, Xte, pos, neg, fold))
+            for task, (probs, (coef, intercept, states)) in zip(tasks, _fit_tasks(tasks, params, threads, seed)):
+                name = task.method.name
+                scores.append(_Scores(task.rows, name, task.view, task.vae_seed, fold, test_ids, probs))
                 if return_models:
                     n_pos, n_neg = task.pos.sum(axis=1), task.neg.sum(axis=1)
                     fits.append(
                         Fit(
                             task.rows,
-                            task.method,
+                            name,
                             task.view,
                             task.vae_seed,
                             fold,
@@ -639,6 +655,8 @@ def train_and_predict(
                             n_pos,
                             n_neg,
                             task.own,
+                            input=task.method.input,
+                            states=states,
                         )
                     )
     finally:
@@ -711,7 +729,8 @@ def _classifier_rows(scores: list[_Scores]) -> pd.DataFrame:
             "fold": each(lambda s: s.fold).astype(int),
             "concept": rows[:, 2],
             "method": each(lambda s: s.method),
-            "latent_dim": each(lambda s: s.view if s.method == "udm" else None),
+            # the embedding's methods: one classifier per latent size and VAE seed
+            "latent_dim": each(lambda s: s.view if s.vae_seed is not None else None),
             "vae_seed": each(lambda s: s.vae_seed),
         }
     )

@@ -17,10 +17,10 @@ from threadpoolctl import threadpool_limits
 
 from udm.core.deploy import FINAL_FOLD
 from udm.core.errors import InputError
+from udm.models import methods as mth
 from udm.models.classify import (
     _category_lookup,
     _embedding_view,
-    _fit_predict,
     _fold_tasks,
     _rows,
     _standardized,
@@ -54,15 +54,20 @@ def train_final_classifiers(
     feature_set: str,
     threads: int = 1,
     vae_subset: str | None = None,
+    methods: Mapping[str, mth.Method] | None = None,
+    seed: int = 0,
 ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """(classifiers, standardization, summary) of the final models.
 
     `labels` / `negatives` are per language, with fold ``FINAL_FOLD`` (see
     `udm.text.final_labels`); `embeddings` per latent size, fold ``FINAL_FOLD``,
     one or more VAE seeds. Every image with features whose instance has labels
-    is a training image."""
+    is a training image. `methods` and `seed` as for
+    `udm.models.classify.train_and_predict`."""
     params = check_params(params)
-    settings = check_settings(settings)
+    methods = dict(methods) if methods is not None else mth.from_job_params(None)
+    settings = check_settings(settings, methods)
+    inputs_of = {name: m.input for name, m in methods.items()}
     columns = feature_columns(features, groups)
     all_columns = [c for cols in columns.values() for c in cols]
     cats = _category_lookup(categories, "concept_categories")
@@ -78,16 +83,18 @@ def train_final_classifiers(
     scalings: list[Scaling] = []
     limits = threadpool_limits(max(1, int(threads)))
     try:
-        batches, summary = _fold_tasks(FINAL_FOLD, settings, labels, negatives, train_inst, cats, columns, params, None)
+        batches, summary = _fold_tasks(
+            FINAL_FOLD, settings, labels, negatives, train_inst, cats, columns, params, None, inputs_of
+        )
         tr = _rows(feat, train_ids, "training", "features")
         X, _, scaler = _standardized(feat[all_columns].to_numpy(dtype=np.float64)[tr], np.zeros((0, len(all_columns))))
         scalings.append(Scaling(FINAL_FOLD, FEATURES_INPUT, None, None, all_columns, scaler.mean_, scaler.scale_))
         col_pos = {c: i for i, c in enumerate(all_columns)}
-        for method, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
-            batch = batches[(method, view)]
-            if method == "lr":
+        for name, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
+            batch, method = batches[(name, view)], methods[name]
+            if method.input == mth.FEATURES:
                 inputs = {None: X}
-            elif method == "predefined":
+            elif method.input == mth.GROUP:
                 own = view_columns(columns, view)
                 inputs = {None: X[:, [col_pos[c] for c in own]]}
             else:
@@ -102,10 +109,27 @@ def train_final_classifiers(
                     scalings.append(scaling)
             pos, neg = batch.masks()
             n_pos, n_neg = pos.sum(axis=1), neg.sum(axis=1)
+            own = view_columns(columns, view) if method.input == mth.GROUP else None
             for vae_seed, Xtr in inputs.items():
-                _, coef, intercept = _fit_predict(Xtr, Xtr[:0], batch, params)
-                own = view_columns(columns, view) if method == "predefined" else None
-                fits.append(Fit(batch.rows, method, view, vae_seed, FINAL_FOLD, coef, intercept, n_pos, n_neg, own))
+                _, (coef, intercept, states) = mth.fit_predict(
+                    method, Xtr, Xtr[:0], pos, neg, rows=batch.rows, fold=FINAL_FOLD, seed=seed, classifier=params
+                )
+                fits.append(
+                    Fit(
+                        batch.rows,
+                        name,
+                        view,
+                        vae_seed,
+                        FINAL_FOLD,
+                        coef,
+                        intercept,
+                        n_pos,
+                        n_neg,
+                        own,
+                        input=method.input,
+                        states=states,
+                    )
+                )
     finally:
         limits.restore_original_limits()
     classifiers = classifier_frame(fits, feature_set=feature_set, fraction=1.0, categories=cats, vae_subset=vae_subset)

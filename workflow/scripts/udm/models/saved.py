@@ -19,6 +19,11 @@ input columns in the order ``coef`` uses them.
 `score` reproduces the pipeline's probabilities: (x - mean) / scale rounded to
 float32 (as `udm.models.standardize.Standardizer` does), then the logistic
 function of coef . x + intercept in float64.
+
+A method that is no logistic regression (svm, mlp, a plug-in: see
+`udm.models.methods`) has an empty ``coef`` and a NaN ``intercept``; its model
+is the bytes of its ``save`` in an extra column ``state`` (present only when
+such a classifier is), and `score` loads it with the method's ``load``.
 """
 
 from __future__ import annotations
@@ -50,6 +55,12 @@ class Fit:
     n_pos: np.ndarray  # K
     n_neg: np.ndarray  # K
     columns: Sequence[str] | None = None  # predefined: the input columns it reads
+    input: str = ""  # the method's input (udm.models.methods.INPUTS); "" - from the paper's method name
+    states: Sequence[bytes] | None = None  # K saved models of a method that is no logistic regression
+
+    @property
+    def embedded(self) -> bool:
+        return (self.input or input_of(self.method)) == EMBEDDING_INPUT
 
 
 @dataclass
@@ -82,7 +93,14 @@ def classifier_keys(df: pd.DataFrame, feature_set: str, fraction: float) -> dict
 
 
 def input_of(method: str) -> str:
+    """The standardization input of a paper's method (others: `Fit.input`)."""
     return EMBEDDING_INPUT if method == "udm" else FEATURES_INPUT
+
+
+def _row_input(latent_dim) -> str:
+    """A saved classifier's standardization input: an embedding's classifiers
+    have a latent size, every other one reads the features."""
+    return FEATURES_INPUT if latent_dim is None or pd.isna(latent_dim) else EMBEDDING_INPUT
 
 
 def classifier_frame(
@@ -111,6 +129,8 @@ def classifier_frame(
             "coef": df["coef"],
         }
     )
+    if df["state"].notna().any():  # only with a method that is no logistic regression
+        out["state"] = df["state"]
     return order_table(out, "classifiers")
 
 
@@ -125,7 +145,7 @@ def _fit_columns(fits: Sequence[Fit], categories: Mapping[tuple[str, str], str],
             values[i] = value(fit)
         return np.repeat(values, K)
 
-    udm = per_fit(lambda fit: fit.method == "udm").astype(bool)
+    udm = per_fit(lambda fit: fit.embedded).astype(bool)
     return pd.DataFrame(
         {
             "language": rows[:, 0],
@@ -133,23 +153,24 @@ def _fit_columns(fits: Sequence[Fit], categories: Mapping[tuple[str, str], str],
             "fold": np.repeat([fit.fold for fit in fits], K),
             "concept": rows[:, 2],
             "method": per_fit(lambda fit: fit.method),
-            "latent_dim": per_fit(lambda fit: fit.view if fit.method == "udm" else None),
-            "vae_seed": per_fit(lambda fit: fit.vae_seed if fit.method == "udm" else None),
+            "latent_dim": per_fit(lambda fit: fit.view if fit.embedded else None),
+            "vae_seed": per_fit(lambda fit: fit.vae_seed if fit.embedded else None),
             "category": [categories.get((str(r[0]), str(r[2]))) for r in rows],
-            "group": per_fit(lambda fit: fit.view if fit.method == "predefined" else None),
+            "group": per_fit(lambda fit: fit.view if fit.columns is not None else None),
             "columns": per_fit(lambda fit: list(fit.columns) if fit.columns is not None else None),
             "vae_subset": np.where(udm, vae_subset, None),
             "n_train_pos": np.concatenate([np.asarray(fit.n_pos) for fit in fits]),
             "n_train_neg": np.concatenate([np.asarray(fit.n_neg) for fit in fits]),
             "intercept": np.concatenate([np.asarray(fit.intercept, dtype=np.float64) for fit in fits]),
             "coef": [row for fit in fits for row in np.asarray(fit.coef, dtype=np.float64)],
+            "state": [state for fit in fits for state in (fit.states or [None] * len(fit.rows))],
         }
     )
 
 
 def _empty_classifiers() -> pd.DataFrame:
     names = ["language", "negatives", "fold", "concept", "method", "latent_dim", "vae_seed", "category", "group"]
-    out = pd.DataFrame({c: pd.Series([], dtype=object) for c in [*names, "columns", "vae_subset", "coef"]})
+    out = pd.DataFrame({c: pd.Series([], dtype=object) for c in [*names, "columns", "vae_subset", "coef", "state"]})
     for c in ("n_train_pos", "n_train_neg", "intercept"):
         out[c] = pd.Series([], dtype="float64")
     return out
@@ -206,8 +227,12 @@ def score(
     standardization: pd.DataFrame,
     inputs: Mapping[tuple, tuple[Sequence[str], np.ndarray]],
     source: str = "classifiers",
+    methods: Mapping | None = None,
 ) -> np.ndarray:
     """Probabilities (len(classifiers) x N) of every classifier row on N rows.
+
+    A row with a saved ``state`` is scored by its method's model: `methods`
+    maps the method's name to its `udm.models.methods.Method`.
 
     `inputs` maps (input, latent_dim, vae_seed) - (``"features"``, None, None)
     or (``"embedding"``, L, k) - to (column names, N x n_columns matrix) of the
@@ -225,15 +250,17 @@ def score(
     keys = pd.DataFrame(
         {
             "fold": classifiers["fold"].astype(int).to_numpy(),
-            "input": [input_of(m) for m in classifiers["method"]],
+            "input": [_row_input(v) for v in classifiers["latent_dim"]],
             "latent_dim": [_key(v) for v in classifiers["latent_dim"]],
             "vae_seed": [_key(v) for v in classifiers["vae_seed"]],
             # predefined: the subset of the input's columns it reads
             "columns": ["" if c is None else "\x1f".join(map(str, c)) for c in classifiers["columns"]],
+            # saved as a model, not as coefficients (udm.models.methods)
+            "saved": classifiers["state"].notna().to_numpy() if "state" in classifiers else False,
         }
     )
-    for (fold, inp, latent, seed, subset), rows in keys.groupby(
-        ["fold", "input", "latent_dim", "vae_seed", "columns"], dropna=False, sort=False
+    for (fold, inp, latent, seed, subset, saved), rows in keys.groupby(
+        ["fold", "input", "latent_dim", "vae_seed", "columns", "saved"], dropna=False, sort=False
     ):
         latent, seed = _key(latent), _key(seed)
         scaler = scalers.get((int(fold), inp, latent, seed))
@@ -256,8 +283,27 @@ def score(
                 raise InputError(source, f"a classifier reads columns that its standardization (fold {fold}) lacks")
             Z = Z[:, wanted]
         idx = rows.index.to_numpy()
+        if saved:
+            out[idx] = _score_states(classifiers.iloc[idx], Z, methods or {}, source)
+            continue
         coef = np.stack([np.asarray(c, dtype=np.float64) for c in classifiers["coef"].iloc[idx]])
         if coef.shape[1] != Z.shape[1]:
             raise InputError(source, f"classifiers of {inp} have {coef.shape[1]} coefficients for {Z.shape[1]} columns")
         out[idx] = logistic(Z, coef, classifiers["intercept"].iloc[idx].to_numpy(dtype=np.float64))
+    return out
+
+
+def _score_states(classifiers: pd.DataFrame, Z: np.ndarray, methods: Mapping, source: str) -> np.ndarray:
+    """Probabilities of classifiers saved as their method's model (`state`)."""
+    out = np.empty((len(classifiers), len(Z)))
+    for i, row in enumerate(classifiers.itertuples(index=False)):
+        method = methods.get(row.method)
+        if method is None or row.state is None:
+            raise InputError(
+                source,
+                f"classifier of method '{row.method}' (concept '{row.concept}') needs its method "
+                f"(config key 'methods.{row.method}') and its saved model",
+            )
+        where = f"concept '{row.concept}' ({row.language}, {row.negatives} negatives), fold {row.fold}"
+        out[i] = method.predict(method.load(row.state), Z, where)
     return out

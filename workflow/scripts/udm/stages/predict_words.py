@@ -66,6 +66,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     import torch
 
     from udm.models.apply import word_probabilities
+    from udm.models.methods import from_job_params
     from udm.report.predict_tables import default_words, retrieval, top_words
 
     spec = params["predict"]
@@ -77,7 +78,10 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     features, images = new_features(spec, inputs, params, standardization, threads)
     extracted = time.perf_counter()
     torch.set_num_threads(max(1, int(threads)))
-    probabilities = word_probabilities(features, classifiers, standardization, states, source=inputs["classifiers"])
+    methods = from_job_params(params.get("methods"))
+    probabilities = word_probabilities(
+        features, classifiers, standardization, states, source=inputs["classifiers"], methods=methods
+    )
     scored = time.perf_counter()
     log.info(
         "%d new images, %d classifiers: models read in %.2f s, features in %.2f s, probabilities in %.2f s",

@@ -25,6 +25,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     job_start = time.perf_counter()
     from udm.features.combine import combine_feature_tables
     from udm.models.classify import SOLVER_CLOCK, EmbeddingParts, concat_predictions, train_and_predict
+    from udm.models.methods import from_job_params
     from udm.text.tokenize import normalize_categories
 
     paths = as_paths(inputs["features"])
@@ -39,6 +40,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     with_features = images[images["image_id"].isin(features["image_id"])]
     labels_at = {lang: by_fraction(table) for lang, table in all_labels.items()}
     negatives_at = {lang: by_fraction(table) for lang, table in all_negatives.items()}
+    methods = from_job_params(params.get("methods"))
     embeddings = {}  # read and split once: the training fractions share their VAEs' files
     predictions, summaries, classifiers, standardization = [], [], [], []
     for i, run in enumerate(params["runs"], start=1):
@@ -70,6 +72,8 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
             threads=threads,
             return_models=True,
             vae_subset=run["vae_subset"] if latents else None,
+            methods=methods,
+            seed=params["seed"],
         )
         log.info(
             "%s: %d predictions, %d (setting, fold, concept) rows in %.1f s",

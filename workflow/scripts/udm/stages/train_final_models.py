@@ -17,6 +17,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.core.workers import unit_map
     from udm.features.combine import combine_feature_tables
     from udm.models.final import train_final_classifiers
+    from udm.models.methods import from_job_params
     from udm.models.pretraining import pretrain_fold_vaes, save_vae_states
     from udm.text.tokenize import normalize_categories
 
@@ -31,7 +32,8 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     negatives = {Path(p).stem: read_table(p, "negatives") for p in as_paths(inputs["negatives"])}
     latent = settings["latent_dim"]
     embeddings, states = {}, {}
-    if "udm" in settings["methods"]:
+    embedded = settings.get("embedding_methods", ["udm"] if "udm" in settings["methods"] else [])
+    if embedded:
         # the VAE sees every image with features; nothing is held out
         all_images = {FINAL_FOLD: features["image_id"].astype(str).to_numpy()}
         with unit_map(threads) as map_units:  # one VAE per worker process at a time
@@ -63,7 +65,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
                 "language": lang,
                 "negatives": settings["negatives"],
                 "methods": settings["methods"],
-                "latent_dims": [latent] if "udm" in settings["methods"] else [],
+                "latent_dims": [latent] if embedded else [],
             }
             for lang in sorted(labels)
         ],
@@ -71,6 +73,8 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         feature_set=fs,
         threads=threads,
         vae_subset="final",
+        methods=from_job_params(params.get("methods")),
+        seed=params["seed"],
     )
     counts = classifiers.groupby(["language", "method"]).size().to_dict()
     log.info("%s: classifiers per (language, method) %s", fs, counts)

@@ -1,0 +1,42 @@
+"""Method ``mlp``: a small multi-layer perceptron per concept on the features.
+
+Written as a plug-in is (docs/methods.md): scikit-learn's MLPClassifier, one
+hidden ReLU layer, L2 penalty `alpha`, trained by L-BFGS (full batch: no
+minibatch shuffling, so the concept's seed - its initial weights - fixes the
+result), with balanced sample weights by default (as the logistic methods'
+`classifier.class_weight`). Config: `methods.mlp.params`.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+INPUT = "features"
+
+
+def check_params(params: dict) -> None:
+    if "class_weight" in params and params["class_weight"] not in ("balanced", None):
+        raise ValueError(f"class_weight must be 'balanced' or null, got {params['class_weight']!r}")
+
+
+def fit(X, y, *, seed, hidden_units=32, alpha=0.01, class_weight="balanced", max_iter=200):
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.neural_network import MLPClassifier
+
+    model = MLPClassifier(
+        hidden_layer_sizes=(int(hidden_units),), alpha=alpha, solver="lbfgs", max_iter=max_iter, random_state=seed
+    )
+    weight = None
+    if class_weight == "balanced":  # n / (2 n_class) per row, as scikit-learn's "balanced"
+        counts = np.bincount(y, minlength=2)
+        weight = (len(y) / (2.0 * counts))[y]
+    with warnings.catch_warnings():
+        # the iteration cap is a setting: L-BFGS stopping at it is not news per concept
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        return model.fit(X, y, sample_weight=weight)
+
+
+def predict_proba(model, X):
+    return model.predict_proba(X)[:, 1]
