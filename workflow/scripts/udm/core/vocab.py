@@ -33,6 +33,8 @@ def ordered_methods(names) -> list[str]:
 def baselines_of(names) -> list[str]:
     """The methods of `names` that UDM is compared against, in table order."""
     return [m for m in ordered_methods(names) if m != "udm"]
+
+
 # feature sets are these names joined by "+" ("kernel+cnn")
 BASE_FEATURE_SETS: tuple[str, ...] = tuple(_SCHEMA["$defs"]["base_feature_set"]["enum"])
 FIGURES: tuple[str, ...] = tuple(_EXPERIMENT["figures"]["items"]["enum"])
