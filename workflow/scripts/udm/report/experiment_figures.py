@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from udm.core.vocab import BASELINES, reference_latent
+from udm.core.vocab import baselines_of, reference_latent
 from udm.report import figures
 from udm.report.experiment_tables import experiment_slice, like_with_like
 from udm.report.tables import select
@@ -28,7 +28,8 @@ def experiment_figure(
     objects by class), the VAE loss figure the losses."""
     first = first_setting(experiment)
     latent = reference_latent(experiment["latent_dims"])
-    baselines = [m for m in BASELINES if m in experiment["methods"]]
+    embedded = set(experiment.get("embedding_methods", ()))
+    baselines = [m for m in baselines_of(experiment["methods"]) if m not in embedded]
     if figure == "f1_vs_labelled_examples":
         figures.plot_f1_vs_labelled_examples(
             scores, png, pdf, **first, fraction=experiment["fractions"][0], latent_dim=latent

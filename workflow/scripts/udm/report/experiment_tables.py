@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from udm.core.vocab import BASELINES, fraction_column, reference_latent
+from udm.core.vocab import baselines_of, fraction_column, reference_latent
 from udm.evaluation import statistics as stats
 from udm.report import tables
 
@@ -27,8 +27,8 @@ def experiment_slice(scores: pd.DataFrame, experiment: dict) -> pd.DataFrame:
         & s["method"].isin(experiment["methods"])
         & s["fraction"].round(6).isin([round(f, 6) for f in experiment["fractions"]])
     )
-    udm = s["method"] == "udm"
-    keep &= ~udm | s["latent_dim"].isin(list(experiment["latent_dims"]))
+    embedded = s["latent_dim"].notna()  # udm and any method on the embedding
+    keep &= ~embedded | s["latent_dim"].isin(list(experiment["latent_dims"]))
     return s[keep].reset_index(drop=True)
 
 
@@ -76,9 +76,10 @@ def like_with_like(scores: pd.DataFrame, experiment: dict) -> tuple[pd.DataFrame
 
 def summary_tables(scores: pd.DataFrame, experiment: dict, seed: int) -> dict[str, pd.DataFrame]:
     (fraction,) = experiment["fractions"]
-    latents = list(experiment["latent_dims"]) if "udm" in experiment["methods"] else []
-    baselines = [m for m in BASELINES if m in experiment["methods"]]
-    common = dict(latent_dims=latents, baselines=baselines)
+    embedded = [m for m in experiment.get("embedding_methods", ()) if m != "udm"]
+    latents = list(experiment["latent_dims"]) if "udm" in experiment["methods"] or embedded else []
+    baselines = [m for m in baselines_of(experiment["methods"]) if m not in embedded]
+    common = dict(latent_dims=latents, baselines=baselines, embedded=embedded)
     headline_categories = bool(scores["category"].notna().any())
     headline = _per_setting(
         tables.table1, scores, experiment, fraction, with_category_only=headline_categories, **common
@@ -95,23 +96,37 @@ def summary_tables(scores: pd.DataFrame, experiment: dict, seed: int) -> dict[st
     return out
 
 
+def beyond_paper(experiment: dict) -> list[str]:
+    """The experiment's methods beyond the paper's three (built-in or plug-in)."""
+    return [m for m in experiment["methods"] if m not in ("predefined", "lr", "udm")]
+
+
 def _paired(scores: pd.DataFrame, experiment: dict, fractions: list[float], seed: int) -> pd.DataFrame:
+    """UDM (the reference latent size) against every other method; then every
+    method beyond the paper's three against category-free LR, when both ran."""
     latent = reference_latent(experiment["latent_dims"])
-    baselines = [(m, None) for m in experiment["methods"] if m != "udm"]
+    embedded = set(experiment.get("embedding_methods", ()))
+    others = [m for m in experiment["methods"] if m != "udm"]
+    baselines = [(m, latent if m in embedded else None) for m in others]
+    beyond = beyond_paper(experiment) if "lr" in others else []
+    against_lr = [(m, latent if m in embedded else None) for m in beyond]
     frames = []
     for fraction in fractions:
-        df = _per_setting(
-            stats.paired_comparison,
-            scores,
-            experiment,
-            fraction,
-            reference=("udm", latent),
-            baselines=baselines,
-            seed=seed,
-        )
-        if len(fractions) > 1:
-            df.insert(0, "fraction", fraction)
-        frames.append(df)
+        parts = [(("udm", latent), baselines)]
+        parts += [(reference, [("lr", None)]) for reference in against_lr]
+        for reference, versus in parts:
+            df = _per_setting(
+                stats.paired_comparison,
+                scores,
+                experiment,
+                fraction,
+                reference=reference,
+                baselines=versus,
+                seed=seed,
+            )
+            if len(fractions) > 1:
+                df.insert(0, "fraction", fraction)
+            frames.append(df)
     return pd.concat(frames, ignore_index=True)
 
 
@@ -140,7 +155,9 @@ def experiment_tables(scores: pd.DataFrame, experiment: dict, outputs: dict[str,
         "table_each_fraction": f"{name}: {headline}, each fraction's own concepts",
         "table_all_concepts": f"{name}: all concepts",
         "table_per_category": f"{name}: mean F1 per category",
-        "table_paired": f"{name}: UDM against each baseline (paired over concepts)",
+        "table_paired": f"{name}: UDM against each baseline (paired over concepts)"
+        if not beyond_paper(experiment)
+        else f"{name}: UDM against each baseline, and each method beyond the paper's against LR (paired over concepts)",
     }
     notes = [describe(experiment)]
     if not has_categories:

@@ -36,7 +36,9 @@ STYLE = {
     "path.simplify": True,
 }
 DPI = 150
-COLOURS = {"predefined": "#7f7f7f", "lr": "#d62728", "udm": "#1f77b4"}
+COLOURS = {"predefined": "#7f7f7f", "lr": "#d62728", "udm": "#1f77b4", "svm": "#2ca02c", "mlp": "#ff7f0e"}
+# plug-in methods, in the order they come
+OTHER_COLOURS = ("#8c564b", "#e377c2", "#17becf", "#bcbd22", "#9467bd")
 UDM_SHADES = ("#9ecae1", "#1f77b4", "#08306b", "#6a51a3")
 
 
@@ -54,7 +56,8 @@ def styled(func):
 def method_name(method: str, latent_dim=None) -> str:
     if method == "udm":
         return f"UDM-{int(latent_dim)}" if latent_dim is not None and not pd.isna(latent_dim) else "UDM"
-    return {"lr": "category-free LR", "predefined": "predefined category"}.get(method, method)
+    names = {"lr": "category-free LR", "predefined": "predefined category", "svm": "linear SVM", "mlp": "MLP"}
+    return names.get(method, method)
 
 
 def save(fig: plt.Figure, png_path: str | os.PathLike, pdf_path: str | os.PathLike) -> None:
@@ -328,7 +331,9 @@ def plot_f1_by_category(
         md: (COLOURS.get(md[0], "k") if md[0] != "udm" else UDM_SHADES[i % len(UDM_SHADES)])
         for i, md in enumerate(md for md in methods if md[0] == "udm")
     }
-    colours.update({md: COLOURS.get(md[0], "k") for md in methods if md[0] != "udm"})
+    plugins = [md for md in methods if md[0] != "udm" and md[0] not in COLOURS]
+    colours.update({md: COLOURS[md[0]] for md in methods if md[0] in COLOURS and md[0] != "udm"})
+    colours.update({md: OTHER_COLOURS[i % len(OTHER_COLOURS)] for i, md in enumerate(plugins)})
     width = 0.8 / max(len(methods), 1)
     jitter = rng(seed, "figure", "f1_by_category")
     fig, ax = plt.subplots(figsize=(max(6.0, 0.45 * len(cats) * max(len(methods), 1) + 1.5), 4.2))

@@ -28,7 +28,8 @@ MAX_IMAGES = 96  # the contact sheet shows at most this many images
 def model_label(method: str, latent_dim) -> str:
     if method == "udm":
         return f"UDM-{int(latent_dim)}" if latent_dim is not None and not pd.isna(latent_dim) else "UDM"
-    return {"lr": "category-free LR", "predefined": "predefined category"}.get(method, method)
+    names = {"lr": "category-free LR", "predefined": "predefined category", "svm": "linear SVM", "mlp": "MLP"}
+    return names.get(method, method)
 
 
 def thumbnail(path: str) -> np.ndarray:

@@ -28,8 +28,8 @@ METHOD_ORDER = {m: i for i, m in enumerate(METHODS)}
 
 
 def method_label(method: str, latent_dim) -> str:
-    """'udm-50' for UDM, the method name for the baselines."""
-    return f"{method}-{int(latent_dim)}" if method == "udm" and not pd.isna(latent_dim) else str(method)
+    """'udm-50' for UDM (and any method on the embedding), the method name for the others."""
+    return f"{method}-{int(latent_dim)}" if latent_dim is not None and not pd.isna(latent_dim) else str(method)
 
 
 def select(scores: pd.DataFrame, **filters) -> pd.DataFrame:
@@ -110,8 +110,13 @@ def _summary_row(sub: pd.DataFrame) -> dict:
     }
 
 
-def _methods(latent_dims: Iterable[int], baselines: Sequence[str]) -> list[tuple[str, object]]:
-    return [(m, pd.NA) for m in baselines] + [("udm", int(d)) for d in latent_dims]
+def _methods(
+    latent_dims: Iterable[int], baselines: Sequence[str], embedded: Sequence[str] = ()
+) -> list[tuple[str, object]]:
+    """The table's rows: the baselines, the methods on the embedding (plug-ins)
+    per latent size, then UDM per latent size."""
+    dims = [int(d) for d in latent_dims]
+    return [(m, pd.NA) for m in baselines] + [(m, d) for m in embedded for d in dims] + [("udm", d) for d in dims]
 
 
 # ---------------------------------------------------------------- tables
@@ -127,6 +132,7 @@ def table1(
     latent_dims: Sequence[int],
     with_category_only: bool,
     baselines: Sequence[str] = BASELINES,
+    embedded: Sequence[str] = (),
 ) -> pd.DataFrame:
     """Table 1: one row per method (predefined, lr, udm-<L>) with n_concepts,
     min / mean / max concept F1, micro-F1 and a notes column.
@@ -139,7 +145,7 @@ def table1(
     n_all = sub["concept"].nunique()
     n_cat = sub.loc[sub["category"].notna(), "concept"].nunique()
     rows = []
-    for method, dim in _methods(latent_dims, baselines):
+    for method, dim in _methods(latent_dims, baselines, embedded):
         part = select(sub, method=method, latent_dim=None if pd.isna(dim) else dim)
         note = ""
         if with_category_only:
@@ -170,6 +176,7 @@ def per_category_table(
     fraction: float,
     latent_dims: Sequence[int],
     baselines: Sequence[str] = BASELINES,
+    embedded: Sequence[str] = (),
 ) -> pd.DataFrame:
     """Mean concept F1 per method (rows) and category (columns ``<category>_f1``),
     with the number of concepts of each category (``<category>_n``).  Concepts
@@ -181,7 +188,7 @@ def per_category_table(
     if not categories:
         categories = list(CATEGORIES)
     rows = []
-    for method, dim in _methods(latent_dims, baselines):
+    for method, dim in _methods(latent_dims, baselines, embedded):
         per = concept_scores(select(sub, method=method, latent_dim=None if pd.isna(dim) else dim))
         row = {"method": method_label(method, dim), "latent_dim": dim}
         for cat in categories:
