@@ -117,7 +117,9 @@ def check_probabilities(probs, n_rows: int, method: str, where: str) -> np.ndarr
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise MethodError(
-            method, where, f"probability {out[i]!r} (row {i}) is not in [0, 1]; {int(bad.sum())} such of {n_rows}"
+            method,
+            where,
+            f"probability {float(out[i])!r} (row {i}) is not in [0, 1]; {int(bad.sum())} such of {n_rows}",
         )
     return out
 

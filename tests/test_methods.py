@@ -1,0 +1,231 @@
+"""Methods behind one interface (udm.models.methods): the built-ins and plug-ins
+on the classifier driver's small hand-built frames, the saved models, seeded
+reproducibility, and the errors of bad declarations and bad plug-ins."""
+
+import importlib
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from test_classify import make_inputs, predict
+from threadpoolctl import threadpool_limits
+
+from udm.core.config import validated
+from udm.core.errors import InputError
+from udm.core.plan import Plan
+from udm.models import methods as mth
+from udm.models.saved import FEATURES_INPUT, score
+
+REPO = Path(__file__).resolve().parents[1]
+PLUGIN = "examples.plugins.nearest_centroid"
+TINY = {
+    "seed": 1,
+    "datasets": {"tiny": {"source": "synthetic", "languages": ["en"]}},
+    "experiments": {
+        "t": {
+            "dataset": "tiny",
+            "languages": ["en"],
+            "features": ["kernel"],
+            "negatives": ["pvdm"],
+            "fractions": [1.0],
+            "methods": ["lr"],
+        }
+    },
+    "run_experiments": ["t"],
+}
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    with threadpool_limits(1):
+        yield
+
+
+@pytest.fixture
+def in_repo(monkeypatch):
+    """Plug-ins import from the working directory, as in a workflow run there."""
+    monkeypatch.chdir(REPO)
+    yield
+
+
+def run_with(methods: dict, names: list[str], **extra):
+    """train_and_predict of one setting with the paper's methods and `names`."""
+    args = make_inputs()
+    args["settings"] = [
+        {"language": "en", "negatives": "pvdm", "methods": ["lr", "predefined", *names], "latent_dims": [2]}
+    ]
+    return predict(**args, methods={**mth.from_job_params(None), **methods}, return_models=True, seed=7, **extra)
+
+
+def write_plugin(tmp_path: Path, name: str, body: str) -> str:
+    """A plug-in module `name` under tmp_path (the working directory), imported fresh."""
+    (tmp_path / f"{name}.py").write_text(textwrap.dedent(body))
+    sys.modules.pop(name, None)
+    importlib.invalidate_caches()
+    return name
+
+
+def test_the_paper_methods_declare_their_inputs_and_fit_on_the_batched_solver():
+    methods = mth.resolve({})
+    assert {m: methods[m].input for m in ("predefined", "lr", "udm")} == {
+        "predefined": "group",
+        "lr": "features",
+        "udm": "embedding",
+    }
+    assert all(methods[m].logistic and methods[m].many for m in ("predefined", "lr", "udm"))
+    assert not methods["svm"].logistic and not methods["svm"].many and methods["svm"].input == "features"
+
+
+def test_a_plugin_is_scored_on_the_same_test_images_and_its_saved_models_reproduce_them(in_repo):
+    centroid = mth.resolve({"centroid": {"module": PLUGIN, "params": {"temperature": 0.2}}}, ["centroid"])
+    pred, summary, classifiers, standardization = run_with(centroid, ["centroid"])
+    keys = ["fold", "concept", "image_id"]
+    lr = pred[pred["method"] == "lr"][keys].reset_index(drop=True)
+    mine = pred[pred["method"] == "centroid"]
+    assert len(mine) > 0 and mine["latent_dim"].isna().all()
+    pd.testing.assert_frame_equal(mine[keys].reset_index(drop=True), lr)
+    # the saved models (state bytes), loaded by the method, give the same probabilities
+    saved = classifiers[classifiers["method"] == "centroid"].reset_index(drop=True)
+    assert saved["state"].notna().all() and saved["coef"].map(len).eq(0).all()
+    features = make_inputs()["features"]
+    names = [c for c in features.columns if "__" in c]
+    inputs = {(FEATURES_INPUT, None, None): (names, features[names].to_numpy())}
+    P = score(saved, standardization, inputs, methods=centroid)
+    at = pd.Index(features["image_id"])
+    for row, probs in zip(saved.itertuples(), P):
+        got = mine[(mine["fold"] == row.fold) & (mine["concept"] == row.concept)]
+        np.testing.assert_allclose(probs[at.get_indexer(got["image_id"])], got["probability"], atol=1e-6)
+
+
+def test_svm_and_mlp_are_seeded_and_the_same_on_any_number_of_threads():
+    builtins = mth.resolve({}, ["svm", "mlp"])
+    one = run_with(builtins, ["svm", "mlp"])[0]
+    two = run_with(builtins, ["svm", "mlp"], threads=2)[0]
+    pd.testing.assert_frame_equal(one, two)
+    for m in ("svm", "mlp"):
+        p = one.loc[one["method"] == m, "probability"]
+        assert len(p) and p.between(0, 1).all() and p.nunique() > 10
+
+
+def test_the_paper_methods_do_not_change_beside_other_methods(in_repo):
+    centroid = mth.resolve({"centroid": {"module": PLUGIN}}, ["centroid"])
+    alone = run_with({}, [])[0]
+    beside = run_with({**centroid, **mth.resolve({}, ["svm"])}, ["svm", "centroid"])[0]
+    paper = beside[beside["method"].isin(["lr", "predefined"])].reset_index(drop=True)
+    pd.testing.assert_frame_equal(paper, alone.reset_index(drop=True))
+
+
+@pytest.mark.parametrize(
+    "body, problem",
+    [
+        (
+            """
+            INPUT = "features"
+            def fit(X, y, *, seed):
+                raise RuntimeError("boom")
+            def predict_proba(model, X):
+                return X[:, 0]
+            """,
+            "fit raised RuntimeError: boom",
+        ),
+        (
+            """
+            import numpy as np
+            INPUT = "features"
+            def fit(X, y, *, seed):
+                return None
+            def predict_proba(model, X):
+                p = np.full(len(X), 0.5)
+                p[-1] = np.nan
+                return p
+            """,
+            "probability nan",
+        ),
+        (
+            """
+            import numpy as np
+            INPUT = "features"
+            def fit(X, y, *, seed):
+                return None
+            def predict_proba(model, X):
+                return np.linspace(0, 1.5, len(X))
+            """,
+            "is not in [0, 1]",
+        ),
+        (
+            """
+            import numpy as np
+            INPUT = "features"
+            def fit(X, y, *, seed):
+                return None
+            def predict_proba(model, X):
+                return np.full(len(X) - 1, 0.5)
+            """,
+            "expected (",
+        ),
+    ],
+    ids=["raises", "nan", "above_one", "wrong_rows"],
+)
+def test_a_bad_plugin_stops_the_job_naming_the_method_concept_and_fold(tmp_path, monkeypatch, body, problem):
+    monkeypatch.chdir(tmp_path)
+    # a module name per case: a rewritten file of the same name could import from a stale cache
+    name = write_plugin(tmp_path, f"bad_{abs(hash(body))}", body)
+    bad = mth.resolve({"bad": {"module": name}}, ["bad"])
+    with pytest.raises(mth.MethodError) as err:
+        run_with(bad, ["bad"])
+    message = str(err.value)
+    assert message.startswith("method 'bad', concept '") and ", fold " in message and problem in message
+
+
+def plan_error(methods: dict, experiment_methods: list[str]) -> str:
+    config = validated({**TINY, "methods": methods})
+    config["experiments"]["t"]["methods"] = experiment_methods
+    with pytest.raises(InputError) as err:
+        Plan(config)
+    return str(err.value)
+
+
+def test_bad_declarations_fail_at_parse_time_naming_the_config_key(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert "config key 'methods.mine.module'" in plan_error({"mine": {"module": "no_such.module"}}, ["mine"])
+    write_plugin(tmp_path, "no_fit", "INPUT = 'features'\ndef predict_proba(model, X):\n    return X[:, 0]\n")
+    message = plan_error({"mine": {"module": "no_fit"}}, ["mine"])
+    assert "config key 'methods.mine.module'" in message and "no function 'fit'" in message
+    write_plugin(tmp_path, "no_input", "def fit(X, y, *, seed):\n    pass\ndef predict_proba(m, X):\n    pass\n")
+    assert "must set INPUT" in plan_error({"mine": {"module": "no_input"}}, ["mine"])
+    write_plugin(
+        tmp_path,
+        "good",
+        "INPUT = 'features'\ndef fit(X, y, *, seed, k=1):\n    pass\ndef predict_proba(m, X):\n    pass\n",
+    )
+    message = plan_error({"mine": {"module": "good", "params": {"kk": 2}}}, ["mine"])
+    assert "config key 'methods.mine.params'" in message and "'kk'" in message and "its parameters: k" in message
+    assert "config key 'experiments.t.methods'" in plan_error({}, ["lr", "nope"])
+
+
+def test_a_plugins_own_check_of_its_parameters_names_the_config_key(in_repo):
+    message = plan_error({"c": {"module": PLUGIN, "params": {"temperature": -1}}}, ["c"])
+    assert "config key 'methods.c.params'" in message and "temperature must be > 0" in message
+
+
+def test_a_plugins_source_is_in_its_jobs_params_and_only_theirs(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    write_plugin(
+        tmp_path, "mine", "INPUT = 'features'\ndef fit(X, y, *, seed):\n    pass\ndef predict_proba(m, X):\n    pass\n"
+    )
+    config = validated({**TINY, "methods": {"mine": {"module": "mine"}}})
+    config["datasets"]["other"] = {"source": "synthetic", "languages": ["en"]}
+    config["experiments"]["o"] = {**config["experiments"]["t"], "dataset": "other"}
+    config["experiments"]["t"]["methods"] = ["lr", "mine"]
+    config["run_experiments"] = ["t", "o"]
+    before = Plan(config)
+    assert before.method_params("other", "kernel") == {}
+    entry = before.method_params("tiny", "kernel")["mine"]
+    (tmp_path / "mine.py").write_text((tmp_path / "mine.py").read_text() + "# edited\n")
+    sys.modules.pop("mine", None)
+    after = Plan(config)
+    assert after.method_params("tiny", "kernel")["mine"]["source"] != entry["source"]
+    assert after.method_params("other", "kernel") == {}
