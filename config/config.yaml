@@ -72,7 +72,9 @@ experiments:
     negatives: [pvdm]
     fractions: [1.0]
     latent_dims: [12, 50, 100]
-    methods: [predefined, lr, udm]
+    # svm and mlp: methods beyond the paper (udm.models.svm / mlp; config key `methods`);
+    # left out of low_resource, where they would add ~20 minutes (perf/method_speed.py)
+    methods: [predefined, lr, udm, svm, mlp]
     figures: [f1_vs_labelled_examples, f1_by_category, probability_matrix, vae_loss]
   low_resource:
     dataset: synthetic

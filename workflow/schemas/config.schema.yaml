@@ -358,7 +358,6 @@ properties:
               C: {type: number, exclusiveMinimum: 0, default: 1.0}
               class_weight: {enum: [balanced, null], default: balanced}
               calibration_folds: {type: integer, minimum: 2, maximum: 10, default: 3}
-              max_iter: {type: integer, minimum: 1, maximum: 100000, default: 1000}
       mlp:
         description: a one-hidden-layer perceptron (scikit-learn, L-BFGS), on the features
         type: object
