@@ -80,7 +80,7 @@ def test_plan_shares_jobs_between_experiments():
     assert all(subset == "all" for _, subset, _ in vae_jobs)
     settings = plan.settings("synthetic", "kernel", "p100")
     en_pvdm = [s for s in settings if s["language"] == "en" and s["negatives"] == "pvdm"][0]
-    assert en_pvdm["methods"] == ["lr", "predefined", "udm"]
+    assert en_pvdm["methods"] == ["lr", "mlp", "predefined", "svm", "udm"]
     assert en_pvdm["latent_dims"] == [12, 50, 100]
     # the multilingual experiment never asks for 100% data
     assert not [s for s in settings if s["language"] == "es"]

@@ -229,3 +229,33 @@ def test_a_plugins_source_is_in_its_jobs_params_and_only_theirs(tmp_path, monkey
     after = Plan(config)
     assert after.method_params("tiny", "kernel")["mine"]["source"] != entry["source"]
     assert after.method_params("other", "kernel") == {}
+
+
+def test_a_plugin_on_the_embedding_has_a_classifier_per_latent_size_and_vae_seed(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    body = (REPO / "examples" / "plugins" / "nearest_centroid.py").read_text()
+    name = write_plugin(tmp_path, "centroid_z", body.replace('INPUT = "features"', 'INPUT = "embedding"'))
+    mine = mth.resolve({"cz": {"module": name}}, ["cz"])
+    args = make_inputs()
+    args["settings"] = [{"language": "en", "negatives": "pvdm", "methods": ["udm", "cz"], "latent_dims": [2, 3]}]
+    pred, _, classifiers, _ = predict(**args, methods={**mth.from_job_params(None), **mine}, return_models=True)
+    keys = ["fold", "concept", "latent_dim", "vae_seed", "image_id"]
+    udm = pred[pred["method"] == "udm"][keys].reset_index(drop=True)
+    pd.testing.assert_frame_equal(pred[pred["method"] == "cz"][keys].reset_index(drop=True), udm)
+    saved = classifiers[classifiers["method"] == "cz"]
+    assert set(saved["latent_dim"]) == {2, 3} and saved["vae_seed"].notna().all() and saved["state"].notna().all()
+
+
+def test_a_plugin_on_the_embedding_gets_its_vaes_planned_without_udm(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    write_plugin(
+        tmp_path, "on_z", "INPUT = 'embedding'\ndef fit(X, y, *, seed):\n    pass\ndef predict_proba(m, X):\n    pass\n"
+    )
+    config = validated({**TINY, "methods": {"z": {"module": "on_z"}}})
+    config["experiments"]["t"].update(methods=["lr", "z"], latent_dims=[8])
+    plan = Plan(config)
+    assert plan.vae_jobs("tiny") == [("kernel", "all", 8)]
+    assert plan.settings("tiny", "kernel", "p100")[0]["latent_dims"] == [8]
+    config["experiments"]["t"]["latent_dims"] = []
+    with pytest.raises(InputError, match="experiments.t.latent_dims"):
+        Plan(config)
