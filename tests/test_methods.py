@@ -76,7 +76,9 @@ def test_the_paper_methods_declare_their_inputs_and_fit_on_the_batched_solver():
         "udm": "embedding",
     }
     assert all(methods[m].logistic and methods[m].many for m in ("predefined", "lr", "udm"))
-    assert not methods["svm"].logistic and not methods["svm"].many and methods["svm"].input == "features"
+    # svm fits a fold's concepts at once (one Gram matrix), mlp one at a time
+    assert not methods["svm"].logistic and methods["svm"].many and methods["svm"].input == "features"
+    assert not methods["mlp"].logistic and not methods["mlp"].many and methods["mlp"].input == "features"
 
 
 def test_a_plugin_is_scored_on_the_same_test_images_and_its_saved_models_reproduce_them(in_repo):
@@ -184,7 +186,7 @@ def plan_error(methods: dict, experiment_methods: list[str]) -> str:
     config = validated({**TINY, "methods": methods})
     config["experiments"]["t"]["methods"] = experiment_methods
     with pytest.raises(InputError) as err:
-        Plan(config)
+        Plan(config, mth.method_inputs(config["methods"]))
     return str(err.value)
 
 
@@ -221,14 +223,20 @@ def test_a_plugins_source_is_in_its_jobs_params_and_only_theirs(tmp_path, monkey
     config["experiments"]["o"] = {**config["experiments"]["t"], "dataset": "other"}
     config["experiments"]["t"]["methods"] = ["lr", "mine"]
     config["run_experiments"] = ["t", "o"]
-    before = Plan(config)
-    assert before.method_params("other", "kernel") == {}
-    entry = before.method_params("tiny", "kernel")["mine"]
+    before = job_methods(config)
+    assert before["other"] == {}
+    entry = before["tiny"]["mine"]
     (tmp_path / "mine.py").write_text((tmp_path / "mine.py").read_text() + "# edited\n")
     sys.modules.pop("mine", None)
-    after = Plan(config)
-    assert after.method_params("tiny", "kernel")["mine"]["source"] != entry["source"]
-    assert after.method_params("other", "kernel") == {}
+    after = job_methods(config)
+    assert after["tiny"]["mine"]["source"] != entry["source"] and after["other"] == {}
+
+
+def job_methods(config: dict) -> dict:
+    """Each dataset's classifier job's method params, as workflow/rules/common.smk builds them."""
+    methods = mth.resolve(config["methods"])
+    plan = Plan(config, {name: m.input for name, m in methods.items()})
+    return {d: mth.job_params({m: methods[m] for m in plan.classifier_methods(d, "kernel")}) for d in ("tiny", "other")}
 
 
 def test_a_plugin_on_the_embedding_has_a_classifier_per_latent_size_and_vae_seed(tmp_path, monkeypatch):
@@ -253,9 +261,9 @@ def test_a_plugin_on_the_embedding_gets_its_vaes_planned_without_udm(tmp_path, m
     )
     config = validated({**TINY, "methods": {"z": {"module": "on_z"}}})
     config["experiments"]["t"].update(methods=["lr", "z"], latent_dims=[8])
-    plan = Plan(config)
+    plan = Plan(config, mth.method_inputs(config["methods"]))
     assert plan.vae_jobs("tiny") == [("kernel", "all", 8)]
     assert plan.settings("tiny", "kernel", "p100")[0]["latent_dims"] == [8]
     config["experiments"]["t"]["latent_dims"] = []
     with pytest.raises(InputError, match="experiments.t.latent_dims"):
-        Plan(config)
+        Plan(config, mth.method_inputs(config["methods"]))

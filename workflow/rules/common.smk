@@ -18,8 +18,11 @@ from udm.core.studies import base_dataset, format_value, predefined_runs  # noqa
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
 from udm.data.ingest.manifest import image_manifest_digest, source_files  # noqa: E402
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
+from udm.models.methods import job_params, resolve  # noqa: E402
 
-PLAN = Plan(config)
+# every method the config can name: built-ins and plug-ins (imported and checked here)
+METHODS = resolve(config["methods"])
+PLAN = Plan(config, {name: m.input for name, m in METHODS.items()})
 check_synthetic_datasets(config["datasets"])
 DATASETS = PLAN.datasets()
 # the final models (`models`) and what `predict` applies them to
@@ -67,6 +70,13 @@ def from_dataset(pattern):
 def section(name):
     """Params function: a config section as the job's run sees it."""
     return lambda wc: stage_params(PLAN.section(wc.dataset, name))
+
+
+def method_params(names):
+    """The declarations of `names` beyond the paper's methods as a job
+    parameter (module, parameters, a plug-in's source digest): editing a
+    plug-in reruns exactly the jobs that use it."""
+    return stage_params(job_params({m: METHODS[m] for m in names}))
 
 
 def has_images(dataset):

@@ -54,7 +54,7 @@ rule train_final_models:
     params:
         settings=stage_params(DEPLOY.settings()),
         classifier=stage_params(config["classifier"]),
-        methods=stage_params(DEPLOY.method_params()),
+        methods=method_params(config["models"]["methods"]),
         # the VAE's training settings (which VAEs: models.n_seeds)
         vae=stage_params({k: v for k, v in config["vae"].items() if k not in ("n_seeds", "pretrain_on")}),
         tokenize=stage_params(config["tokenize"]),

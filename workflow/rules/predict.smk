@@ -25,7 +25,7 @@ rule predict_words:
     params:
         predict=stage_params(DEPLOY.predict),
         # the final models' methods beyond the paper's (a saved model is loaded by its method)
-        methods=stage_params(DEPLOY.method_params()),
+        methods=method_params(config["models"]["methods"]),
         features=stage_params(config["features"]),
         dataset_features=lambda wc: stage_params(config["datasets"][wc.dataset].get("features") or {}),
         # changes when a new image is edited, added or removed (a params change reruns the job)

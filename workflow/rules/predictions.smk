@@ -46,7 +46,7 @@ rule train_classifiers:
         runs=lambda wc: PLAN.classifier_runs(wc.dataset, wc.fs),
         classifier=section("classifier"),
         # methods beyond the paper's: module, parameters, a plug-in's source digest
-        methods=lambda wc: stage_params(PLAN.method_params(wc.dataset, wc.fs)),
+        methods=lambda wc: method_params(PLAN.classifier_methods(wc.dataset, wc.fs)),
         tokenize=stage_params(config["tokenize"]),
         seed=config["seed"],
     script:

@@ -59,11 +59,10 @@ class Deploy:
                 check_feature_set(datasets[d], d, fs, "models.features")
             self._features[d] = list(sets)
             self.languages(d)  # fails early when none of models.languages fits
-        self.methods = {m: plan.methods[m] for m in self.models["methods"] if m in plan.methods}
-        unknown = [m for m in self.models["methods"] if m not in plan.methods]
+        unknown = [m for m in self.models["methods"] if m not in plan.inputs]
         if unknown:
-            _fail("models.methods", f"unknown method '{unknown[0]}' (known: {', '.join(sorted(plan.methods))})")
-        self._job_params = plan._job_params
+            _fail("models.methods", f"unknown method '{unknown[0]}' (known: {', '.join(sorted(plan.inputs))})")
+        self._inputs = plan.inputs
         self.predict = self._check_predict(config.get("predict"))
 
     def _default_features(self, dataset: str) -> list[str]:
@@ -96,17 +95,12 @@ class Deploy:
     def predict_jobs(self) -> list[tuple[str, str]]:
         return [(self.predict["dataset"], self.predict["feature_set"])] if self.predict else []
 
-    def method_params(self) -> dict:
-        """The final models' methods beyond the paper's, as a job parameter
-        (`udm.models.methods.job_params`)."""
-        return self._job_params(self.methods)
-
     def settings(self) -> dict:
         """What a final-model job trains, besides the dataset's languages."""
         m = self.models
         return {
             # the methods that read the VAE embedding: the job trains VAEs for them
-            "embedding_methods": sorted(k for k, v in self.methods.items() if v.input == "embedding"),
+            "embedding_methods": sorted(k for k in m["methods"] if self._inputs[k] == "embedding"),
             "methods": sorted(m["methods"]),
             "latent_dim": int(m["latent_dim"]),
             "negatives": m["negatives"],

@@ -14,7 +14,14 @@ from dataclasses import dataclass, field, replace
 
 from udm.core.errors import InputError
 from udm.core.studies import VARIANTS, base_dataset, group_base, lr_changes, predefined_runs, study_rows
-from udm.core.vocab import BASE_FEATURE_SETS, FEATURE_GROUPS, feature_set_bases, fraction_label, fraction_percent
+from udm.core.vocab import (
+    BASE_FEATURE_SETS,
+    BUILTIN_INPUTS,
+    FEATURE_GROUPS,
+    feature_set_bases,
+    fraction_label,
+    fraction_percent,
+)
 
 
 @dataclass(frozen=True)
@@ -41,19 +48,12 @@ def _fail(key: str, problem: str) -> None:
     raise InputError(None, f"config key '{key}': {problem}")
 
 
-def method_inputs(config: dict) -> dict[str, str]:
-    """Every method the config can name (built-in or declared under `methods`)
-    and its input; a bad declaration fails here, naming its key."""
-    from udm.models.methods import resolve
-
-    return {name: m.input for name, m in resolve(config.get("methods")).items()}
-
-
 def load_experiments(config: dict, inputs: dict[str, str] | None = None) -> dict[str, Experiment]:
     """The experiments named in `run_experiments`, checked against the datasets
-    and the methods (`inputs`: `method_inputs`, resolved when not given)."""
+    and the methods: `inputs` maps every method the config can name to its
+    input (`udm.models.methods.method_inputs`; default: the built-ins)."""
     datasets = config["datasets"]
-    inputs = method_inputs(config) if inputs is None else inputs
+    inputs = dict(BUILTIN_INPUTS) if inputs is None else inputs
     selected = {}
     for name in config["run_experiments"]:
         if name not in config["experiments"]:
@@ -235,14 +235,13 @@ class Plan:
     wildcards are. A *run* is a dataset or one of its study variants
     (``<dataset>/variants/<name>``, see `udm.core.studies`)."""
 
-    def __init__(self, config: dict):
-        from udm.models.methods import job_params, resolve
-
+    def __init__(self, config: dict, inputs: dict[str, str] | None = None):
+        """`inputs`: every method the config can name and its input
+        (`udm.models.methods.method_inputs`, which imports and checks the
+        plug-ins); default: the built-in methods only."""
         self.config = config
-        # every method the config can name, resolved once (plug-ins imported, checked)
-        self.methods = resolve(config.get("methods"))
-        self._job_params = job_params
-        inputs = {name: m.input for name, m in self.methods.items()}
+        self.inputs = dict(BUILTIN_INPUTS) if inputs is None else dict(inputs)
+        inputs = self.inputs
         self.experiments = load_experiments(config, inputs)
         self.study_rows, self.variant_overrides = study_rows(config)
         self.internal = study_experiments(config, self.variant_overrides, inputs)
@@ -340,12 +339,12 @@ class Plan:
             for p in pcts
         ]
 
-    def method_params(self, dataset: str, feature_set: str) -> dict:
-        """A classifier job's methods beyond the paper's (module, parameters,
-        plug-in source digest): a job parameter, so editing a plug-in reruns
-        exactly the jobs that use it."""
-        used = {m for run in self.classifier_runs(dataset, feature_set) for s in run["settings"] for m in s["methods"]}
-        return self._job_params({m: self.methods[m] for m in used})
+    def classifier_methods(self, dataset: str, feature_set: str) -> list[str]:
+        """The methods one classifier job trains (their declarations are its
+        parameters: `udm.models.methods.job_params`)."""
+        return sorted(
+            {m for run in self.classifier_runs(dataset, feature_set) for s in run["settings"] for m in s["methods"]}
+        )
 
     def classifier_languages(self, dataset: str, feature_set: str) -> list[str]:
         return sorted({s["language"] for run in self.classifier_runs(dataset, feature_set) for s in run["settings"]})

@@ -20,8 +20,17 @@ _EXPERIMENT = _SCHEMA["$defs"]["experiment"]["properties"]
 # the built-in methods, in the order tables list them: the paper's three, then
 # two beyond it (udm.models.methods); a plug-in's name is any other (config `methods`)
 METHODS: tuple[str, ...] = ("predefined", "lr", "udm", "svm", "mlp")
-# the methods UDM is compared against
-BASELINES: tuple[str, ...] = tuple(m for m in METHODS if m != "udm")
+# the input each built-in method reads (udm.models.methods.INPUTS; a plug-in
+# declares its own): the experiment plan needs it without importing models
+BUILTIN_INPUTS: dict[str, str] = {
+    "predefined": "group",
+    "lr": "features",
+    "udm": "embedding",
+    "svm": "features",
+    "mlp": "features",
+}
+# the paper's baselines, which UDM is compared against by default
+BASELINES: tuple[str, ...] = ("predefined", "lr")
 
 
 def ordered_methods(names) -> list[str]:

@@ -42,7 +42,7 @@ import numpy as np
 
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
-from udm.core.vocab import METHODS
+from udm.core.vocab import BUILTIN_INPUTS, METHODS
 
 FEATURES, GROUP, EMBEDDING = "features", "group", "embedding"
 INPUTS = (FEATURES, GROUP, EMBEDDING)
@@ -231,10 +231,11 @@ def _fail(key: str, problem: str) -> None:
 
 
 def _import(name: str, module: str, key: str) -> ModuleType:
-    # a plug-in in the working directory imports as it would from a script there
+    # a plug-in under the working directory imports as from a script there, and
+    # first: before the Snakefile's folder, which Snakemake puts on the path too
     cwd = os.getcwd()
-    if cwd not in sys.path:
-        sys.path.append(cwd)
+    if sys.path[:1] != [cwd]:
+        sys.path.insert(0, cwd)
     try:
         return importlib.import_module(module)
     except ModuleNotFoundError as err:
@@ -264,7 +265,10 @@ def _from_module(name: str, module_path: str, params: Mapping, key: str) -> Meth
             _fail(f"{key}.module", f"method '{name}': '{module_path}.{hook}' is not a function")
     params = dict(params or {})
     _check_params(name, module, fit, params, f"{key}.params")
-    source = _digest(module) if module_path not in BUILTIN_MODULES.values() else None
+    builtin = module_path in BUILTIN_MODULES.values()
+    if builtin and inp != BUILTIN_INPUTS[name]:
+        raise AssertionError(f"udm.core.vocab.BUILTIN_INPUTS[{name!r}] must be {inp!r}, the module's INPUT")
+    source = _digest(module) if not builtin else None
     return Method(name, inp, params, module, source)
 
 
@@ -323,6 +327,12 @@ def resolve(config_methods: Mapping | None, names: Sequence[str] | None = None) 
                 None, f"unknown method '{name}' (known: {', '.join(known)}; declare your own under 'methods')"
             )
     return out
+
+
+def method_inputs(config_methods: Mapping | None) -> dict[str, str]:
+    """Every method the config can name and its input (`udm.core.plan.Plan`'s
+    `inputs`); a bad declaration is an InputError naming its key."""
+    return {name: m.input for name, m in resolve(config_methods).items()}
 
 
 def job_params(methods: Mapping[str, Method]) -> dict:
