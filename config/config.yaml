@@ -73,7 +73,8 @@ experiments:
     fractions: [1.0]
     latent_dims: [12, 50, 100]
     # svm and mlp: methods beyond the paper (udm.models.svm / mlp; config key `methods`);
-    # left out of low_resource, where they would add ~20 minutes (perf/method_speed.py)
+    # left out of low_resource: its 192 fold jobs (3 feature sets, 2 negatives, 8 fractions,
+    # 4 folds) would add about 2 hours of one core (perf/method_speed.py, docs/methods.md)
     methods: [predefined, lr, udm, svm, mlp]
     figures: [f1_vs_labelled_examples, f1_by_category, probability_matrix, vae_loss]
   low_resource:
