@@ -334,8 +334,8 @@ def _check_columns(predictions: pd.DataFrame | pa.Table) -> None:
 
 
 def _check_predictions(coded: CodedPredictions) -> None:
-    """Probabilities in [0, 1]; known methods; a latent size and VAE seed for UDM
-    only.  Method, latent size and seed are group keys, so they are checked on
+    """Probabilities in [0, 1]; a latent size and VAE seed together (the
+    embedding's classifiers, UDM's always).  Method, latent size and seed are group keys, so they are checked on
     each classifier's first row, and a bad group's first row is the first bad row."""
     prob = coded.probability.astype(float, copy=False)
     bad = ~np.isfinite(prob) | (prob < 0) | (prob > 1)

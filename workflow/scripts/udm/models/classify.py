@@ -151,11 +151,10 @@ def check_settings(settings: Sequence[Mapping], methods: Mapping[str, mth.Method
             raise InputError(
                 None, f"method '{embedded[0]}' needs at least one latent_dims entry", where=f"settings[{i}]"
             )
-        methods_ = names
-        if len(set(methods_)) < len(methods_) or len(set(dims)) < len(dims):
+        if len(set(names)) < len(names) or len(set(dims)) < len(dims):
             raise InputError(None, "a method or latent_dims entry is listed twice", where=f"settings[{i}]")
         out.append(
-            {"language": str(s["language"]), "negatives": str(s["negatives"]), "methods": methods_, "latent_dims": dims}
+            {"language": str(s["language"]), "negatives": str(s["negatives"]), "methods": names, "latent_dims": dims}
         )
     # a classifier's key must be unique: the predictions are laid out per classifier
     pairs = [(s["language"], s["negatives"]) for s in out]
