@@ -59,6 +59,7 @@ rule train_final_models:
         numerics=NUMERICS,
         settings=stage_params(DEPLOY.settings()),
         classifier=stage_params(config["classifier"]),
+        methods=method_params(config["models"]["methods"]),
         # the VAE's training settings (which VAEs: models.n_seeds)
         vae=stage_params({k: v for k, v in config["vae"].items() if k not in ("n_seeds", "pretrain_on")}),
         tokenize=stage_params(config["tokenize"]),

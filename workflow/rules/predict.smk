@@ -26,6 +26,8 @@ rule predict_words:
         # the numeric platform (common.smk): switching it reruns the job
         numerics=NUMERICS,
         predict=stage_params(DEPLOY.predict),
+        # the final models' methods beyond the paper's (a saved model is loaded by its method)
+        methods=method_params(config["models"]["methods"]),
         features=stage_params(config["features"]),
         dataset_features=lambda wc: stage_params(config["datasets"][wc.dataset].get("features") or {}),
         # changes when a new image is edited, added or removed (a params change reruns the job)

@@ -59,8 +59,10 @@ class Deploy:
                 check_feature_set(datasets[d], d, fs, "models.features")
             self._features[d] = list(sets)
             self.languages(d)  # fails early when none of models.languages fits
-        if self.models["methods"] and "udm" in self.models["methods"] and not self.models["latent_dim"]:
-            _fail("models.latent_dim", "method 'udm' needs a latent size")
+        unknown = [m for m in self.models["methods"] if m not in plan.inputs]
+        if unknown:
+            _fail("models.methods", f"unknown method '{unknown[0]}' (known: {', '.join(sorted(plan.inputs))})")
+        self._inputs = plan.inputs
         self.predict = self._check_predict(config.get("predict"))
 
     def _default_features(self, dataset: str) -> list[str]:
@@ -97,6 +99,8 @@ class Deploy:
         """What a final-model job trains, besides the dataset's languages."""
         m = self.models
         return {
+            # the methods that read the VAE embedding: the job trains VAEs for them
+            "embedding_methods": sorted(k for k in m["methods"] if self._inputs[k] == "embedding"),
             "methods": sorted(m["methods"]),
             "latent_dim": int(m["latent_dim"]),
             "negatives": m["negatives"],

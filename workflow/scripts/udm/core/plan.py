@@ -14,7 +14,14 @@ from dataclasses import dataclass, field, replace
 
 from udm.core.errors import InputError
 from udm.core.studies import VARIANTS, base_dataset, group_base, predefined_runs, study_rows
-from udm.core.vocab import BASE_FEATURE_SETS, FEATURE_GROUPS, feature_set_bases, fraction_label, fraction_percent
+from udm.core.vocab import (
+    BASE_FEATURE_SETS,
+    BUILTIN_INPUTS,
+    FEATURE_GROUPS,
+    feature_set_bases,
+    fraction_label,
+    fraction_percent,
+)
 
 
 @dataclass(frozen=True)
@@ -28,19 +35,25 @@ class Experiment:
     latent_dims: tuple[int, ...]
     methods: tuple[str, ...]
     figures: tuple[str, ...] = field(default=())
+    # the methods that read the VAE embedding (udm, plug-ins with input embedding)
+    embedding_methods: tuple[str, ...] = field(default=())
 
     @property
     def udm_latents(self) -> tuple[int, ...]:
-        return self.latent_dims if "udm" in self.methods else ()
+        """The latent sizes whose VAEs the experiment needs."""
+        return self.latent_dims if self.embedding_methods else ()
 
 
 def _fail(key: str, problem: str) -> None:
     raise InputError(None, f"config key '{key}': {problem}")
 
 
-def load_experiments(config: dict) -> dict[str, Experiment]:
-    """The experiments named in `run_experiments`, checked against the datasets."""
+def load_experiments(config: dict, inputs: dict[str, str] | None = None) -> dict[str, Experiment]:
+    """The experiments named in `run_experiments`, checked against the datasets
+    and the methods: `inputs` maps every method the config can name to its
+    input (`udm.models.methods.method_inputs`; default: the built-ins)."""
     datasets = config["datasets"]
+    inputs = dict(BUILTIN_INPUTS) if inputs is None else inputs
     selected = {}
     for name in config["run_experiments"]:
         if name not in config["experiments"]:
@@ -82,8 +95,16 @@ def load_experiments(config: dict) -> dict[str, Experiment]:
                         f"{key}.features", f"'{base}' features need images, and 'datasets.{dataset}.images' is not set"
                     )
         latents = tuple(raw["latent_dims"])
-        if "udm" in raw["methods"] and not latents:
-            _fail(f"{key}.latent_dims", "method 'udm' needs at least one latent size")
+        unknown = [m for m in raw["methods"] if m not in inputs]
+        if unknown:
+            _fail(
+                f"{key}.methods",
+                f"unknown method '{unknown[0]}' (known: {', '.join(sorted(inputs))}; "
+                "declare your own under 'methods', see docs/methods.md)",
+            )
+        embedded = tuple(m for m in raw["methods"] if inputs[m] == "embedding")
+        if embedded and not latents:
+            _fail(f"{key}.latent_dims", f"method '{embedded[0]}' needs at least one latent size")
         fractions = _whole_percents(raw["fractions"], f"{key}.fractions")
         if "predefined" in raw["methods"]:
             _check_category_groups(config, name, raw["features"], dataset, spec)
@@ -97,6 +118,7 @@ def load_experiments(config: dict) -> dict[str, Experiment]:
             latent_dims=latents,
             methods=tuple(raw["methods"]),
             figures=tuple(raw["figures"]),
+            embedding_methods=embedded,
         )
     for which in ("positives", "negatives"):
         lo, hi = config["evaluation"][which]
@@ -162,7 +184,7 @@ def _check_category_groups(config: dict, name: str, feature_sets, dataset: str, 
 ALL_TRAINING = "all"
 
 
-def study_experiments(config: dict, overrides: dict[str, dict], rows: list) -> list[Experiment]:
+def study_experiments(config: dict, overrides: dict[str, dict], rows: list, inputs: dict[str, str]) -> list[Experiment]:
     """The slices the selected studies need: per study, one on its dataset (the
     default row and the latent sizes) and one per variant run of its rows (udm at
     the latent sizes its rows read, and lr where a row reads the variant's LR)."""
@@ -202,7 +224,7 @@ def study_experiments(config: dict, overrides: dict[str, dict], rows: list) -> l
             key = f"{name}{VARIANTS}{run.split(VARIANTS)[1]}"
             raws[key] = {**raw, "latent_dims": variant_latents, "methods": methods}
             runs[key] = run
-    checked = load_experiments({**config, "experiments": raws, "run_experiments": list(raws)})
+    checked = load_experiments({**config, "experiments": raws, "run_experiments": list(raws)}, inputs)
     return [replace(e, dataset=runs[key]) for key, e in checked.items()]
 
 
@@ -211,11 +233,16 @@ class Plan:
     wildcards are. A *run* is a dataset or one of its study variants
     (``<dataset>/variants/<name>``, see `udm.core.studies`)."""
 
-    def __init__(self, config: dict):
+    def __init__(self, config: dict, inputs: dict[str, str] | None = None):
+        """`inputs`: every method the config can name and its input
+        (`udm.models.methods.method_inputs`, which imports and checks the
+        plug-ins); default: the built-in methods only."""
         self.config = config
-        self.experiments = load_experiments(config)
+        self.inputs = dict(BUILTIN_INPUTS) if inputs is None else dict(inputs)
+        inputs = self.inputs
+        self.experiments = load_experiments(config, inputs)
         self.study_rows, self.variant_overrides = study_rows(config)
-        self.internal = study_experiments(config, self.variant_overrides, self.study_rows)
+        self.internal = study_experiments(config, self.variant_overrides, self.study_rows, inputs)
 
     def datasets(self) -> list[str]:
         """The datasets (no variant runs): the dataset-level stages' targets."""
@@ -309,6 +336,13 @@ class Plan:
             {"pct": p, "vae_subset": self.vae_subset(dataset, p), "settings": self.settings(dataset, feature_set, p)}
             for p in pcts
         ]
+
+    def classifier_methods(self, dataset: str, feature_set: str) -> list[str]:
+        """The methods one classifier job trains (their declarations are its
+        parameters: `udm.models.methods.job_params`)."""
+        return sorted(
+            {m for run in self.classifier_runs(dataset, feature_set) for s in run["settings"] for m in s["methods"]}
+        )
 
     def classifier_languages(self, dataset: str, feature_set: str) -> list[str]:
         return sorted({s["language"] for run in self.classifier_runs(dataset, feature_set) for s in run["settings"]})
