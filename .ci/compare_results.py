@@ -53,8 +53,31 @@ FLIPS_CNN = 8  # changed trials allowed in a CNN-fed LR cell (measured: 0.9)
 
 TABLE_SUFFIXES = ("_all_concepts", "_each_fraction", "_paired", "_per_category", "_predefined")
 SEED_COLUMNS = ("seed_sd", "seed_sd_max", "udm_seed_sd")
-NOISE_COLUMNS = {"min_f1", "max_f1", "ci_low", "ci_high", "wilcoxon_statistic", "p_value", *SEED_COLUMNS}
-COMPARISON_COLUMNS = {"difference", "mean_difference", "ci_low", "ci_high", "wilcoxon_statistic", "p_value"}
+# wins / ties / losses of a paired comparison count concepts on either side of zero:
+# a VAE draw moves a near-tie across it. The embedding-scale table describes one
+# draw of the VAEs (their columns' spread, where the classifiers put weight).
+WIN_COLUMNS = ("wins", "ties", "losses")
+SCALE_COLUMNS = ("mu_sd", "sigma_sd", "sd_ratio", "sigma_coef_share", "sigma_logit_share")
+NOISE_COLUMNS = {
+    "min_f1",
+    "max_f1",
+    "ci_low",
+    "ci_high",
+    "wilcoxon_statistic",
+    "p_value",
+    *SEED_COLUMNS,
+    *WIN_COLUMNS,
+    *SCALE_COLUMNS,
+}
+COMPARISON_COLUMNS = {
+    "difference",
+    "mean_difference",
+    "ci_low",
+    "ci_high",
+    "wilcoxon_statistic",
+    "p_value",
+    *WIN_COLUMNS,
+}
 
 
 @dataclass

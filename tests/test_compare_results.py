@@ -152,3 +152,13 @@ def test_cnn_lr_row_gets_prediction_flips_not_vae_noise(runs):
     edit(runs[1], "low_resource", row, "30%", lambda v: v + 0.01)
     found = problems(runs)
     assert len(found) == 1 and "'30%'" in found[0]
+
+
+def test_udm_win_counts_are_reported_across_platforms_and_exact_on_one(runs):
+    # a VAE draw moves near-ties across zero: UDM-50's wins against LR are noise across machines
+    edit(runs[1], "table1_paired", {"reference": "udm-50", "baseline": "lr"}, "wins", lambda v: v + 2)
+    edit(runs[1], "table1_paired", {"reference": "udm-50", "baseline": "lr"}, "losses", lambda v: v - 2)
+    set_platforms(runs, AVX512, AVX2)
+    assert problems(runs) == []
+    set_platforms(runs, AVX2, AVX2)
+    assert len(problems(runs)) == 2
