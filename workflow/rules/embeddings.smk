@@ -1,6 +1,10 @@
-# Embeddings stage: per feature set, one job trains a VAE per fold, training
-# fraction and latent size, each on that fold's (kept) training images only;
-# Z = [mu, sigma]. Files: <features>/<pct>/latent<L>.parquet (+ _loss.parquet).
+# Embeddings stage: per feature set, one job trains the VAEs of every (fold,
+# latent size, VAE seed), unsupervised, each on every image of that fold's
+# training folds (the paper's protocol, `vae.pretrain_on: all_training`): one set
+# serves every training fraction. `vae.pretrain_on: labelled` trains a set per
+# fraction on its labelled images instead. Z = [mu, sigma], never a sample.
+# Files: <features>/<subset>/latent<L>.parquet (+ _loss.parquet), <subset> = all
+# (or p10, ... with `labelled`); the models under models/vae/<features>/<subset>/.
 
 
 rule pretrain_vae:

@@ -1,7 +1,8 @@
 # Predictions stage: per feature set, one job trains, for every training
 # fraction, language, negative strategy, fold and concept, the classifiers (udm
-# per latent size, lr, predefined) - all concepts of a fold solved together - and
-# scores every test image.
+# per latent size and VAE seed, on that VAE's [mu, sigma]; lr; predefined) - all
+# concepts of a fold that share an input solved together - on the fraction's
+# labelled training images, and scores every test image.
 
 
 rule compile_solver:

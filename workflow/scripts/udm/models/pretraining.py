@@ -1,5 +1,6 @@
-"""The pretraining job: one VAE per (fold, latent size), fit on the fold's training
-images only, and the embedding Z = [mu, sigma] of every image.
+"""The pretraining job: `n_seeds` VAEs per (fold, latent size), each fit on the
+training images it is given (every training-fold image under the paper's
+protocol), and the embedding Z = [mu, sigma] of every image by each.
 
 Nothing from a test fold reaches training: the standardizer and the VAE see the
 training rows only (in image_id order, so the batch order cannot depend on test

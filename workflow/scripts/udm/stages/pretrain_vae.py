@@ -1,5 +1,8 @@
-"""Rule pretrain_vae: every VAE of one feature set (per training fraction, fold
-and latent size), each fit on its fold's training images only; Z = [mu, sigma]."""
+"""Rule pretrain_vae: every VAE of one feature set - per fold, latent size and
+VAE seed (`vae.n_seeds`) - fit unsupervised on every training-fold image (the
+paper's protocol, `vae.pretrain_on: all_training`; one set serves every training
+fraction), or with `vae.pretrain_on: labelled` one set per fraction on its
+labelled images only. Test-fold images are only embedded; Z = [mu, sigma]."""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """Rule train_classifiers: every classifier of one feature set (per training
-fraction, setting, fold and concept) and its probabilities on the test images;
+fraction, setting, fold and concept; UDM's per latent size and VAE seed) on the
+fraction's labelled training images, and its probabilities on the test images;
 the classifiers themselves and their inputs' standardization (udm.models.saved)."""
 
 from __future__ import annotations
