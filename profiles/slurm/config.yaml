@@ -1,4 +1,4 @@
-# Run the workflow on a SLURM cluster (profiles/slurm/README.md says more):
+# Run the workflow on a SLURM cluster (docs/cluster.md says more):
 #   python -m pip install -r requirements-test.txt   # snakemake-executor-plugin-slurm 2.8.0
 #   snakemake --executor slurm --workflow-profile profiles/slurm
 # Tested in CI on a one-node SLURM 22.05 cluster (tests/test_slurm.py, .ci/slurm.sh).
@@ -39,11 +39,11 @@ set-threads:
   pretrain_vae: 2
   train_classifiers: 2
 
-# Per rule, from measured peaks (profiles/slurm/README.md, "How the numbers
-# were measured"): mem_mb = 1.25 x the job's peak memory over the default run
-# and the 16x data, + 450 MB for the two Snakemake processes that every SLURM job
-# runs beside the rule's script, rounded up to 100 MB; runtime (minutes) = 4 x the
-# longest measured job, rounded up to 5, at least 10. Both grow with the attempt.
+# Per rule, from measured peaks (docs/cluster.md, "Memory and runtime"):
+# mem_mb = 1.25 x the job's peak memory over the default run and the 16x data,
+# + 450 MB for the two Snakemake processes that every SLURM job runs beside the
+# rule's script, rounded up to 100 MB; runtime (minutes) = 4 x the longest
+# measured job, rounded up to 5, at least 10. Both grow with the attempt.
 # The light rules (tables, figures, study tables and plots, contact sheet,
 # prediction figures, report, named targets) are localrules (workflow/rules/cluster.smk): they never reach
 # the queue.
