@@ -3,8 +3,8 @@
 module, the tiny .test config run through `--executor slurm --workflow-profile
 profiles/slurm`, and the same config run locally; every table must be the same.
 
-Slow (a few minutes) and needs root and apt-get: marked `slurm`, so the fast suite
-deselects it with `-m "not slurm"`; CI runs it with `-m slurm`. Where SLURM cannot
+Slow (a few minutes) and needs root and apt-get: marked `slurm`, a tier of its
+own that a plain `pytest` leaves out (pyproject.toml); CI runs it with `-m slurm`. Where SLURM cannot
 be set up (not root, no apt-get, the packages cannot be had, a slurm.conf of the
 machine's own) it is skipped with the reason; any other failure to bring the
 cluster up is an error."""
