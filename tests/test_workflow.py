@@ -283,6 +283,7 @@ def write_real_layout(source: Path, target: Path) -> dict:
     }
 
 
+@pytest.mark.slow  # a second whole workflow run (the published layouts' tests run real layouts too)
 def test_real_layout_runs_to_table1_and_reports_predefined_not_available(tiny_run, tmp_path):
     workdir, _ = tiny_run
     config = write_real_layout(workdir, tmp_path / "data")
@@ -418,6 +419,7 @@ BROWSER_FLAGS = [
 ]
 
 
+@pytest.mark.slow  # a headless browser clicking through every table and figure
 @pytest.mark.skipif(
     CHROMIUM is None,
     reason="chromium is not installed (apt-get install -y --no-install-recommends chromium): "
