@@ -1,6 +1,8 @@
 # Labels and negatives stage: per language, for every fold and training
-# fraction, the fold's concepts and labels (from training descriptions only) and
-# the negatives of both strategies (all non-positives; PV-DM least-similar).
+# fraction, the fold's concepts and labels (from the fraction's training
+# descriptions only) and the negatives of each strategy the experiments use
+# (all non-positives; PV-DM least-similar, the PV-DM model fit on those
+# descriptions).
 
 
 rule select_negatives:
