@@ -4,7 +4,10 @@ For a fold and a fraction f, the fold's *training* images and *training*
 descriptions are each subsampled at rate f, stratified by class: every class keeps
 round(f * n) of its items and at least one where it has any.  Images do not depend
 on the language; descriptions are drawn per language.  The test fold is never
-touched.  Concepts and negatives are then recomputed from what is kept.
+touched.  Concepts and negatives are then recomputed from what is kept, and the
+word classifiers train on the kept images; the VAEs see every training-fold image
+whatever the fraction (`vae.pretrain_on: all_training`, the paper's protocol),
+or only the kept ones with `vae.pretrain_on: labelled`.
 """
 
 from __future__ import annotations
