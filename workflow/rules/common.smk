@@ -107,7 +107,7 @@ MAX_CLASSIFIER_THREADS = 4
 def classifier_threads(wc):
     """The cores each classifier job can use without taking them from another:
     1 when the configured classifier jobs outnumber the cores (one-thread jobs
-    pack better, README "Performance"), all of them to a lone job (a real
+    pack better, docs/performance.md), all of them to a lone job (a real
     dataset with one feature set, which nothing can run beside)."""
     n_jobs = sum(len(PLAN.feature_sets(run)) for run in PLAN.runs())
     return max(1, min(MAX_CLASSIFIER_THREADS, workflow.cores // max(n_jobs, 1)))
