@@ -285,9 +285,9 @@ class ArtifactError(ValueError):
     cannot be read at all."""
 
 
-# which rule writes the files under results/<dataset>[/variants/<v>]/<here>: the
-# first match wins (models/final/labels before models/final/<fs>); a test checks
-# it against the rules' outputs
+# which rule writes the files under results/<dataset>[/variants/<v>]/<here>: a
+# pattern matched at the start of <here>, the first match wins (models/final/labels
+# before models/final/<fs>); a test checks it against the rules' outputs
 PRODUCERS: tuple[tuple[str, str], ...] = (
     ("dataset/", "prepare_dataset"),
     ("tokens/", "tokenize_descriptions"),
@@ -298,6 +298,7 @@ PRODUCERS: tuple[tuple[str, str], ...] = (
     ("models/vae/", "pretrain_vae"),
     ("models/final/labels/", "select_final_negatives"),
     ("models/final/negatives/", "select_final_negatives"),
+    (r"models/final/[^/]+/calibration", "calibrate_final_models"),
     ("models/final/", "train_final_models"),
     ("predictions/", "train_classifiers"),
     ("classifiers/", "train_classifiers"),
@@ -312,7 +313,7 @@ def producing_rule(path: str | os.PathLike) -> str | None:
     m = _RESULT_PATH.search(Path(path).as_posix())
     if m is None:
         return None
-    return next((rule for prefix, rule in PRODUCERS if m["rest"].startswith(prefix)), None)
+    return next((rule for pattern, rule in PRODUCERS if re.match(pattern, m["rest"])), None)
 
 
 def unreadable(path: str | os.PathLike, exc: BaseException, kind: str = "Parquet") -> ArtifactError:
