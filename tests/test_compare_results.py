@@ -104,7 +104,8 @@ def test_missing_record_means_cross_platform_rules(runs):
 
 def test_udm_mean_beyond_its_seed_noise_fails(runs):
     set_platforms(runs, AVX512, AVX2)
-    sd = edit(runs[0], "table1", {"method": "udm-50"}, "seed_sd", lambda v: v)
+    # the row's tolerance is floored by the table's pooled seed spread: at most its largest
+    sd = pd.read_csv(runs[0] / "synthetic" / "tables" / "table1.csv")["seed_sd"].max()
     tolerance = compare_results.Z_SEED * (2 / 3) ** 0.5 * sd
     edit(runs[1], "table1", {"method": "udm-50"}, "mean_f1", lambda v: v + 1.5 * tolerance)
     found = problems(runs)
