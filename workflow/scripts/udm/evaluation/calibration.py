@@ -20,22 +20,12 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
+from udm.core.artifacts import SCHEMAS
 from udm.models.calibration import GROUP, calibrate, expected_calibration_error, fit_maps, reliability_bins
 
 N_BINS = 10
-SCORE_COLUMNS = [
-    "language",
-    "method",
-    "latent_dim",
-    "fraction",
-    "n_concepts",
-    "share_pooled",
-    "n_predictions",
-    "ece_raw",
-    "ece_calibrated",
-    "brier_raw",
-    "brier_calibrated",
-]
+# the calibration_scores artifact's columns but the feature set, which the stage adds
+SCORE_COLUMNS = [c for c in SCHEMAS["calibration_scores"][0] if c != "features"]
 
 
 def out_of_fold(
