@@ -254,7 +254,9 @@ def embedding_scale_inputs(wc):
             for fs in study["features"]
         ],
         **{
-            label: [expand(rules.train_classifiers.output.classifiers, dataset=run, fs=fs)[0] for fs in study["features"]]
+            label: [
+                expand(rules.train_classifiers.output.classifiers, dataset=run, fs=fs)[0] for fs in study["features"]
+            ]
             for label, run in runs.items()
         },
     }
