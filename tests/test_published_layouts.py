@@ -442,20 +442,35 @@ def restorer(*paths: Path):
     return undo
 
 
+# what an edit of a user's file reruns: the dataset stage and everything downstream
+# of it (a description or annotation file); that and the feature extraction (an
+# image's or the feature table's bytes); nothing (a touch: files count by content)
+DATASET, VISUAL, NOTHING = "dataset", "visual", "nothing"
+
+
 def check_each_edit_plans_everything(workdir: Path, example: str, edits: dict) -> None:
-    """After a finished run: each edit (name -> (paths, edit)) alone makes the dry
-    run plan the dataset stage and every job downstream of it (what
-    `--forcerun prepare_dataset` plans); with every edit undone, the unchanged
+    """After a finished run: each edit (name -> (paths, edit, what it reruns))
+    alone makes the dry run plan the dataset stage and every job downstream of it
+    (what `--forcerun prepare_dataset` plans), with the feature extraction too for
+    a visual input, or nothing for a touch; with every edit undone, the unchanged
     rerun plans nothing (so the state each edit started from was the finished run's)."""
     full = plan(workdir, example, "--forcerun", "prepare_dataset")
     ran = RUN_JOBS[str(workdir)]
     assert full["prepare_dataset"] == 1 and full["make_tables"] == ran["make_tables"] == 2
     assert full["plot_figure"] == ran["plot_figure"] and full["train_classifiers"] == ran["train_classifiers"]
-    for name, (paths, edit) in edits.items():
+    assert "extract_features" not in full  # the features read the dataset tables' content only
+    for name, (paths, edit, reruns) in edits.items():
         undo = restorer(*paths)
         try:
             edit(*paths)
-            assert plan(workdir, example) == full, name
+            planned = plan(workdir, example)
+            if reruns == NOTHING:
+                assert planned == {}, name
+                continue
+            if reruns == VISUAL:
+                assert planned.pop("record_visual_inputs") == 1, name
+                assert planned.pop("extract_features") == ran["extract_features"], name
+            assert planned == full, name
         finally:
             undo()
     assert plan(workdir, example) == {}
@@ -490,8 +505,8 @@ def add_view(rgb: Path, depth: Path) -> None:
 def test_uw300_description_file_and_feature_table_are_dataset_inputs(uw300):
     data = uw300 / "data/uw300"
     edits = {
-        "description file": ([data / "descriptions_en.txt"], append_line("apple/apple_1,a shiny apple")),
-        "feature table": ([data / "features.csv"], change_one_feature),
+        "description file": ([data / "descriptions_en.txt"], append_line("apple/apple_1,a shiny apple"), DATASET),
+        "feature table": ([data / "features.csv"], change_one_feature, VISUAL),
     }
     check_each_edit_plans_everything(uw300, "uw300.yaml", edits)
 
@@ -500,9 +515,9 @@ def test_trilingual72_images_descriptions_and_annotation_are_dataset_inputs(tril
     data = trilingual72 / "data/trilingual72"
     lemon = data / "rgbd/lemon/lemon_2"
     edits = {
-        "one image rewritten": ([lemon / "lemon_2_1_1_crop.png"], change_one_pixel),
-        "one depth image touched": ([lemon / "lemon_2_1_1_depthcrop.png"], lambda p: os.utime(p)),
-        "one view added": ([lemon / "lemon_2_1_9_crop.png", lemon / "lemon_2_1_9_depthcrop.png"], add_view),
-        "annotation file": ([data / "annotation.txt"], append_line("")),
+        "one image rewritten": ([lemon / "lemon_2_1_1_crop.png"], change_one_pixel, VISUAL),
+        "one depth image touched": ([lemon / "lemon_2_1_1_depthcrop.png"], lambda p: os.utime(p), NOTHING),
+        "one view added": ([lemon / "lemon_2_1_9_crop.png", lemon / "lemon_2_1_9_depthcrop.png"], add_view, VISUAL),
+        "annotation file": ([data / "annotation.txt"], append_line(""), DATASET),
     }
     check_each_edit_plans_everything(trilingual72, "trilingual72.yaml", edits)
