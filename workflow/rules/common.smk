@@ -5,6 +5,7 @@
 import sys
 from pathlib import Path
 
+from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 validate(config, schema="../schemas/config.schema.yaml")
@@ -133,6 +134,25 @@ def classifier_inputs(wc):
 
 # at most this many solver calls of one classifier job at once (memory: mem_mb)
 MAX_CLASSIFIER_THREADS = 4
+
+
+def run_cores():
+    """The run's --cores; None under an executor that sets none (SLURM: each
+    job's resources come from the profile)."""
+    try:
+        return workflow.cores
+    except WorkflowError:
+        return None
+
+
+def job_threads():
+    """The threads of the run's jobs, as the platform record gives them."""
+    cores = run_cores()
+    return {
+        "run_cores": cores if cores is not None else "set by the executor's profile",
+        "classifier_job_threads": classifier_threads(None) if cores is not None else "set by the executor's profile",
+        "torch_threads": "1 per VAE and per CNN batch (fixed by the library)",
+    }
 
 
 def classifier_threads(wc):

@@ -25,11 +25,7 @@ rule record_platform:
         numerics=NUMERICS,
         # what the parse sees of the platform: a new CPU, library or setting reruns the record
         identity=PLATFORM,
-        threads={
-            "run_cores": workflow.cores,
-            "classifier_job_threads": classifier_threads(None),
-            "torch_threads": "1 per VAE and per CNN batch (fixed by the library)",
-        },
+        threads=job_threads(),
         code=code_digest("record_platform"),
     script:
         "../scripts/record_platform.py"
