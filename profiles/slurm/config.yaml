@@ -67,6 +67,11 @@ set-resources:
   select_negatives:
     mem_mb: "2000 * attempt"
     runtime: "15 * attempt"
+  # PV-DM on every instance's descriptions, one language a job: select_negatives'
+  # resources (not measured apart)
+  select_final_negatives:
+    mem_mb: "2000 * attempt"
+    runtime: "15 * attempt"
   extract_features:
     mem_mb: "1100 * attempt"
     runtime: "40 * attempt"

@@ -1,8 +1,8 @@
 # Cluster execution: the light rules run in the Snakemake process itself, not
 # as cluster jobs (each would otherwise wait in the queue for seconds of work).
 # The tables, figures, study tables and plots, contact sheet, prediction figures
-# and report are made from finished artifacts in seconds; the named targets only
-# collect files.
+# and report are made from finished artifacts in seconds, and the visual inputs'
+# digest from cached file digests; the named targets only collect files.
 # Memory, runtime, retries and job groups for SLURM are set in
 # profiles/slurm/config.yaml, not here.
 
@@ -14,6 +14,9 @@ localrules:
     make_report,
     make_study_tables,
     plot_study,
+    plot_study_heatmap,
+    measure_embedding_scale,
+    record_visual_inputs,
     plot_predictions,
     tabulate_calibration,
     all,
