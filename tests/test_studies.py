@@ -61,14 +61,19 @@ def test_variant_runs_read_only_what_they_change():
     assert {L for (_, _, L) in plan.vae_jobs("tiny")} >= {4, 8}
 
 
-def test_study_dry_run_plans_each_variant_once(tmp_path):
+def dry_run_stats(workdir: Path, study_config: str) -> dict[str, str]:
+    """Jobs per rule that `snakemake -n` plans for the tiny config and a study."""
     cmd = [
         sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--snakefile", str(REPO / "Snakefile"),
-        "--directory", str(tmp_path), "--configfile", str(REPO / ".test" / "config" / "config.yaml"),
-        str(REPO / ".test" / "config" / "study.yaml"),
+        "--directory", str(workdir), "--configfile", str(REPO / ".test" / "config" / "config.yaml"),
+        str(REPO / ".test" / "config" / study_config),
     ]  # fmt: skip
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
-    stats = dict(line.split() for line in out.split("Job stats:")[1].splitlines()[3:] if len(line.split()) == 2)
+    return dict(line.split() for line in out.split("Job stats:")[1].splitlines()[3:] if len(line.split()) == 2)
+
+
+def test_study_dry_run_plans_each_variant_once(tmp_path):
+    stats = dry_run_stats(tmp_path, "study.yaml")
     # the dataset + 3 VAE variants (hidden units, embedding reads the dataset's VAEs, pretrain_on)
     assert stats["pretrain_vae"] == "3"
     assert stats["select_negatives"] == "2"  # the dataset's and the label rule's
@@ -185,13 +190,7 @@ def test_crossed_study_table_has_a_column_per_factor_and_win_tie_loss_counts():
 
 
 def test_crossed_study_dry_run_plans_its_variants_and_heat_map(tmp_path):
-    cmd = [
-        sys.executable, "-m", "snakemake", "-n", "--cores", "2", "--snakefile", str(REPO / "Snakefile"),
-        "--directory", str(tmp_path), "--configfile", str(REPO / ".test" / "config" / "config.yaml"),
-        str(REPO / ".test" / "config" / "crossed_study.yaml"),
-    ]  # fmt: skip
-    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
-    stats = dict(line.split() for line in out.split("Job stats:")[1].splitlines()[3:] if len(line.split()) == 2)
+    stats = dry_run_stats(tmp_path, "crossed_study.yaml")
     # the dataset and 3 variants (standardized; C 0.1; both), sharing the dataset's VAEs
     assert stats["train_classifiers"] == "4" and stats["pretrain_vae"] == "1"
     assert stats["plot_study_heatmap"] == "1" and "plot_study" not in stats
