@@ -23,8 +23,9 @@ import ast
 import hashlib
 import json
 import os
-import tempfile
 from pathlib import Path
+
+from udm.core.json_cache import save_json
 
 # per-file parse results, user-wide (keyed by absolute path) as the numba cache:
 # every working directory of the same checkout shares them
@@ -153,12 +154,5 @@ class Library:
         """Write the parse cache back (atomically; a read-only directory just skips it)."""
         if not self._changed or self.cache_path is None:
             return
-        try:
-            self.cache_path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=self.cache_path.parent, prefix=".udm_code.")
-            with os.fdopen(fd, "w") as fh:
-                json.dump({"version": _CACHE_VERSION, "files": self._entries}, fh)
-            os.replace(tmp, self.cache_path)
+        if save_json(self.cache_path, {"version": _CACHE_VERSION, "files": self._entries}, ".udm_code."):
             self._changed = False
-        except OSError:
-            pass

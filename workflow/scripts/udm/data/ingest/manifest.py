@@ -21,9 +21,10 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
+
+from udm.core.json_cache import save_json
 
 # the digest cache; beside Snakemake's own state, deleted with it
 CACHE = Path(".snakemake") / "udm_file_digests.json"
@@ -86,15 +87,8 @@ class DigestCache:
         """Write the cache back (atomically: parallel parses may race, either wins)."""
         if not self.changed:
             return
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=".udm_digests.")
-            with os.fdopen(fd, "w") as fh:
-                json.dump({"version": _CACHE_VERSION, "files": self.entries}, fh)
-            os.replace(tmp, self.path)
-            self.changed = False
-        except OSError:
-            pass  # a read-only working directory: digests are recomputed next time
+        if save_json(self.path, {"version": _CACHE_VERSION, "files": self.entries}, ".udm_digests."):
+            self.changed = False  # else a read-only working directory: recomputed next time
 
 
 _SHARED: dict[str, DigestCache] = {}
