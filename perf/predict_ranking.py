@@ -98,7 +98,7 @@ def main() -> None:
     (workdir / "models.yaml").write_text(yaml.safe_dump({"models": models}))
     force = ["--forcerun", *args.forcerun] if args.forcerun else []
     for fs in args.features:
-        name = f"ranking_{fs}"
+        name = f"ranking_{fs.replace('+', '_')}"  # a predict name is [A-Za-z0-9_]
         spec = {"name": name, "dataset": "synthetic", "images": LAYOUT, "feature_set": fs}
         (workdir / f"{name}.yaml").write_text(yaml.safe_dump({"predict": spec}))
         wall = snakemake(workdir, "predict", *force, "--configfile", DEFAULT, "models.yaml", f"{name}.yaml")

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from scipy.optimize import minimize
 
-from udm.evaluation.calibration import base_rates, held_out, out_of_fold, scores
+from udm.evaluation.calibration import base_rates, fold_priors, held_out, out_of_fold, scores
 from udm.models.calibration import (
     apply_map,
     calibrate,
@@ -95,6 +95,69 @@ def test_too_few_out_of_fold_positives_fall_back_to_the_pooled_map_and_no_predic
         pd.concat([many, few.assign(probability=0.5)]), wanted, kind="platt", min_positives=5, min_negatives=5
     )
     assert other.loc[0, "a"] == maps.loc[0, "a"] and other.loc[0, "b"] == maps.loc[0, "b"]
+
+
+def test_a_pooled_map_moves_to_the_concept_prior_so_a_rare_word_is_not_an_average_one():
+    rng = np.random.default_rng(3)
+    # ten common-ish concepts with their own out-of-fold positives, and a rare
+    # word whose out-of-fold rows are all negatives (its positives were never held out)
+    parts = [oof_rows(f"c{i}", 0, rng.random(60), rng.random(60) < 0.3) for i in range(10)]
+    rare = oof_rows("speckled", 0, rng.random(60), [0] * 60)
+    oof = pd.concat([*parts, rare], ignore_index=True)
+    wanted = pd.DataFrame(
+        {
+            "language": "en",
+            "method": "lr",
+            "latent_dim": pd.array([None] * 2, dtype="Int16"),
+            "concept": ["c0", "speckled"],
+        }
+    )
+    priors = pd.DataFrame({"language": "en", "concept": ["c0", "speckled"], "prior": [0.3, 0.04]})
+    plain = fit_maps(oof, wanted, kind="platt", min_positives=5, min_negatives=5).set_index("concept")
+    moved = fit_maps(oof, wanted, kind="platt", min_positives=5, min_negatives=5, priors=priors).set_index("concept")
+    # an own map ignores the prior; the pooled one keeps its slope and moves its intercept by the prior odds
+    assert moved.loc["c0", "b"] == plain.loc["c0", "b"] and moved.loc["speckled", "source"] == "pooled"
+    assert moved.loc["speckled", "a"] == plain.loc["speckled", "a"]
+    pool_prior = float(oof["label"].mean())
+    expected = plain.loc["speckled", "b"] + logit(np.array([0.04]))[0] - logit(np.array([pool_prior]))[0]
+    assert moved.loc["speckled", "b"] == pytest.approx(expected)
+    p = rng.random(200)
+    mean_moved = apply_map(p, "platt", moved.loc["speckled", "a"], moved.loc["speckled", "b"], None, None).mean()
+    mean_plain = apply_map(p, "platt", plain.loc["speckled", "a"], plain.loc["speckled", "b"], None, None).mean()
+    assert mean_moved < 0.1 < mean_plain
+
+
+def test_held_out_pooled_maps_take_the_prior_of_the_scored_fold_training_set():
+    rng = np.random.default_rng(4)
+    parts = [oof_rows(f"c{i}", f, rng.random(40), rng.random(40) < 0.3) for i in range(6) for f in (0, 1)]
+    parts += [oof_rows("rare", f, rng.random(40), [0] * 40) for f in (0, 1)]
+    oof = pd.concat(parts, ignore_index=True)
+    priors = pd.DataFrame({"language": "en", "fold": [0, 1], "concept": "rare", "prior": [0.02, 0.2]})
+    held = held_out(oof, kind="platt", min_positives=5, min_negatives=5, priors=priors)
+    rare = held[held["concept"] == "rare"].groupby("fold")["calibrated"].mean()
+    assert rare[0] < rare[1]
+    # a concept on its own map is not touched by the priors
+    plain = held_out(oof, kind="platt", min_positives=5, min_negatives=5)
+    own = held["concept"] != "rare"
+    assert np.array_equal(held.loc[own, "calibrated"].to_numpy(), plain.loc[own, "calibrated"].to_numpy())
+
+
+def test_fold_priors_read_the_training_side_at_the_out_of_fold_fraction():
+    lab = pd.DataFrame(
+        {
+            "fold": [0, 0, 0, 0, 0, 0],
+            "concept": "red",
+            "instance_id": ["a", "b", "c", "d", "e", "a"],
+            "split": ["train", "train", "train", "test", "train", "train"],
+            "label": [1, 0, -1, 1, 0, 0],
+            "n_mentions": 0,
+            "fraction": [1.0, 1.0, 1.0, 1.0, 1.0, 0.5],
+        }
+    )
+    oof = oof_rows("red", 0, [0.5], [1])
+    priors = fold_priors({"en": lab}, oof)
+    # train rows at fraction 1.0 labelled 0/1: a (1), b (0), e (0); the test row and the ambiguous one do not count
+    assert priors.to_dict("records") == [{"language": "en", "fold": 0, "concept": "red", "prior": pytest.approx(1 / 3)}]
 
 
 def test_held_out_calibration_never_sees_the_fold_it_scores():

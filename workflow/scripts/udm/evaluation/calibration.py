@@ -94,9 +94,13 @@ def _empty_oof() -> pd.DataFrame:
     )
 
 
-def held_out(oof: pd.DataFrame, *, kind: str, min_positives: int, min_negatives: int) -> pd.DataFrame:
+def held_out(
+    oof: pd.DataFrame, *, kind: str, min_positives: int, min_negatives: int, priors: pd.DataFrame | None = None
+) -> pd.DataFrame:
     """`oof` with ``calibrated`` (each fold's rows under the maps fit on the
-    other folds) and ``source`` (concept / pooled / none) added."""
+    other folds) and ``source`` (concept / pooled / none) added. `priors`:
+    language, fold, concept, prior - the base rate of each fold's training
+    set (`fold_priors`), for the pooled maps (`udm.models.calibration`)."""
     parts = []
     for fold in sorted(oof["fold"].unique()):
         test = oof[oof["fold"] == fold]
@@ -106,6 +110,7 @@ def held_out(oof: pd.DataFrame, *, kind: str, min_positives: int, min_negatives:
             kind=kind,
             min_positives=min_positives,
             min_negatives=min_negatives,
+            priors=None if priors is None else priors[priors["fold"] == fold],
         )
         keys = [*GROUP, "concept"]
         test = test.merge(maps[[*keys, "source"]], on=keys, how="left")
@@ -157,6 +162,27 @@ def bins(held: pd.DataFrame) -> pd.DataFrame:
     out = pd.concat(parts, ignore_index=True)
     out["latent_dim"] = pd.array(out["latent_dim"], dtype="Int16")
     return out[[*GROUP, "probabilities", "bin", "weight", "confidence", "frequency"]]
+
+
+def fold_priors(labels: Mapping[str, pd.DataFrame], oof: pd.DataFrame) -> pd.DataFrame:
+    """Per language, fold and concept: the share of positives among the
+    labelled training instances of the fold at the training fraction the
+    out-of-fold rows come from (the base rate the fold's classifier saw) -
+    from the training side only, so a held-out fold's labels never set it."""
+    parts = []
+    for language, lab in sorted(labels.items()):
+        fractions = oof.loc[oof["language"] == language, "fraction"]
+        if fractions.empty:
+            continue
+        train = lab[(lab["split"] == "train") & lab["label"].isin([0, 1])]
+        train = train[np.isclose(train["fraction"].to_numpy(float), float(fractions.max()))]
+        g = train.assign(pos=train["label"] == 1).groupby(["fold", "concept"])["pos"].mean().reset_index()
+        parts.append(g.rename(columns={"pos": "prior"}).assign(language=language))
+    if not parts:
+        return pd.DataFrame(columns=["language", "fold", "concept", "prior"])
+    out = pd.concat(parts, ignore_index=True)
+    out["fold"] = out["fold"].astype(int)
+    return out[["language", "fold", "concept", "prior"]]
 
 
 def base_rates(final_labels: Mapping[str, pd.DataFrame]) -> pd.DataFrame:

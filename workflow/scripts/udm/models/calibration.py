@@ -19,8 +19,16 @@ Maps:
 
 Fallback (``source``): a concept with fewer than `min_positives` positive or
 `min_negatives` negative out-of-fold images gets the map fit on all concepts
-of its (language, method) pooled (``pooled``); a method without any
-out-of-fold prediction keeps its raw probability (``none``).
+of its (language, method) pooled (``pooled``), with its intercept moved from
+the pool's prior to the concept's own (the prior correction of Saerens et al.
+2002: b + logit(prior) - logit(pool prior)), where the concept's prior is
+known - the base rate of the training set of the classifier being calibrated.
+The pooled map alone would give a rare word the average word's probabilities:
+a word with 3 positive training objects has no out-of-fold positive at all
+(the cross-validation trains it only in folds where every positive is in the
+training set), so its own out-of-fold rows cannot say how often it applies.
+A method without any out-of-fold prediction keeps its raw probability
+(``none``).
 
 Probabilities are clipped to [EPS, 1 - EPS] before the logit: the stored
 probabilities are float32, which cannot tell 1 - 1e-8 from 1.
@@ -130,12 +138,16 @@ def fit_maps(
     kind: str,
     min_positives: int,
     min_negatives: int,
+    priors: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
     """One map per row of `wanted` (language, method, latent_dim, concept).
 
     `oof`: out-of-fold rows language, method, latent_dim, concept, probability,
-    label (0/1), weight (1 / the VAE seeds, so n_oof counts images). Returns
-    `wanted`'s columns and MAP_COLUMNS."""
+    label (0/1), weight (1 / the VAE seeds, so n_oof counts images).
+    `priors`: language, concept, prior - the base rate of the training set of
+    the classifiers the maps are for, which moves a pooled map to the
+    concept's prior (module text); without it a pooled map is not moved.
+    Returns `wanted`'s columns and MAP_COLUMNS."""
     if kind not in KINDS:
         raise ValueError(f"unknown calibration kind {kind!r} (known: {', '.join(KINDS)})")
     keys = [*GROUP, "concept"]
@@ -155,20 +167,45 @@ def fit_maps(
     rows = oof.merge(own_keys, on=keys, how="inner")
     fitted.update(_fit_groups(rows, keys, kind))
     # pooled maps, one per (language, method, latent_dim)
-    pooled = _fit_groups(oof.merge(out[GROUP].drop_duplicates(), on=GROUP, how="inner"), GROUP, kind)
+    pool_rows = oof.merge(out[GROUP].drop_duplicates(), on=GROUP, how="inner")
+    pooled = _fit_groups(pool_rows, GROUP, kind)
+    pool_priors = _pool_priors(pool_rows)
+    prior = np.full(len(out), np.nan)
+    if priors is not None:
+        prior = out[["language", "concept"]].merge(priors, on=["language", "concept"], how="left")["prior"].to_numpy()
     records = []
-    for r, is_own in zip(out.itertuples(index=False), own):
+    for r, is_own, concept_prior in zip(out.itertuples(index=False), own, prior):
         key = tuple(getattr(r, k) for k in keys)
         group = key[:3]
         if is_own:
             fit, source = fitted[_norm(key)], "concept"
         elif _norm(group) in pooled:
-            fit, source = pooled[_norm(group)], "pooled"
+            fit, source = _shifted(pooled[_norm(group)], concept_prior, pool_priors[_norm(group)]), "pooled"
         else:
             fit, source = ("identity", np.nan, np.nan, None, None), "none"
         records.append((*fit, source, float(r.pos + r.neg), float(r.pos)))
     maps = pd.DataFrame(records, columns=["kind", "a", "b", "x", "y", "source", "n_oof", "n_oof_pos"])
     return pd.concat([out[keys], maps], axis=1)[[*keys, *MAP_COLUMNS]]
+
+
+def _pool_priors(rows: pd.DataFrame) -> dict[tuple, float]:
+    """Per (language, method, latent_dim): the weighted share of positives of
+    the rows its pooled map was fit on."""
+    if rows.empty:
+        return {}
+    g = rows.assign(pos=rows["weight"] * (rows["label"] == 1)).groupby(GROUP, dropna=False)[["pos", "weight"]].sum()
+    return {_norm(k): float(v.pos / v.weight) for k, v in g.iterrows()}
+
+
+def _shifted(fit: tuple, prior: float, pool_prior: float) -> tuple:
+    """A pooled Platt map with its intercept moved from the pool's prior to
+    `prior`; unchanged without a prior (NaN) and for isotonic maps, whose
+    steps have no intercept to move."""
+    kind, a, b, x, y = fit
+    if kind != "platt" or not np.isfinite(prior):
+        return fit
+    shift = float(logit(np.array([prior]))[0] - logit(np.array([pool_prior]))[0])
+    return kind, a, b + shift, x, y
 
 
 def _norm(key: Sequence) -> tuple:

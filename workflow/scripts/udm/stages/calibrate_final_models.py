@@ -42,7 +42,7 @@ def final_setting_predictions(path: str, settings: dict) -> pd.DataFrame:
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
-    from udm.evaluation.calibration import base_rates, bins, held_out, out_of_fold, scores
+    from udm.evaluation.calibration import base_rates, bins, fold_priors, held_out, out_of_fold, scores
     from udm.models.calibration import fit_maps
     from udm.text.labels import test_labels
 
@@ -54,13 +54,18 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     if paths:
         predictions = final_setting_predictions(paths[0], settings)
         predictions = predictions[predictions["language"].isin(list(final_labels))]
-        labels = {Path(p).stem: test_labels(read_table(p, "labels")) for p in as_paths(inputs["labels"])}
+        cv_labels = {Path(p).stem: read_table(p, "labels") for p in as_paths(inputs["labels"])}
+        labels = {language: test_labels(lab) for language, lab in cv_labels.items()}
         oof = out_of_fold(predictions, labels, read_table(inputs["images"], "images"), settings)
+        priors = fold_priors(cv_labels, oof)
     else:
         log.warning("no cross-validation of feature set %s: every map is the identity", wildcards["fs"])
         oof = out_of_fold(pd.DataFrame(columns=["negatives", "method", "latent_dim"]), {}, None, settings)
+        priors = None
     log.info("%d out-of-fold predictions of the final models' setting", len(oof))
-    maps = fit_maps(oof, wanted_maps(rates, settings), **fit)
+    # a pooled map moves to the concept's base rate among the final models' training instances
+    final_priors = rates[["language", "concept", "base_rate"]].rename(columns={"base_rate": "prior"})
+    maps = fit_maps(oof, wanted_maps(rates, settings), priors=final_priors, **fit)
     fractions = oof.groupby(["language", "method"])["fraction"].max().rename("fraction").reset_index()
     maps = maps.merge(fractions, on=["language", "method"], how="left").merge(rates, on=["language", "concept"])
     for (language, method), g in maps.groupby(["language", "method"]):
@@ -68,7 +73,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         log.info("%s %s: maps %s (out-of-fold fraction %s)", language, method, counts, g["fraction"].iloc[0])
     maps.insert(1, "features", wildcards["fs"])
     write_table(maps, outputs["calibration"], "calibration")
-    held = held_out(oof, **fit)
+    held = held_out(oof, priors=priors, **fit)
     score = scores(held).assign(features=wildcards["fs"])
     for r in score.itertuples(index=False):
         log.info(
