@@ -58,6 +58,27 @@ def quality_table(probabilities: pd.DataFrame, summary: pd.DataFrame, truth: pd.
     return pd.DataFrame(rows)
 
 
+def described_table(probabilities, summary, mentions, min_mentions, leave_out=None) -> pd.DataFrame:
+    from udm.evaluation.ranking import described_precision
+    from udm.models.word_ranking import RANKINGS
+
+    rows = [
+        r
+        for rank_by in RANKINGS
+        for r in described_precision(
+            probabilities, summary, mentions, rank_by, min_mentions=min_mentions, leave_out=leave_out
+        )
+    ]
+    return pd.DataFrame(rows).set_index(["method", "rank_by"])
+
+
+def print_described(table: pd.DataFrame) -> None:
+    print("  top 5 words the object's own descriptions use (precision), a described colour among them (colour_hit):")
+    with pd.option_context("display.width", 250, "display.float_format", "{:.2f}".format):
+        print(table[["precision", "colour_hit"]].to_string())
+    print(f"  frequency-only ranking, precision: {table['frequency_precision'].iloc[0]:.2f}")
+
+
 def print_table(table: pd.DataFrame) -> None:
     wide = table.pivot_table(
         index=["method", "rank_by"],
@@ -81,6 +102,15 @@ def print_table(table: pd.DataFrame) -> None:
     )
 
 
+def new_object_mentions(descriptions: pd.DataFrame, *, stem: bool) -> pd.DataFrame:
+    """Per new object and word: how many of its English descriptions use it
+    (the pipeline's tokenizer and mention counts)."""
+    from udm.text.tokenize import mention_counts, tokenize_descriptions
+
+    en = descriptions[descriptions["language"] == "en"]
+    return mention_counts(tokenize_descriptions(en, "en", stem=stem))
+
+
 def main() -> None:
     from predict_speed import new_objects, snakemake
 
@@ -93,7 +123,10 @@ def main() -> None:
     args = parser.parse_args()
     workdir = args.keep or Path(tempfile.mkdtemp(prefix="udm-ranking-"))
     workdir.mkdir(parents=True, exist_ok=True)
-    truth = new_objects(workdir, args.images, args.seed)
+    truth, descriptions = new_objects(workdir, args.images, args.seed, with_descriptions=True)
+    config = yaml.safe_load(Path(DEFAULT).read_text())
+    min_mentions = int(config["labels"]["min_mentions"])
+    mentions = new_object_mentions(descriptions, stem=bool(config["tokenize"]["stem"]))
     models = {"datasets": ["synthetic"], "languages": ["en"], "features": args.features}
     (workdir / "models.yaml").write_text(yaml.safe_dump({"models": models}))
     force = ["--forcerun", *args.forcerun] if args.forcerun else []
@@ -115,9 +148,12 @@ def main() -> None:
             f"\n== {fs}: {args.images} new views, {n_words} words, predict {wall:.0f} s wall; default rank_by {default}"
         )
         print_table(quality_table(probabilities, summary, en))
+        print_described(described_table(probabilities, summary, mentions, min_mentions))
         common = sorted(set(probabilities.loc[probabilities["common"], "concept"]))
         print(f"\n-- the same with the {len(common)} common words left out ({', '.join(common)}):")
-        print_table(quality_table(probabilities, summary[~summary["concept"].isin(common)], en, leave_out=set(common)))
+        kept = summary[~summary["concept"].isin(common)]
+        print_table(quality_table(probabilities, kept, en, leave_out=set(common)))
+        print_described(described_table(probabilities, kept, mentions, min_mentions, leave_out=set(common)))
         calibration = pd.read_parquet(r / "models" / "final" / fs / "calibration_scores.parquet")
         print("\n-- calibration on held-out folds:")
         with pd.option_context("display.width", 250, "display.float_format", "{:.3f}".format):

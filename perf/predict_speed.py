@@ -41,9 +41,10 @@ def snakemake(workdir: Path, *args: str) -> float:
     return time.perf_counter() - start
 
 
-def new_objects(workdir: Path, n_images: int, seed: int) -> pd.DataFrame:
+def new_objects(workdir: Path, n_images: int, seed: int, with_descriptions: bool = False):
     """n_images new views of the default preset's classes (one or two per
-    object), from another seed than the dataset's; returns the ground truth."""
+    object), from another seed than the dataset's; returns the ground truth
+    (and the new objects' simulated descriptions)."""
     from udm.data.synthetic.generate import generate_synthetic
 
     config = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
@@ -52,6 +53,8 @@ def new_objects(workdir: Path, n_images: int, seed: int) -> pd.DataFrame:
     params["views"] = {"min": 1, "mean": n_images / n, "max": 2}
     tables = generate_synthetic(params, ["en"], seed, workdir / "new_objects")
     assert len(tables["images"]) == n_images, len(tables["images"])
+    if with_descriptions:
+        return tables["ground_truth"], tables["descriptions"]
     return tables["ground_truth"]
 
 

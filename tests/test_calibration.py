@@ -304,3 +304,32 @@ def test_isotonic_maps_are_non_decreasing_and_stay_inside_the_smoothed_targets()
     out = apply_map(np.linspace(0, 1, 101), m["kind"], m["a"], m["b"], m["x"], m["y"])
     assert m["source"] == "concept" and np.all(np.diff(out) >= 0)
     assert out.min() > 0 and out.max() < 1  # smoothed targets: never a certain 0 or 1
+
+
+def test_described_precision_counts_the_top_words_the_object_own_descriptions_use():
+    from udm.evaluation.ranking import described_precision
+
+    words = ["image", "yellow", "banana", "green", "round"]
+    probabilities = pd.DataFrame(
+        {
+            "method": "lr",
+            "image_id": "b_1_1",
+            "instance_id": "b_1",
+            "concept": words,
+            "category": [None, "colour", "object", "colour", "shape"],
+            "probability": [0.99, 0.9, 0.8, 0.7, 0.6],
+            "calibrated": [0.99, 0.9, 0.8, 0.7, 0.6],
+            "base_rate": 0.2,
+        }
+    )
+    summary = pd.DataFrame({"concept": words, "n_pos_instances": [50, 9, 4, 8, 20], "category": None})
+    # people said "yellow" (3 descriptions), "banana" (2) and "green" once: below the label rule
+    mentions = pd.DataFrame({"instance_id": "b_1", "token": ["yellow", "banana", "green"], "n_descriptions": [3, 2, 1]})
+    (row,) = described_precision(probabilities, summary, mentions, "calibrated", min_mentions=2, k=2)
+    assert row["precision"] == 0.5 and row["colour_hit"] == 1.0  # image, yellow
+    # the two most frequent words: image (not said) and round (not said)
+    assert row["frequency_precision"] == 0.0
+    (row,) = described_precision(
+        probabilities, summary, mentions, "calibrated", min_mentions=2, k=2, leave_out={"image"}
+    )
+    assert row["precision"] == 1.0 and row["frequency_precision"] == 0.5  # yellow, banana; round, yellow

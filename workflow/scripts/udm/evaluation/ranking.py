@@ -129,3 +129,55 @@ def ranking_quality(
                 }
             )
     return out
+
+
+def described_precision(
+    probabilities: pd.DataFrame,
+    summary: pd.DataFrame,
+    mentions: pd.DataFrame,
+    rank_by: str,
+    *,
+    min_mentions: int,
+    k: int = 5,
+    leave_out: set[str] | None = None,
+) -> list[dict]:
+    """How many of a new image's k top words its object's own descriptions use.
+
+    The ground truth's colour is the colour the object was drawn with, but
+    people describe objects by what they know of them too ("a yellow banana"
+    for a green one); the words a new object's own simulated descriptions use
+    at least `min_mentions` times (the label rule) are the words people did
+    say of it. Per method: the mean share of the k top words so described
+    (``precision``), the share of images whose k top words include a described
+    colour word (``colour_hit``), and the frequency-only ranking's precision.
+
+    `mentions`: instance_id, token, n_descriptions (the new objects' mention
+    counts, `udm.text.tokenize.mention_counts`)."""
+    from udm.models.word_ranking import ranking_score
+
+    leave_out = leave_out or set()
+    said = mentions.loc[mentions["n_descriptions"] >= min_mentions, ["instance_id", "token"]]
+    said = said.rename(columns={"token": "concept"}).assign(described=True)
+    by_frequency = summary.sort_values(["n_pos_instances", "concept"], ascending=[False, True], kind="mergesort")
+    frequent = [w for w in by_frequency["concept"] if w not in leave_out][:k]
+    out = []
+    for method, rows in probabilities.groupby("method"):
+        rows = rows[~rows["concept"].isin(leave_out)]
+        rows = rows.assign(score=ranking_score(rows["probability"], rows["calibrated"], rows["base_rate"], rank_by))
+        rows = rows.sort_values(["image_id", "score", "probability", "concept"], ascending=[True, False, False, True])
+        top = rows.groupby("image_id").head(k).merge(said, on=["instance_id", "concept"], how="left")
+        top["described"] = top["described"].fillna(False).astype(bool)
+        per_image = top.groupby("image_id")
+        colour = top["described"] & (top["category"] == "colour")
+        images = rows[["image_id", "instance_id"]].drop_duplicates()
+        freq = images.merge(said[said["concept"].isin(frequent)], on="instance_id", how="left")
+        out.append(
+            {
+                "method": method,
+                "rank_by": rank_by,
+                "precision": float(per_image["described"].mean().mean()),
+                "colour_hit": float(colour.groupby(top["image_id"]).any().mean()),
+                "frequency_precision": float(freq.groupby("image_id")["described"].sum().mean() / k),
+            }
+        )
+    return out
