@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -51,7 +52,10 @@ def new_objects(workdir: Path, n_images: int, seed: int, with_descriptions: bool
     n = 72
     params = {**config["datasets"]["synthetic"]["synthetic"], "n_instances": n}
     params["views"] = {"min": 1, "mean": n_images / n, "max": 2}
-    tables = generate_synthetic(params, ["en"], seed, workdir / "new_objects")
+    root = workdir / "new_objects"
+    if root.exists():  # another draw's views would be predicted (and scored) with this one's
+        shutil.rmtree(root)
+    tables = generate_synthetic(params, ["en"], seed, root)
     assert len(tables["images"]) == n_images, len(tables["images"])
     if with_descriptions:
         return tables["ground_truth"], tables["descriptions"]
