@@ -232,6 +232,60 @@ def test_a_plugins_source_is_in_its_jobs_params_and_only_theirs(tmp_path, monkey
     assert after["tiny"]["mine"]["source"] != entry["source"] and after["other"] == {}
 
 
+def test_a_plugins_digest_covers_the_users_modules_it_imports_and_nothing_else(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    files = {
+        "mypkg/__init__.py": "",
+        # a relative import at the top, an absolute one inside a function (run only when fitting)
+        "mypkg/method.py": "import numpy as np\nfrom udm.core.seeds import derive_seed\nfrom . import helper\n"
+        "INPUT = 'features'\ndef fit(X, y, *, seed):\n    from mypkg.lazy import centre\n    return centre(X)\n"
+        "def predict_proba(m, X):\n    return np.full(len(X), helper.HALF)\n",
+        "mypkg/helper.py": "import util\nHALF = 0.5\n",
+        "mypkg/lazy.py": "def centre(X):\n    return X.mean(axis=0)\n",
+        "mypkg/unrelated.py": "X = 1\n",
+        "util.py": "import json\n",  # outside the package, under the working directory: the user's too
+        "other.py": "Y = 2\n",
+    }
+    for rel, text in files.items():
+        (tmp_path / rel).parent.mkdir(exist_ok=True)
+        (tmp_path / rel).write_text(text)
+    for name in ("mypkg", "mypkg.method", "mypkg.helper", "mypkg.lazy", "util"):
+        sys.modules.pop(name, None)
+    importlib.invalidate_caches()
+
+    def digest() -> str:
+        return mth.resolve({"mine": {"module": "mypkg.method"}}, ["mine"])["mine"].source
+
+    from udm.models.plugin_source import local_sources
+
+    module = mth.resolve({"mine": {"module": "mypkg.method"}}, ["mine"])["mine"].module
+    # numpy (installed), json (standard library), udm (the rules' code digests) do not count
+    assert sorted(local_sources(module.__name__, Path(module.__file__))) == [
+        "mypkg",
+        "mypkg.helper",
+        "mypkg.lazy",
+        "mypkg.method",
+        "util",
+    ]
+    before = digest()
+    assert digest() == before  # deterministic
+    for rel in ("mypkg/unrelated.py", "other.py"):
+        (tmp_path / rel).write_text(files[rel] + "Z = 3\n")
+        assert digest() == before, rel
+    for rel in ("mypkg/helper.py", "mypkg/lazy.py", "util.py", "mypkg/__init__.py", "mypkg/method.py"):
+        (tmp_path / rel).write_text(files[rel] + "# edited\n")
+        assert digest() != before, rel
+        (tmp_path / rel).write_text(files[rel])
+        assert digest() == before, rel
+
+
+def test_a_plugin_that_imports_nothing_of_the_users_keeps_its_files_digest(in_repo):
+    import hashlib
+
+    centroid = mth.resolve({"c": {"module": PLUGIN}}, ["c"])["c"]
+    assert centroid.source == hashlib.sha256(Path(centroid.module.__file__).read_bytes()).hexdigest()
+
+
 def job_methods(config: dict) -> dict:
     """Each dataset's classifier job's method params, as workflow/rules/common.smk builds them."""
     methods = mth.resolve(config["methods"])

@@ -28,7 +28,6 @@ solver and scikit-learn load when a method fits.
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import inspect
 import os
@@ -292,13 +291,12 @@ def _check_params(name: str, module: ModuleType, fit: Callable, params: dict, ke
 
 
 def _digest(module: ModuleType) -> str:
-    """sha256 of the module's source file: a job parameter, so editing the
-    plug-in reruns its jobs."""
-    path = getattr(module, "__file__", None)
-    if not path:
-        return "no-file"
-    with open(path, "rb") as f:
-        return hashlib.sha256(f.read()).hexdigest()
+    """sha256 of the plug-in's file and of the user's modules it imports
+    (udm.models.plugin_source): a job parameter, so editing the plug-in or
+    a helper of it reruns its jobs."""
+    from udm.models.plugin_source import source_digest
+
+    return source_digest(module)
 
 
 def resolve(config_methods: Mapping | None, names: Sequence[str] | None = None) -> dict[str, Method]:
