@@ -272,3 +272,121 @@ def test_probability_matrix_groups_objects_by_class_and_drops_words_positive_for
     assert "grouped by class (2 classes)" in ax.get_xlabel()
     matrix = ax.get_images()[0].get_array()
     assert matrix.shape == (3, 8)
+
+
+# ------------------------------------------------- methods beyond the paper
+
+
+def with_plugins(scores):
+    """SCORES and two plug-ins: 'centroid' on the features (scored as LR was)
+    and 'centroid_z' on the embedding (scored as UDM was, at latent sizes 12 and 50)."""
+    lr = scores[scores["method"] == "lr"].assign(method="centroid")
+    z = scores[scores["method"] == "udm"].assign(method="centroid_z")
+    return pd.concat([scores, lr, z.assign(f1=1 - z["f1"])], ignore_index=True)
+
+
+EXPERIMENT = {
+    "languages": ["en"],
+    "features": ["classical", "cnn"],
+    "negatives": ["all", "pvdm"],
+    "fractions": [0.1, 0.2, 1.0],
+    "latent_dims": [12, 50],
+    "methods": ["predefined", "lr", "udm"],
+    "embedding_methods": ["udm"],
+}
+PLUGGED = {
+    **EXPERIMENT,
+    "methods": ["udm", "centroid_z", "lr", "centroid", "predefined"],
+    "embedding_methods": ["udm", "centroid_z"],
+}
+
+
+def test_figures_draw_every_method_a_method_on_the_embedding_at_each_latent_size():
+    from udm.report.experiment_figures import drawn_methods
+
+    assert drawn_methods(PLUGGED, [12, 50]) == [
+        ("predefined", None),
+        ("lr", None),
+        ("udm", 12),
+        ("udm", 50),
+        ("centroid", None),
+        ("centroid_z", 12),
+        ("centroid_z", 50),
+    ]
+    assert drawn_methods(PLUGGED, [50])[-2:] == [("centroid", None), ("centroid_z", 50)]
+
+
+def test_a_method_beyond_the_paper_gets_its_own_style_and_leaves_the_paper_methods_as_they_were():
+    from udm.report.experiment_figures import drawn_methods
+
+    paper = figures.method_styles(drawn_methods(EXPERIMENT, [12, 50]))
+    plugged = figures.method_styles(drawn_methods(PLUGGED, [12, 50]))
+    assert {md: plugged[md] for md in paper} == paper
+    assert paper[("udm", 50)].colour == figures.UDM_SHADES[1] and paper[("lr", None)].colour == figures.COLOURS["lr"]
+    mine = [plugged[md] for md in plugged if md not in paper]
+    assert [s.label for s in mine] == ["centroid", "centroid_z-12", "centroid_z-50"]
+    colours = [s.colour for s in plugged.values()]
+    assert len(set(colours)) == len(colours)  # every (method, latent size) its own colour
+    markers = {s.marker for md, s in plugged.items() if md[0] in ("centroid", "centroid_z")}
+    assert len(markers) == 2 and not markers & {s.marker for s in paper.values()}
+    # one latent size: the method's own colour, as UDM's in the learning curves
+    one = figures.method_styles(drawn_methods(PLUGGED, [50]))
+    assert one[("udm", 50)].colour == figures.COLOURS["udm"]
+    assert one[("centroid_z", 50)].colour == plugged[("centroid_z", 50)].colour
+
+
+def legend_texts(fig) -> list[str]:
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend()] + list(fig.legends)
+    return [t.get_text() for legend in legends for t in legend.get_texts()]
+
+
+@pytest.mark.parametrize(
+    "figure, expected",
+    [
+        ("f1_by_category", ["centroid", "centroid_z-12", "centroid_z-50"]),
+        ("f1_vs_annotation_frequency", ["centroid (n = 8 concepts)", "centroid_z-50 (n = 8 concepts)"]),
+        (
+            "low_resource_curves",
+            ["centroid - cnn features, pvdm negatives", "centroid_z-50 - cnn features, all negatives"],
+        ),
+    ],
+)
+def test_an_experiments_figures_draw_its_plugins_in_the_legend(tmp_path, drawn, figure, expected):
+    from udm.report.experiment_figures import experiment_figure
+
+    experiment_figure(figure, with_plugins(SCORES), PLUGGED, *paths(tmp_path, figure))
+    experiment_figure(figure, SCORES, EXPERIMENT, *paths(tmp_path, figure))
+    plugged, paper = (legend_texts(fig) for fig in drawn)
+    assert set(expected) <= set(plugged), plugged
+    assert set(plugged) - set(paper) >= set(expected) and set(paper) <= set(plugged)
+
+
+def test_a_plugin_gets_its_panel_of_f1_vs_labelled_examples_and_moves_no_other(tmp_path, drawn):
+    from udm.report.experiment_figures import experiment_figure
+
+    # every method of a setting trains on the same labels: one count per concept
+    scores = with_plugins(SCORES)
+    key = ["features", "negatives", "fraction", "fold", "concept"]
+    counts = scores.drop_duplicates(key).set_index(key)["n_train_pos"]
+    scores["n_train_pos"] = counts.reindex(pd.MultiIndex.from_frame(scores[key])).to_numpy()
+    one = {**PLUGGED, "features": ["classical"], "negatives": ["all"], "fractions": [1.0]}
+    experiment_figure("f1_vs_labelled_examples", scores, one, *paths(tmp_path, "x"))
+    paper = {**one, "methods": ["lr", "udm"], "embedding_methods": ["udm"]}
+    experiment_figure("f1_vs_labelled_examples", scores, paper, *paths(tmp_path, "x"))
+    plugged, alone = drawn
+    titles = [ax.get_title() for ax in plugged.axes if ax.get_visible() and ax.get_title()]
+    assert titles == [
+        "predefined category (n = 6 concepts)",
+        "category-free LR (n = 8 concepts)",
+        "UDM-50 (n = 8 concepts)",
+        "centroid (n = 8 concepts)",
+        "centroid_z-50 (n = 8 concepts)",
+    ]
+
+    def quadrant(fig, title):
+        (ax,) = [ax for ax in fig.axes if ax.get_title() == title]
+        (patch,) = ax.patches
+        return patch.get_width(), [t.get_text() for t in ax.get_legend().get_texts()]
+
+    for title in ("category-free LR (n = 8 concepts)", "UDM-50 (n = 8 concepts)"):
+        assert quadrant(plugged, title) == quadrant(alone, title)

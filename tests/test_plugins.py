@@ -6,6 +6,7 @@ else; a plug-in that raises stops its job with one message and no results."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -21,6 +22,7 @@ from udm.data.synthetic.generate import generate_synthetic
 REPO = Path(__file__).resolve().parents[1]
 TINY_CONFIG = REPO / ".test" / "config" / "config.yaml"
 PLUGIN_CONFIG = REPO / ".test" / "config" / "plugin.yaml"
+EMBEDDING_CONFIG = REPO / ".test" / "config" / "plugin_embedding.yaml"
 TINY = yaml.safe_load(TINY_CONFIG.read_text())
 LAYOUT = {
     "root": "new_objects",
@@ -38,11 +40,11 @@ def snakemake(workdir: Path, *args: str, check: bool = True) -> subprocess.Compl
     return result
 
 
-def with_plugin(workdir: Path) -> Path:
-    """The example plug-in under the working directory, where the config's import path finds it."""
-    target = workdir / "examples" / "plugins" / "nearest_centroid.py"
+def with_plugin(workdir: Path, name: str = "nearest_centroid") -> Path:
+    """An example plug-in under the working directory, where the config's import path finds it."""
+    target = workdir / "examples" / "plugins" / f"{name}.py"
     target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copy(REPO / "examples" / "plugins" / "nearest_centroid.py", target)
+    shutil.copy(REPO / "examples" / "plugins" / f"{name}.py", target)
     return target
 
 
@@ -141,3 +143,33 @@ def test_a_plugin_that_raises_stops_its_job_with_one_message_and_no_results(tmp_
     assert not (tmp_path / "results" / "tiny" / "classifiers").exists() or not list(
         (tmp_path / "results" / "tiny" / "classifiers").glob("*.parquet")
     )
+
+
+def test_the_embedding_example_plans_every_figure_and_reruns_when_the_module_it_imports_changes(tmp_path):
+    """.test/config/plugin_embedding.yaml: the example on the embedding imports
+    the features example, whose edit is part of its source digest."""
+    helper = with_plugin(tmp_path)
+    with_plugin(tmp_path, "nearest_centroid_embedding")
+    configs = ["--configfile", str(TINY_CONFIG), str(EMBEDDING_CONFIG)]
+    dry = snakemake(tmp_path, "figures", *configs, "--dry-run", "--printshellcmds")
+    for figure in ("tiny_table_f1_by_category", "tiny_table_f1_vs_labelled_examples", "tiny_low_low_resource_curves"):
+        assert f"results/tiny/figures/{figure}.png" in dry.stdout, dry.stdout[-3000:]
+    # the digest as the workflow computes it at parse time, in a fresh interpreter in the working directory
+    script = (
+        "import yaml, sys; from udm.models.methods import resolve; "
+        f"m = resolve(yaml.safe_load(open({str(EMBEDDING_CONFIG)!r}))['methods'], ['centroid_z'])['centroid_z']; "
+        "print(m.input, m.source)"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO / "workflow" / "scripts")}
+
+    def digest() -> str:
+        return subprocess.run(
+            [sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True, check=True
+        ).stdout
+
+    before = digest()
+    assert before.startswith("embedding ")
+    (tmp_path / "examples" / "plugins" / "unrelated.py").write_text("X = 1\n")
+    assert digest() == before
+    helper.write_text(helper.read_text() + "# an edit\n")
+    assert digest() != before

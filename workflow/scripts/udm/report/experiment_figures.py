@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from udm.core.vocab import baselines_of, reference_latent
+from udm.core.vocab import ordered_methods, reference_latent
 from udm.report import figures
 from udm.report.experiment_tables import experiment_slice, like_with_like
 from udm.report.tables import select
@@ -28,11 +28,10 @@ def experiment_figure(
     objects by class), the VAE loss figure the losses."""
     first = first_setting(experiment)
     latent = reference_latent(experiment["latent_dims"])
-    embedded = set(experiment.get("embedding_methods", ()))
-    baselines = [m for m in baselines_of(experiment["methods"]) if m not in embedded]
+    at_reference = drawn_methods(experiment, [latent])
     if figure == "f1_vs_labelled_examples":
         figures.plot_f1_vs_labelled_examples(
-            scores, png, pdf, **first, fraction=experiment["fractions"][0], latent_dim=latent
+            scores, png, pdf, **first, fraction=experiment["fractions"][0], methods=at_reference
         )
     elif figure == "f1_by_category":
         figures.plot_f1_by_category(
@@ -41,13 +40,14 @@ def experiment_figure(
             pdf,
             **first,
             fraction=experiment["fractions"][0],
-            latent_dims=list(experiment["latent_dims"]),
-            baselines=baselines,
+            methods=drawn_methods(experiment, experiment["latent_dims"]),
         )
     elif figure == "low_resource_curves":
         # the same concepts at every fraction, as in the experiment's main table
         sliced, _ = like_with_like(experiment_slice(scores, experiment), experiment)
-        figures.plot_low_resource_curves(sliced, png, pdf, languages=list(experiment["languages"]), latent_dim=latent)
+        # UDM first: its lines make the legend's first column, as in the paper's figure
+        udm_first = sorted(at_reference, key=lambda md: md[0] != "udm")
+        figures.plot_low_resource_curves(sliced, png, pdf, languages=list(experiment["languages"]), methods=udm_first)
     elif figure == "f1_vs_annotation_frequency":
         fractions = [f for f in (0.1, 0.2) if any(abs(f - g) < 1e-9 for g in experiment["fractions"])]
         features = "cnn" if "cnn" in experiment["features"] else experiment["features"][0]
@@ -59,7 +59,7 @@ def experiment_figure(
             negatives=first["negatives"],
             fractions=fractions or experiment["fractions"][:2],
             features=features,
-            latent_dim=latent,
+            methods=at_reference,
         )
     elif figure == "probability_matrix":
         categories = (
@@ -80,6 +80,20 @@ def experiment_figure(
         figures.plot_vae_loss(losses, png, pdf)
     else:
         raise ValueError(f"unknown figure {figure!r}")
+
+
+def drawn_methods(experiment: dict, latent_dims) -> list[tuple[str, int | None]]:
+    """The (method, latent size) pairs a figure that compares methods draws:
+    every method of the experiment, the paper's first and then those beyond it
+    in table order (svm, mlp, plug-ins by name), so the paper's keep their
+    place; a method on the VAE embedding (UDM, a plug-in with INPUT
+    "embedding") at each of `latent_dims`, the others once."""
+    embedded = {"udm", *experiment.get("embedding_methods", ())}
+    return [
+        (method, dim)
+        for method in ordered_methods(experiment["methods"])
+        for dim in (list(latent_dims) if method in embedded else [None])
+    ]
 
 
 def first_setting(experiment: dict) -> dict:

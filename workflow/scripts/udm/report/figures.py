@@ -12,6 +12,7 @@ import functools
 import os
 import re
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import matplotlib
 
@@ -40,6 +41,66 @@ COLOURS = {"predefined": "#7f7f7f", "lr": "#d62728", "udm": "#1f77b4", "svm": "#
 # plug-in methods, in the order they come
 OTHER_COLOURS = ("#8c564b", "#e377c2", "#17becf", "#bcbd22", "#9467bd")
 UDM_SHADES = ("#9ecae1", "#1f77b4", "#08306b", "#6a51a3")
+# (marker, line style, the line style in words) of the built-in methods; the
+# plug-ins take PLUGIN_LINES in the order they come
+LINES = {
+    "udm": ("o", "-", "solid"),
+    "lr": ("s", "--", "dashed"),
+    "predefined": ("^", "-.", "dash-dot"),
+    "svm": ("D", ":", "dotted"),
+    "mlp": ("v", (0, (3, 1, 1, 1, 1, 1)), "dash-dot-dot"),
+}
+PLUGIN_LINES = (
+    ("P", (0, (10, 3)), "long dashes"),
+    ("X", (0, (1, 1)), "dense dots"),
+    ("*", (0, (10, 3, 1, 3)), "long dash-dot"),
+    ("h", (0, (1, 4)), "sparse dots"),
+    ("<", (0, (10, 3, 1, 3, 1, 3)), "long dash-dot-dot"),
+)
+
+# a method the figures draw: its name and latent size (None: not on the embedding)
+Drawn = tuple[str, int | None]
+
+
+@dataclass(frozen=True)
+class Style:
+    colour: str
+    marker: str
+    linestyle: object
+    dash: str  # the line style in words, for a title
+    label: str
+
+
+def method_styles(methods: Sequence[Drawn]) -> dict[Drawn, Style]:
+    """Colour, marker, line style and label of each drawn (method, latent
+    size). The built-ins keep their own; each plug-in takes the next of
+    OTHER_COLOURS / PLUGIN_LINES in the order the plug-ins come, so a method
+    beyond the paper never changes how the paper's are drawn. A method at
+    several latent sizes gets shades of its colour, light to dark in the order
+    given (UDM: UDM_SHADES); at one latent size, its own colour."""
+    plugins = list(dict.fromkeys(m for m, _ in methods if m not in LINES))
+    out = {}
+    for method in dict.fromkeys(m for m, _ in methods):
+        k = plugins.index(method) if method in plugins else None
+        base = COLOURS[method] if k is None else OTHER_COLOURS[k % len(OTHER_COLOURS)]
+        marker, linestyle, dash = LINES[method] if k is None else PLUGIN_LINES[k % len(PLUGIN_LINES)]
+        dims = [d for m, d in methods if m == method]
+        for i, dim in enumerate(dims):
+            colour = base
+            if len(dims) > 1:
+                colour = UDM_SHADES[i % len(UDM_SHADES)] if method == "udm" else _shade(base, i)
+            out[(method, dim)] = Style(colour, marker, linestyle, dash, method_name(method, dim))
+    return out
+
+
+def _shade(colour: str, i: int) -> str:
+    """The i-th shade of `colour`, as UDM_SHADES runs: lighter, itself, darker, darker still."""
+    rgb = np.array(matplotlib.colors.to_rgb(colour))
+    if i == 0:
+        rgb = rgb + (1 - rgb) * 0.5
+    elif i > 1:
+        rgb = rgb * max(0.25, 1 - 0.35 * (i - 1))
+    return matplotlib.colors.to_hex(rgb)
 
 
 def styled(func):
@@ -54,10 +115,16 @@ def styled(func):
 
 
 def method_name(method: str, latent_dim=None) -> str:
-    if method == "udm":
-        return f"UDM-{int(latent_dim)}" if latent_dim is not None and not pd.isna(latent_dim) else "UDM"
-    names = {"lr": "category-free LR", "predefined": "predefined category", "svm": "linear SVM", "mlp": "MLP"}
-    return names.get(method, method)
+    """'UDM-50', 'category-free LR', ...; a plug-in by its name (on the embedding: 'name-50')."""
+    names = {
+        "udm": "UDM",
+        "lr": "category-free LR",
+        "predefined": "predefined category",
+        "svm": "linear SVM",
+        "mlp": "MLP",
+    }
+    name = names.get(method, method)
+    return f"{name}-{int(latent_dim)}" if latent_dim is not None and not pd.isna(latent_dim) else name
 
 
 def save(fig: plt.Figure, png_path: str | os.PathLike, pdf_path: str | os.PathLike) -> None:
@@ -108,28 +175,48 @@ def plot_f1_vs_labelled_examples(
     negatives: str,
     fraction: float = 1.0,
     latent_dim: int = 50,
-    baseline: str = "lr",
+    methods: Sequence[Drawn] | None = None,
     examples: str = "positive",
     f1_threshold: float = 0.7,
 ) -> None:
     """Concept F1 against the number of labelled training examples (mean over folds;
     `examples` = "positive" counts n_train_pos, "all" adds n_train_neg), one panel
-    per method, points coloured by density.  The shaded quadrant is "few examples
-    (below the median), F1 >= f1_threshold"; its concept count is in the legend."""
+    per method (`methods`, default category-free LR and UDM at `latent_dim`),
+    points coloured by density.  The shaded quadrant is "few examples (below the
+    median over the concepts shown, each once), F1 >= f1_threshold"; its concept
+    count is in the legend."""
     _need(scores, ["n_train_pos", "n_train_neg"], "scores")
     sub = select(scores, language=language, features=features, negatives=negatives, fraction=fraction)
-    panels = [(baseline, None), ("udm", latent_dim)]
-    per = {m: concept_scores(select(sub, method=m, latent_dim=d)) for m, d in panels}
+    panels = list(methods) if methods is not None else [("lr", None), ("udm", latent_dim)]
+    per = {md: concept_scores(select(sub, method=md[0], latent_dim=md[1])) for md in panels}
     xs = {
-        m: (p["n_train_pos"] + (p["n_train_neg"] if examples == "all" else 0)).to_numpy(float) for m, p in per.items()
+        md: (p["n_train_pos"] + (p["n_train_neg"] if examples == "all" else 0)).to_numpy(float) for md, p in per.items()
     }
-    pooled = np.concatenate(list(xs.values())) if xs else np.array([])
+    # one value per concept: every method of a setting trains on the same labels,
+    # so a method drawn beside the others does not move the median
+    by_concept = (
+        pd.concat([pd.Series(xs[md], index=per[md]["concept"].to_numpy()) for md in panels]) if panels else None
+    )
+    pooled = by_concept[~by_concept.index.duplicated()].to_numpy(float) if by_concept is not None else np.array([])
     median = float(np.median(pooled)) if len(pooled) else 0.0
     log = _use_log(pooled)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.9), sharey=True, sharex=True, layout="constrained")
+    ncols = min(len(panels), 3) or 1
+    nrows = -(-len(panels) // ncols) or 1
+    fig, grid = plt.subplots(
+        nrows,
+        ncols,
+        figsize=(5 * ncols, 3.9 * nrows),
+        sharey=True,
+        sharex=True,
+        layout="constrained",
+        squeeze=False,
+    )
+    axes = list(grid.flat)
+    for ax in axes[len(panels) :]:
+        ax.set_visible(False)
     points = None
-    for ax, (method, dim) in zip(axes, panels):
-        x, y = xs[method], per[method]["f1"].to_numpy(float)
+    for ax, md in zip(axes, panels):
+        x, y = xs[md], per[md]["f1"].to_numpy(float)
         dens = _density(np.log10(x) if log else x, y)
         dens = dens / dens.max() if len(dens) and dens.max() > 0 else dens  # 1 = the panel's densest point
         order = np.argsort(dens, kind="stable")  # densest points drawn last
@@ -156,12 +243,15 @@ def plot_f1_vs_labelled_examples(
         labels.append(f"< median examples, F1 >= {f1_threshold}: {k} concepts")
         ax.legend(handles, labels, loc="lower right", fontsize=7)
         ax.set_ylim(-0.05, 1.05)
-        ax.set_title(f"{method_name(method, dim)} (n = {len(x)} concepts)")
+        ax.set_title(f"{method_name(*md)} (n = {len(x)} concepts)")
         what = "positive" if examples == "positive" else "labelled (pos. + neg.)"
         ax.set_xlabel(f"{what} training examples per concept (mean over folds)")
-    axes[0].set_ylabel("F1 (mean over folds and trials)")
+    for row in grid:
+        row[0].set_ylabel("F1 (mean over folds and trials)")
     if points is not None:
-        fig.colorbar(points, ax=list(axes), label="density of concepts (1 = the panel's densest point)", shrink=0.9)
+        fig.colorbar(
+            points, ax=axes[: len(panels)], label="density of concepts (1 = the panel's densest point)", shrink=0.9
+        )
     fig.suptitle(
         f"F1 vs labelled examples - {language}, {features} features, {negatives} negatives, "
         f"{fraction_column(fraction)} data"
@@ -177,73 +267,78 @@ def plot_low_resource_curves(
     *,
     languages: Sequence[str],
     latent_dim: int = 50,
-    baseline: str = "lr",
+    methods: Sequence[Drawn] | None = None,
 ) -> None:
     """Mean concept F1 against the training fraction, one panel per language: a
-    solid line per UDM variant (features x negatives) and a dashed line per
-    baseline setting."""
+    line per method (`methods`, default UDM at `latent_dim` and category-free
+    LR) and variant (features x negatives), one line style per method."""
+    methods = list(methods) if methods is not None else [("udm", latent_dim), ("lr", None)]
+    styles = method_styles(methods)
     fig, axes = plt.subplots(1, len(languages), figsize=(6.5 * len(languages) + 1.0, 4.2), squeeze=False)
-    # a colour pair per variant (features x negatives): dark for UDM, light for the
-    # baseline, so every line has its own colour and the pairs still read together
+    # a colour pair per variant (features x negatives): dark for the methods on
+    # the embedding, light for the others, so the pairs read together (several
+    # methods of a kind: told apart by line style and marker)
     palette = plt.get_cmap("tab20")
-    entries: tuple[dict, dict] = ({}, {})  # legend: UDM lines, baseline lines
+    entries: dict[Drawn, dict] = {md: {} for md in methods}  # legend: one column per method
     for ax, language in zip(axes[0], languages):
         sub = select(scores, language=language)
-        udm = select(sub, method="udm", latent_dim=latent_dim)
-        base = select(sub, method=baseline, latent_dim=None)
+        by = ["features", "negatives", "fraction"]
         per = pd.concat(
-            [
-                concept_scores(udm, by=["features", "negatives", "fraction"]),
-                concept_scores(base, by=["features", "negatives", "fraction"]),
-            ],
-            ignore_index=True,
+            [concept_scores(select(sub, method=m, latent_dim=d), by=by) for m, d in methods], ignore_index=True
         )
         variants = per[["features", "negatives"]].drop_duplicates().sort_values(["features", "negatives"])
         n_concepts = []
         for i, (feats, negs) in enumerate(variants.itertuples(index=False)):
-            for shade, (method, dim, style, marker) in enumerate(
-                (("udm", latent_dim, "-", "o"), (baseline, None, "--", "s"))
-            ):
-                part = select(per, features=feats, negatives=negs, method=method)
+            for md in methods:
+                part = select(per, features=feats, negatives=negs, method=md[0], latent_dim=md[1])
                 if part.empty:
                     continue
+                style = styles[md]
                 curve = part.groupby("fraction").agg(f1=("f1", "mean"), n=("concept", "nunique"))
                 n_concepts += list(curve["n"])
-                label = f"{method_name(method, dim)} - {feats} features, {negs} negatives"
+                label = f"{style.label} - {feats} features, {negs} negatives"
+                shade = 0 if md[1] is not None else 1
                 (line,) = ax.plot(
                     curve.index * 100,
                     curve["f1"],
-                    style,
-                    marker=marker,
+                    linestyle=style.linestyle,
+                    marker=style.marker,
                     ms=4,
                     lw=1.6,
                     # one variant: the methods' own colours, as in the other figures
-                    color=COLOURS.get(method, "k") if len(variants) == 1 else palette((2 * i + shade) % 20),
+                    color=style.colour if len(variants) == 1 else palette((2 * i + shade) % 20),
                     label=label,
                 )
-                entries[shade].setdefault(label, line)
+                entries[md].setdefault(label, line)
         ax.set_xlabel("training data (% of the training folds)")
         ax.set_ylabel("mean F1 over concepts")
         ax.set_ylim(0, 1)
         ax.set_title(f"{language} (n = {_n_range(n_concepts)} concepts at each fraction)")
-    # one row per variant: its UDM line beside its baseline line (the legend fills
-    # columns first, so the UDM entries make the first column)
-    udm_lines, base_lines = entries
-    n_rows = max(len(udm_lines), len(base_lines), 1)
-    handles = list(udm_lines.values()) + list(base_lines.values())
-    labels = list(udm_lines) + list(base_lines)
+    # one row per variant: its lines side by side (the legend fills columns
+    # first, so each method's entries make one column)
+    columns = [col for col in entries.values() if col]
+    n_rows = max([len(col) for col in columns] or [1])
+    handles = [line for col in columns for line in col.values()]
+    labels = [label for col in columns for label in col]
     legend_in = 0.22 * n_rows + 0.25  # inches below the panels
     fig.set_figheight(4.2 + legend_in)
+    # wide enough for the legend's columns (about 0.06 inch a character at 8 pt, plus the line)
+    longest = max([len(label) for label in labels] or [0])
+    fig.set_figwidth(max(fig.get_figwidth(), len(columns) * (0.06 * longest + 0.7)))
     fig.legend(
         handles,
         labels,
         loc="lower center",
-        ncol=2 if udm_lines and base_lines else 1,
+        ncol=max(len(columns), 1),
         fontsize=8,
         frameon=False,
         handlelength=3.2,  # long enough to show the dashes
     )
-    fig.suptitle("Low-resource learning curves: mean F1 vs training fraction (solid: UDM, dashed: baseline)")
+    drawn = [md for md in methods if entries[md]]
+    key = ", ".join(f"{styles[md].dash}: {styles[md].label}" for md in drawn)
+    title = "Low-resource learning curves: mean F1 vs training fraction"
+    # the key on its own line where one line would not fit (about 0.085 inch a character at 10 pt)
+    fig.suptitle(f"{title}{' ' if 0.085 * (len(title) + len(key)) < fig.get_figwidth() else chr(10)}({key})")
     fig.tight_layout(rect=(0, legend_in / fig.get_figheight(), 1, 1))
     save(fig, png_path, pdf_path)
 
@@ -266,30 +361,33 @@ def plot_f1_vs_annotation_frequency(
     fractions: Sequence[float] = (0.1, 0.2),
     features: str = "cnn",
     latent_dim: int = 50,
-    baseline: str = "lr",
+    methods: Sequence[Drawn] | None = None,
 ) -> None:
     """Concept F1 against how often the word was used in the training descriptions
-    (n_train_mentions, mean over folds), baseline vs UDM, one panel per fraction."""
+    (n_train_mentions, mean over folds), one series per method (`methods`,
+    default category-free LR and UDM at `latent_dim`), one panel per fraction."""
     _need(scores, ["n_train_mentions"], "scores")
+    methods = list(methods) if methods is not None else [("lr", None), ("udm", latent_dim)]
+    styles = method_styles(methods)
     sub = select(scores, language=language, features=features, negatives=negatives)
     fig, axes = plt.subplots(1, len(fractions), figsize=(4.5 * len(fractions), 3.8), sharey=True, squeeze=False)
     for ax, fraction in zip(axes[0], fractions):
         part = select(sub, fraction=fraction)
         n = part["concept"].nunique()
         all_x = []
-        for method, dim, marker in ((baseline, None, "s"), ("udm", latent_dim, "o")):
-            per = concept_scores(select(part, method=method, latent_dim=dim))
+        for md in methods:
+            per = concept_scores(select(part, method=md[0], latent_dim=md[1]))
             x = per["n_train_mentions"].to_numpy(float)
             all_x.append(x)
             ax.scatter(
                 x,
                 per["f1"],
-                marker=marker,
+                marker=styles[md].marker,
                 s=16,
                 alpha=0.6,
-                color=COLOURS.get(method, "k"),
+                color=styles[md].colour,
                 edgecolors="none",
-                label=f"{method_name(method, dim)} (n = {len(per)} concepts)",
+                label=f"{styles[md].label} (n = {len(per)} concepts)",
             )
         if _use_log(np.concatenate(all_x)):
             ax.set_xscale("log")
@@ -314,31 +412,29 @@ def plot_f1_by_category(
     negatives: str,
     fraction: float = 1.0,
     latent_dims: Sequence[int] = (12, 50, 100),
-    baselines: Sequence[str] = BASELINES,
+    methods: Sequence[Drawn] | None = None,
     seed: int = 0,
 ) -> None:
     """Per-concept F1 grouped by category (colour / shape / object, and "none" for
-    concepts without one), a box plus jittered points per method."""
+    concepts without one), a box plus jittered points per method (`methods`,
+    default the paper's baselines and UDM at each of `latent_dims`)."""
     sub = select(scores, language=language, features=features, negatives=negatives, fraction=fraction)
-    methods = [(m, None) for m in baselines] + [("udm", d) for d in latent_dims]
+    if methods is None:
+        methods = [(m, None) for m in BASELINES] + [("udm", d) for d in latent_dims]
+    styles = method_styles(methods)  # before dropping the empty ones: the same colours in every figure
     per = {md: concept_scores(select(sub, method=md[0], latent_dim=md[1])) for md in methods}
     methods = [md for md in methods if len(per[md])]
+    colours = {md: styles[md].colour for md in methods}
     cats_present = set(sub["category"].dropna().astype(str))
     cats = [c for c in CATEGORIES if c in cats_present] + sorted(cats_present - set(CATEGORIES))
     if sub["category"].isna().any():
         cats.append("none")
-    colours = {
-        md: (COLOURS.get(md[0], "k") if md[0] != "udm" else UDM_SHADES[i % len(UDM_SHADES)])
-        for i, md in enumerate(md for md in methods if md[0] == "udm")
-    }
-    plugins = [md for md in methods if md[0] != "udm" and md[0] not in COLOURS]
-    colours.update({md: COLOURS[md[0]] for md in methods if md[0] in COLOURS and md[0] != "udm"})
-    colours.update({md: OTHER_COLOURS[i % len(OTHER_COLOURS)] for i, md in enumerate(plugins)})
     width = 0.8 / max(len(methods), 1)
-    jitter = rng(seed, "figure", "f1_by_category")
     fig, ax = plt.subplots(figsize=(max(6.0, 0.45 * len(cats) * max(len(methods), 1) + 1.5), 4.2))
     for j, md in enumerate(methods):
         p = per[md]
+        # each method its own jitter: a method drawn beside it does not move its points
+        jitter = rng(seed, "figure", "f1_by_category", styles[md].label)
         cat = p["category"].astype("object").where(p["category"].notna(), "none")
         for i, c in enumerate(cats):
             y = p.loc[cat == c, "f1"].to_numpy(float)
@@ -375,7 +471,7 @@ def plot_f1_by_category(
     ax.set_title(f"F1 by category - {language}, {features}, {negatives} (n = {sub['concept'].nunique()} concepts)")
     ax.legend(
         [Patch(facecolor=colours[md], alpha=0.6) for md in methods],
-        [method_name(*md) for md in methods],
+        [styles[md].label for md in methods],
         fontsize=7,
         loc="lower left",
     )
