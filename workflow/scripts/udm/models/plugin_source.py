@@ -79,7 +79,7 @@ def _imports(source: bytes, package: str) -> set[str]:
             base = node.module or ""
             if node.level:
                 parts = package.split(".") if package else []
-                if node.level - 1 > len(parts):
+                if node.level - 1 >= len(parts):
                     continue  # beyond the top-level package: Python would refuse it too
                 parents = parts[: len(parts) - (node.level - 1)]
                 base = ".".join([*parents, *([base] if base else [])])
