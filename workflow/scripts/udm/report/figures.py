@@ -322,9 +322,9 @@ def plot_low_resource_curves(
     labels = [label for col in columns for label in col]
     legend_in = 0.22 * n_rows + 0.25  # inches below the panels
     fig.set_figheight(4.2 + legend_in)
-    # wide enough for the legend's columns (about 0.06 inch a character at 8 pt, plus the line)
+    # wide enough for the legend's columns (about 0.05 inch a character at 8 pt, plus the line)
     longest = max([len(label) for label in labels] or [0])
-    fig.set_figwidth(max(fig.get_figwidth(), len(columns) * (0.06 * longest + 0.7)))
+    fig.set_figwidth(max(fig.get_figwidth(), len(columns) * (0.05 * longest + 0.7) + 0.5))
     fig.legend(
         handles,
         labels,
