@@ -29,12 +29,12 @@ def tiny_study_config() -> dict:
 def test_default_values_reuse_the_dataset_and_others_become_variants():
     rows, overrides = study_rows(tiny_study_config())
     by_label = {r.label: r for r in rows}
-    assert by_label["classifier.C=1"].default and by_label["classifier.C=1"].udm_run == "tiny"
+    assert by_label["classifier.C=1"].default and by_label["classifier.C=1"].method_run == "tiny"
     c = by_label["classifier.C=0.1"]
-    assert c.udm_run == c.lr_run == "tiny/variants/C_0.1"  # C changes LR too
+    assert c.method_run == c.lr_run == "tiny/variants/C_0.1"  # C changes LR too
     h = by_label["vae.hidden_units=32"]
-    assert h.udm_run == "tiny/variants/hidden_units_32" and h.lr_run == "tiny"  # LR reads no VAE setting
-    assert by_label["latent_dim=4"].udm_run == "tiny" and by_label["latent_dim=4"].latent_dim == 4
+    assert h.method_run == "tiny/variants/hidden_units_32" and h.lr_run == "tiny"  # LR reads no VAE setting
+    assert by_label["latent_dim=4"].method_run == "tiny" and by_label["latent_dim=4"].latent_dim == 4
     assert overrides["tiny/variants/min_mentions_1"] == {"labels": {"min_mentions": 1}}
     assert len([r for r in overrides if "predefined" not in r]) == 5
 
@@ -110,9 +110,9 @@ def test_study_table_pairs_udm_and_lr_over_shared_concepts():
     variant = scores_frame("udm", 8, {c: f - 0.1 for c, f in concepts.items()}, (0, 1, 2))
     rows = [
         {"factor": "vae.hidden_units", "value_label": "500", "label": "a", "default": True,
-         "udm_run": "d", "lr_run": "d", "latent_dim": 8},
+         "method_run": "d", "lr_run": "d", "latent_dim": 8},
         {"factor": "vae.hidden_units", "value_label": "32", "label": "b", "default": False,
-         "udm_run": "d/variants/x", "lr_run": "d", "latent_dim": 8},
+         "method_run": "d/variants/x", "lr_run": "d", "latent_dim": 8},
     ]  # fmt: skip
     study = {"language": "en", "features": ["kernel"], "negatives": "pvdm", "fractions": [1.0]}
     table = study_table({"d": base, "d/variants/x": variant}, rows, study, seed=1)
@@ -152,11 +152,11 @@ def test_crossed_study_has_a_row_per_combination_and_runs_only_udm_in_its_varian
     by_settings = {tuple(v for _, v in r.settings): r for r in rows}
     # both changed settings in one run; a single change shares the one-factor variant's name
     both = by_settings[(True, 0.1, 4)]
-    assert both.udm_run == "tiny/variants/standardize_embedding_true+C_0.1" and both.latent_dim == 4
-    assert overrides[both.udm_run] == {"classifier": {"standardize_embedding": True, "C": 0.1}}
-    assert by_settings[(False, 0.1, 8)].udm_run == "tiny/variants/C_0.1"
+    assert both.method_run == "tiny/variants/standardize_embedding_true+C_0.1" and both.latent_dim == 4
+    assert overrides[both.method_run] == {"classifier": {"standardize_embedding": True, "C": 0.1}}
+    assert by_settings[(False, 0.1, 8)].method_run == "tiny/variants/C_0.1"
     # the latent size needs no variant, and LR always keeps the dataset's settings
-    assert by_settings[(False, 1.0, 4)].udm_run == "tiny" and all(r.lr_run == "tiny" for r in rows)
+    assert by_settings[(False, 1.0, 4)].method_run == "tiny" and all(r.lr_run == "tiny" for r in rows)
     plan = Plan(config)
     settings = plan.settings("tiny/variants/C_0.1", "kernel", "p50")
     assert [s["methods"] for s in settings] == [["udm"]]  # C changes LR too, but no row reads the variant's LR
@@ -178,7 +178,7 @@ def test_crossed_study_table_has_a_column_per_factor_and_win_tie_loss_counts():
     lr = scores_frame("lr", None, concepts)
     udm = scores_frame("udm", 8, {c: f + (0.1 if i < 4 else 0.0) for i, (c, f) in enumerate(concepts.items())})
     rows = [
-        {"factor": "a x b", "value_label": "1, x", "label": "", "default": True, "udm_run": "d", "lr_run": "d",
+        {"factor": "a x b", "value_label": "1, x", "label": "", "default": True, "method_run": "d", "lr_run": "d",
          "latent_dim": 8, "settings": [["classifier.C", "1"], ["latent_dim", "8"]]},
     ]  # fmt: skip
     study = {"language": "en", "features": ["kernel"], "negatives": "pvdm", "fractions": [1.0], "design": "crossed",

@@ -16,7 +16,14 @@ sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 from udm.core.code_digest import Library  # noqa: E402
 from udm.core.deploy import Deploy  # noqa: E402
 from udm.core.plan import Plan  # noqa: E402
-from udm.core.studies import base_dataset, embedding_scale_runs, format_value, predefined_runs  # noqa: E402
+from udm.core.studies import (  # noqa: E402
+    base_dataset,
+    embedding_scale_runs,
+    format_value,
+    method_display,
+    predefined_runs,
+    study_method,
+)
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
 from udm.data.ingest.manifest import (  # noqa: E402
     image_manifest_digest,
@@ -27,10 +34,13 @@ from udm.data.ingest.manifest import (  # noqa: E402
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
 from udm.data.table_header import check_predict_table  # noqa: E402
 from udm.models.methods import job_params, resolve  # noqa: E402
+from udm.models.study_params import check_study_params, with_params  # noqa: E402
 
 # every method the config can name: built-ins and plug-ins (imported and checked here)
 METHODS = resolve(config["methods"])
 PLAN = Plan(config, {name: m.input for name, m in METHODS.items()})
+# a study's values of a method's own parameters: each must be one the method accepts
+check_study_params(config, METHODS)
 check_synthetic_datasets(config["datasets"], config["cv"]["n_folds"])
 DATASETS = PLAN.datasets()
 # the final models (`models`) and what `predict` applies them to
@@ -94,11 +104,15 @@ def section(name):
     return lambda wc: stage_params(PLAN.section(wc.dataset, name))
 
 
-def method_params(names):
+def method_params(names, run=None):
     """The declarations of `names` beyond the paper's methods as a job
     parameter (module, parameters, a plug-in's source digest): editing a
-    plug-in reruns exactly the jobs that use it."""
-    return stage_params(job_params({m: METHODS[m] for m in names}))
+    plug-in reruns exactly the jobs that use it. A study's variant `run` gives
+    its method the parameters it varies (udm.core.studies)."""
+    changes = PLAN.method_params(run) if run else {}
+    return stage_params(
+        job_params({m: with_params(METHODS[m], changes.get(m, {}), f"methods.{m}.params") for m in names})
+    )
 
 
 def has_images(dataset):
@@ -237,13 +251,18 @@ def study_runs(study):
     """The runs whose metrics a study reads: its dataset and its variant runs."""
     rows = [r for r in PLAN.study_rows if r.study == study]
     predefined = predefined_runs(config, study)
-    return sorted({r.udm_run for r in rows} | {r.lr_run for r in rows} | set(predefined))
+    return sorted({r.method_run for r in rows} | {r.lr_run for r in rows} | set(predefined))
 
 
 def predefined_run_params(study):
     """Which run holds each predefined-baseline variant of a study's table."""
     runs = {entry["group"]: run for run, entry in predefined_runs(config, study).items()}
     return {"matched": config["studies"][study]["dataset"], **runs} if runs else {}
+
+
+def study_display(study):
+    """How a study's titles name its method ('UDM', 'centroid')."""
+    return method_display(study_method(config, study))
 
 
 def study_row_params(study):
@@ -253,7 +272,8 @@ def study_row_params(study):
             "value_label": format_value(r.value),
             "label": r.label,
             "default": r.default,
-            "udm_run": r.udm_run,
+            "method": r.method,
+            "method_run": r.method_run,
             "lr_run": r.lr_run,
             "latent_dim": r.latent_dim,
             "settings": [[key, format_value(value)] for key, value in r.settings],

@@ -52,8 +52,8 @@ rule train_classifiers:
         numerics=NUMERICS,
         runs=lambda wc: PLAN.classifier_runs(wc.dataset, wc.fs),
         classifier=section("classifier"),
-        # methods beyond the paper's: module, parameters, a plug-in's source digest
-        methods=lambda wc: method_params(PLAN.classifier_methods(wc.dataset, wc.fs)),
+        # methods beyond the paper's: module, parameters (a study variant's own), a plug-in's source digest
+        methods=lambda wc: method_params(PLAN.classifier_methods(wc.dataset, wc.fs), wc.dataset),
         tokenize=stage_params(config["tokenize"]),
         seed=config["seed"],
         code=code_digest("train_classifiers"),

@@ -1,7 +1,8 @@
 # Studies stage: one factor at a time around the default settings (config
 # `studies`, selected by `run_studies`; e.g. config/studies/sensitivity.yaml).
 # Each study's table and forest plot read the metrics of its dataset and of its
-# variant runs (results/<dataset>/variants/<key>_<value>/).
+# variant runs (results/<dataset>/variants/<key>_<value>/): its method (UDM,
+# or the study's `method`) against category-free LR.
 
 
 rule make_study_tables:
@@ -61,7 +62,12 @@ rule plot_study:
         mem_mb=2000,
         runtime=5,
     params:
-        title=lambda wc: f"{wc.study}: when is UDM ahead of category-free LR? ({config['studies'][wc.study]['dataset']})",
+        # the study's method (UDM unless `method` names another)
+        method=lambda wc: study_display(wc.study),
+        title=lambda wc: (
+            f"{wc.study}: when is {study_display(wc.study)} ahead of category-free LR? "
+            f"({config['studies'][wc.study]['dataset']})"
+        ),
         code=code_digest("plot_study"),
     script:
         "../scripts/plot_study.py"
@@ -88,7 +94,11 @@ rule plot_study_heatmap:
         runtime=5,
     params:
         factor_keys=lambda wc: [f["key"] for f in config["studies"][wc.study]["factors"]],
-        title=lambda wc: f"{wc.study}: UDM - LR per crossed setting ({config['studies'][wc.study]['dataset']})",
+        method=lambda wc: study_display(wc.study),
+        title=lambda wc: (
+            f"{wc.study}: {study_display(wc.study)} - LR per crossed setting "
+            f"({config['studies'][wc.study]['dataset']})"
+        ),
         code=code_digest("plot_study_heatmap"),
     script:
         "../scripts/plot_study_heatmap.py"

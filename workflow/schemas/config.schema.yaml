@@ -185,6 +185,13 @@ $defs:
         uniqueItems: true
         items: {$ref: "#/$defs/fraction"}
       latent_dim: {type: integer, minimum: 1, maximum: 4096}
+      method:
+        description: >
+          the method whose side the study varies, against category-free LR (udm, svm,
+          mlp, predefined or one declared under 'methods'); its rows read that method's
+          scores, an embedding method's at latent_dim
+        allOf: [{$ref: "#/$defs/method"}]
+        default: udm
       design:
         description: >
           one_at_a_time (each factor's values around the default settings) or crossed
@@ -217,7 +224,9 @@ $defs:
           required: [key, values]
           properties:
             key:
-              description: a setting, "<section>.<key>" of labels / negatives / vae / classifier, or latent_dim
+              description: >
+                a setting, "<section>.<key>" of labels / negatives / vae / classifier, latent_dim,
+                or "methods.<method>.params.<name>", a parameter of the study's method
               type: string
             values: {type: array, minItems: 1}
 

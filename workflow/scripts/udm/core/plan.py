@@ -13,7 +13,7 @@ import copy
 from dataclasses import dataclass, field, replace
 
 from udm.core.errors import InputError
-from udm.core.studies import VARIANTS, base_dataset, group_base, predefined_runs, study_rows
+from udm.core.studies import VARIANTS, base_dataset, group_base, predefined_runs, study_method, study_rows
 from udm.core.vocab import (
     BASE_FEATURE_SETS,
     BUILTIN_INPUTS,
@@ -186,13 +186,17 @@ ALL_TRAINING = "all"
 
 def study_experiments(config: dict, overrides: dict[str, dict], rows: list, inputs: dict[str, str]) -> list[Experiment]:
     """The slices the selected studies need: per study, one on its dataset (the
-    default row and the latent sizes) and one per variant run of its rows (udm at
-    the latent sizes its rows read, and lr where a row reads the variant's LR)."""
+    default row and the latent sizes) and one per variant run of its rows (the
+    study's method, at the latent sizes its rows read, and lr where a row reads
+    the variant's LR)."""
     raws, runs = {}, {}
     for name in config["run_studies"]:
         study = config["studies"][name]
+        method = study_method(config, name)
         own = [r for r in rows if r.study == name]
-        latents = {int(study["latent_dim"])} | {r.latent_dim for r in own if r.udm_run == study["dataset"]}
+        latents = {int(study["latent_dim"])} | {
+            r.latent_dim for r in own if r.method_run == study["dataset"] and r.latent_dim is not None
+        }
         raw = {
             "dataset": study["dataset"],
             "languages": [study["language"]],
@@ -200,7 +204,7 @@ def study_experiments(config: dict, overrides: dict[str, dict], rows: list, inpu
             "negatives": [study["negatives"]],
             "fractions": list(study["fractions"]),
             "latent_dims": sorted(latents),
-            "methods": ["lr", "udm"],
+            "methods": ["lr", method],
             "figures": [],
         }
         raws[name], runs[name] = raw, study["dataset"]
@@ -217,10 +221,10 @@ def study_experiments(config: dict, overrides: dict[str, dict], rows: list, inpu
             }
             runs[f"{name}/predefined"] = study["dataset"]
         for run in overrides:
-            variant_latents = sorted({r.latent_dim for r in own if r.udm_run == run})
-            if run in predefined or not variant_latents:
+            if run in predefined or not any(r.method_run == run for r in own):
                 continue
-            methods = ["lr", "udm"] if any(r.lr_run == run for r in own) else ["udm"]
+            variant_latents = sorted({r.latent_dim for r in own if r.method_run == run and r.latent_dim is not None})
+            methods = ["lr", method] if any(r.lr_run == run for r in own) else [method]
             key = f"{name}{VARIANTS}{run.split(VARIANTS)[1]}"
             raws[key] = {**raw, "latent_dims": variant_latents, "methods": methods}
             runs[key] = run
@@ -241,7 +245,7 @@ class Plan:
         self.inputs = dict(BUILTIN_INPUTS) if inputs is None else dict(inputs)
         inputs = self.inputs
         self.experiments = load_experiments(config, inputs)
-        self.study_rows, self.variant_overrides = study_rows(config)
+        self.study_rows, self.variant_overrides = study_rows(config, inputs)
         self.internal = study_experiments(config, self.variant_overrides, self.study_rows, inputs)
 
     def datasets(self) -> list[str]:
@@ -260,6 +264,11 @@ class Plan:
         """A config section as the run sees it (a variant's override merged in)."""
         # a copy of that section only: building the DAG asks this hundreds of times
         return {**copy.deepcopy(self.config[name]), **self.variant_overrides.get(run, {}).get(name, {})}
+
+    def method_params(self, run: str) -> dict[str, dict]:
+        """The parameters a variant run changes of methods beyond the paper's:
+        {method: {name: value}} (a study of `methods.<method>.params.<name>`)."""
+        return self.variant_overrides.get(run, {}).get("methods", {})
 
     def labels_run(self, run: str) -> str:
         """The run whose labels and negatives `run` reads (its own if it changes them)."""

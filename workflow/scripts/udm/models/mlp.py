@@ -17,8 +17,16 @@ INPUT = "features"
 
 
 def check_params(params: dict) -> None:
+    """The schema's ranges, for values that bypass it (a study's factor values)."""
     if "class_weight" in params and params["class_weight"] not in ("balanced", None):
         raise ValueError(f"class_weight must be 'balanced' or null, got {params['class_weight']!r}")
+    for name, low, high in (("hidden_units", 1, 4096), ("max_iter", 1, 100000)):
+        value = params.get(name, low)
+        if not (isinstance(value, int) and not isinstance(value, bool) and low <= value <= high):
+            raise ValueError(f"{name} must be an integer from {low} to {high}, got {value!r}")
+    alpha = params.get("alpha", 0.0)
+    if not (isinstance(alpha, (int, float)) and not isinstance(alpha, bool) and alpha >= 0):
+        raise ValueError(f"alpha must be a number >= 0, got {alpha!r}")
 
 
 def fit(X, y, *, seed, hidden_units=32, alpha=0.01, class_weight="balanced", max_iter=200):

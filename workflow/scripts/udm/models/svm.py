@@ -22,8 +22,22 @@ INPUT = "features"
 
 
 def check_params(params: dict) -> None:
+    """The schema's ranges, for values that bypass it (a study's factor values)."""
     if "class_weight" in params and params["class_weight"] not in ("balanced", None):
         raise ValueError(f"class_weight must be 'balanced' or null, got {params['class_weight']!r}")
+    if "C" in params and not (_number(params["C"]) and params["C"] > 0):
+        raise ValueError(f"C must be a number > 0, got {params['C']!r}")
+    folds = params.get("calibration_folds", 3)
+    if not (_integer(folds) and 2 <= folds <= 10):
+        raise ValueError(f"calibration_folds must be an integer from 2 to 10, got {folds!r}")
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _integer(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def fit_many(X, Y, W, *, seed, C=1.0, class_weight="balanced", calibration_folds=3):

@@ -14,11 +14,12 @@ FEATURE_MARKERS = ("o", "s", "^", "D")
 
 @styled
 def plot_study_forest(
-    table: pd.DataFrame, png_path: str | os.PathLike, pdf_path: str | os.PathLike, title: str
+    table: pd.DataFrame, png_path: str | os.PathLike, pdf_path: str | os.PathLike, title: str, method: str = "UDM"
 ) -> None:
     """One row per (factor, value), one panel per training fraction: the mean
-    paired difference UDM - LR in concept F1 with its 95% bootstrap interval, a
-    marker per feature set; the default setting's rows in bold, zero dashed."""
+    paired difference `method` - LR in concept F1 with its 95% bootstrap
+    interval, a marker per feature set; the default setting's rows in bold,
+    zero dashed."""
     fractions = sorted(table["fraction"].unique())
     settings = table[["factor", "value", "default"]].drop_duplicates(["factor", "value"])
     labels = [f"{f} = {v}" + (" (default)" if d else "") for f, v, d in settings.itertuples(index=False)]
@@ -50,7 +51,7 @@ def plot_study_forest(
         ax.axvline(0, color="k", ls="--", lw=0.8)
         ax.set_xlim(min(lo, -0.05) - 0.02, max(hi, 0.05) + 0.02)
         ax.set_title(f"{int(round(fraction * 100))}% training data")
-        ax.set_xlabel("UDM - LR, mean concept F1 (95% CI)")
+        ax.set_xlabel(f"{method} - LR, mean concept F1 (95% CI)")
     axes[0][0].set_yticks(range(len(settings)))
     axes[0][0].set_yticklabels(labels[::-1], fontsize=7)
     for tick, (_, _, default) in zip(axes[0][0].get_yticklabels(), settings[::-1].itertuples(index=False)):
@@ -77,9 +78,14 @@ def heatmap_layout(keys: list[str]) -> tuple[str, str | None, list[str]]:
 
 @styled
 def plot_study_heatmap(
-    table: pd.DataFrame, keys: list[str], png_path: str | os.PathLike, pdf_path: str | os.PathLike, title: str
+    table: pd.DataFrame,
+    keys: list[str],
+    png_path: str | os.PathLike,
+    pdf_path: str | os.PathLike,
+    title: str,
+    method: str = "UDM",
 ) -> None:
-    """A crossed study's cells: UDM - LR (mean concept F1) coloured on a diverging
+    """A crossed study's cells: `method` - LR (mean concept F1) coloured on a diverging
     scale, each cell with its 95% bootstrap interval; bold where the interval
     excludes zero, the default cell outlined. One panel per (feature set,
     fraction) and value of the panel factor."""
@@ -135,6 +141,6 @@ def plot_study_heatmap(
             ax.set_title(heading + (f", {_short(panel)} {pv}" if panel else ""), fontsize=7)
     if image is not None:
         bar = fig.colorbar(image, ax=axes, shrink=0.6)
-        bar.set_label("UDM - LR, mean concept F1", fontsize=7)
+        bar.set_label(f"{method} - LR, mean concept F1", fontsize=7)
     fig.suptitle(title + "\n(bold: 95% interval excludes zero; outlined: the default settings)", fontsize=9)
     save(fig, png_path, pdf_path)

@@ -1,13 +1,16 @@
 """The table of a one-factor-at-a-time study: per (factor, value), feature set
-and training fraction, UDM against category-free LR on the same test images.
+and training fraction, the study's method (UDM unless its `method` says
+otherwise) against category-free LR on the same test images.
 
 Each row pairs the two methods over the concepts both evaluated (all concepts,
-with or without a category): their mean concept F1, the mean UDM - LR
+with or without a category): their mean concept F1, the mean method - LR
 difference with its 95% bootstrap interval and the Wilcoxon signed-rank p-value,
-and the spread of UDM's mean F1 over the VAE seeds. A row's UDM scores come
-from its variant run, its LR scores from the same run when the factor changes
-LR too (C, class weighting, the label rule) and from the dataset's own run
-otherwise (LR does not read VAE or embedding settings).
+and the spread of the method's mean F1 over the VAE seeds (embedding methods).
+A row's method scores come from its variant run, its LR scores from the same
+run when the factor changes LR too (C, class weighting, the label rule) and
+from the dataset's own run otherwise (LR does not read VAE or embedding
+settings, nor another method's parameters). The columns name the method:
+`udm_f1`, `udm_seed_sd` (a study of svm: `svm_f1`, `svm_seed_sd`).
 """
 
 from __future__ import annotations
@@ -37,27 +40,35 @@ COLUMNS = [
 ]
 
 
+def method_columns(method: str) -> list[str]:
+    """The table's columns, named after the study's method."""
+    return [c.replace("udm_", f"{method}_", 1) if c.startswith("udm_") else c for c in COLUMNS]
+
+
 def study_table(scores: dict[str, pd.DataFrame], rows: list[dict], study: dict, seed: int) -> pd.DataFrame:
     """`scores`: run -> its scores artifact; `rows`: the study's rows (factor,
-    value, default, udm_run, lr_run, latent_dim, settings) in config order. A
-    crossed study's table has one column per factor in place of factor and value."""
+    value, default, method, method_run, lr_run, latent_dim (None: a method
+    without embedding), settings) in config order. A crossed study's table has
+    one column per factor in place of factor and value."""
     crossed = study.get("design") == "crossed"
+    method = study.get("method", "udm")
     keys = [f["key"] for f in study["factors"]] if crossed else []
-    columns = keys + COLUMNS[2:] if crossed else COLUMNS
+    named = method_columns(method)
+    columns = keys + named[2:] if crossed else named
     out = []
     for row in rows:
         lead = dict(row["settings"]) if crossed else {"factor": row["factor"], "value": row["value_label"]}
         for features in study["features"]:
             for fraction in study["fractions"]:
                 where = dict(language=study["language"], features=features, negatives=study["negatives"])
-                udm = select(scores[row["udm_run"]], **where, fraction=fraction, method="udm")
-                udm = select(udm, latent_dim=row["latent_dim"])
+                mine = select(scores[row["method_run"]], **where, fraction=fraction, method=method)
+                mine = select(mine, latent_dim=row["latent_dim"])
                 lr = select(scores[row["lr_run"]], **where, fraction=fraction, method="lr")
                 # the same bootstrap draws for every row of a (features, fraction):
                 # rows then differ by their scores, not by resampling luck
                 paired = paired_comparison(
-                    pd.concat([udm, lr], ignore_index=True),
-                    reference=("udm", row["latent_dim"]),
+                    pd.concat([mine, lr], ignore_index=True),
+                    reference=(method, row["latent_dim"]),
                     baselines=[("lr", None)],
                     seed=seed,
                     **where,
@@ -70,7 +81,7 @@ def study_table(scores: dict[str, pd.DataFrame], rows: list[dict], study: dict, 
                         "features": features,
                         "fraction": float(fraction),
                         "n_concepts": int(paired["n_concepts"]),
-                        "udm_f1": paired["mean_reference"],
+                        f"{method}_f1": paired["mean_reference"],
                         "lr_f1": paired["mean_baseline"],
                         "difference": paired["mean_difference"],
                         "ci_low": paired["ci_low"],
@@ -79,7 +90,7 @@ def study_table(scores: dict[str, pd.DataFrame], rows: list[dict], study: dict, 
                         "wins": int(paired["wins"]),
                         "ties": int(paired["ties"]),
                         "losses": int(paired["losses"]),
-                        "udm_seed_sd": seed_spread(udm),
+                        f"{method}_seed_sd": seed_spread(mine),
                     }
                 )
     return pd.DataFrame(out, columns=columns)

@@ -13,6 +13,7 @@ log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
+    from udm.core.studies import method_display
     from udm.report.study_tables import predefined_table, study_table
     from udm.report.tables import write_csv_md
 
@@ -22,22 +23,31 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     study = params["study"]
     table = study_table(scores, params["rows"], study, seed=params["seed"])
     log.info("%s: %d rows over %d runs", wildcards["study"], len(table), len(runs))
+    method = study.get("method", "udm")
+    name = method_display(method)
     design = (
-        "every combination of the factors' values (crossed); UDM's settings vary, LR keeps the dataset's own"
+        f"every combination of the factors' values (crossed); {name}'s settings vary, LR keeps the dataset's own"
         if study.get("design") == "crossed"
         else "one factor at a time around the default settings"
     )
+    embedding = any(row["latent_dim"] is not None for row in params["rows"])
+    latent = (
+        f"{name} with latent size {study['latent_dim']} unless the factor is latent_dim"
+        if embedding
+        else f"{name} reads no VAE embedding"
+    )
     notes = [
-        f"dataset {study['dataset']}; language {study['language']}; negatives {study['negatives']}; "
-        f"UDM with latent size {study['latent_dim']} unless the factor is latent_dim",
-        f"{design}; every row scores UDM and category-free LR "
+        f"dataset {study['dataset']}; language {study['language']}; negatives {study['negatives']}; {latent}",
+        f"{design}; every row scores {name} and category-free LR "
         "on the same sampled test images, over all concepts both evaluated",
-        "difference = mean over concepts of UDM F1 - LR F1 (UDM: mean over the VAE seeds), with its 95% "
-        "percentile-bootstrap interval over concepts and the Wilcoxon signed-rank p-value",
-        "wins / ties / losses: concepts where UDM's F1 is above / equal to / below LR's, whatever the margin",
-        "udm_seed_sd: standard deviation over VAE seeds of UDM's mean concept F1",
+        f"difference = mean over concepts of {name} F1 - LR F1"
+        + (f" ({name}: mean over the VAE seeds)" if embedding else "")
+        + ", with its 95% percentile-bootstrap interval over concepts and the Wilcoxon signed-rank p-value",
+        f"wins / ties / losses: concepts where {name}'s F1 is above / equal to / below LR's, whatever the margin",
+        f"{method}_seed_sd: standard deviation over VAE seeds of {name}'s mean concept F1"
+        + ("" if embedding else " (n/a: no VAE)"),
     ]
-    write_csv_md(table, outputs["table"], outputs["markdown"], f"{wildcards['study']}: UDM against LR", notes=notes)
+    write_csv_md(table, outputs["table"], outputs["markdown"], f"{wildcards['study']}: {name} against LR", notes=notes)
     if params["predefined_runs"]:
         predefined = predefined_table(scores, params["predefined_runs"], study, seed=params["seed"])
         predefined_notes = [

@@ -9,4 +9,4 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.report.study_figure import plot_study_forest
 
     table = pd.read_csv(inputs["table"])
-    plot_study_forest(table, outputs["png"], outputs["pdf"], title=params["title"])
+    plot_study_forest(table, outputs["png"], outputs["pdf"], title=params["title"], method=params["method"])

@@ -11,4 +11,4 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     keys = list(params["factor_keys"])
     # the factor columns as written ("false", "0.01"), not parsed into bools and floats
     table = pd.read_csv(inputs["table"], dtype={k: str for k in keys})
-    plot_study_heatmap(table, keys, outputs["png"], outputs["pdf"], title=params["title"])
+    plot_study_heatmap(table, keys, outputs["png"], outputs["pdf"], title=params["title"], method=params["method"])
