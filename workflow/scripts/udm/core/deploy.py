@@ -11,7 +11,7 @@ for each of its languages and feature sets; they are stored with fold
 from __future__ import annotations
 
 from udm.core.errors import InputError
-from udm.core.studies import VARIANTS
+from udm.core.run_names import VARIANTS
 from udm.core.vocab import BASE_FEATURE_SETS, feature_set_bases
 
 # the fold of a final model (trained on all instances; no fold is held out)

@@ -13,7 +13,8 @@ import copy
 from dataclasses import dataclass, field, replace
 
 from udm.core.errors import InputError
-from udm.core.studies import VARIANTS, base_dataset, group_base, predefined_runs, study_method, study_rows
+from udm.core.run_names import ALL_TRAINING, VARIANTS
+from udm.core.studies import base_dataset, group_base, predefined_runs, study_method, study_rows
 from udm.core.vocab import (
     BASE_FEATURE_SETS,
     BUILTIN_INPUTS,
@@ -178,10 +179,6 @@ def _check_category_groups(config: dict, name: str, feature_sets, dataset: str, 
                     f"which would skip every {category} concept. Map the category to one of those groups, or "
                     f"drop 'predefined' from experiments.{name}.methods",
                 )
-
-
-# the VAE subset label of the paper's protocol: every training-fold image
-ALL_TRAINING = "all"
 
 
 def study_experiments(config: dict, overrides: dict[str, dict], rows: list, inputs: dict[str, str]) -> list[Experiment]:

@@ -36,9 +36,9 @@ import itertools
 from dataclasses import dataclass
 
 from udm.core.errors import InputError
+from udm.core.run_names import VARIANTS
 from udm.core.vocab import BUILTIN_INPUTS
 
-VARIANTS = "/variants/"
 # the config sections a variant can change, and the stage that first reads each
 VARIANT_SECTIONS = ("labels", "negatives", "vae", "classifier")
 # settings that only UDM reads: a variant of these reuses LR's predictions

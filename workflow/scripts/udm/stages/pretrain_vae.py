@@ -10,7 +10,7 @@ import logging
 from pathlib import Path
 
 from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
-from udm.core.plan import ALL_TRAINING
+from udm.core.run_names import ALL_TRAINING
 from udm.core.vocab import label_fraction
 from udm.data.subsets import fold_training_images
 
