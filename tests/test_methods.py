@@ -76,8 +76,8 @@ def test_the_paper_methods_declare_their_inputs_and_fit_on_the_batched_solver():
         "udm": "embedding",
     }
     assert all(methods[m].logistic and methods[m].many for m in ("predefined", "lr", "udm"))
-    # svm fits a fold's concepts at once (one Gram matrix), mlp one at a time
-    assert not methods["svm"].logistic and methods["svm"].many and methods["svm"].input == "features"
+    # svm and mlp fit one concept at a time, each on its own rows' kernel / span
+    assert not methods["svm"].logistic and not methods["svm"].many and methods["svm"].input == "features"
     assert not methods["mlp"].logistic and not methods["mlp"].many and methods["mlp"].input == "features"
 
 
@@ -110,6 +110,71 @@ def test_svm_and_mlp_are_seeded_and_the_same_on_any_number_of_threads():
     for m in ("svm", "mlp"):
         p = one.loc[one["method"] == m, "probability"]
         assert len(p) and p.between(0, 1).all() and p.nunique() > 10
+
+
+def blobs(n_train: int, n_test: int, d: int, n_concepts: int, seed: int = 0):
+    """A fold of well-separated concepts: each concept's positives are shifted
+    along its own direction; more columns than rows (svm's and mlp's regime)."""
+    g = np.random.default_rng(seed)
+    n = n_train + n_test
+    labels = g.random((n_concepts, n)) < 0.4
+    labels[:, :2] = [True, False]  # every concept has both classes in training
+    X = g.normal(size=(n, d)) + 10.0 * (labels.T.astype(float) @ g.normal(size=(n_concepts, d))) / np.sqrt(d)
+    train = np.zeros(n, bool)
+    train[:n_train] = True
+    kept = g.random((n_concepts, n_train)) < 0.8  # each concept its own training rows
+    kept[:, :2] = True
+    pos, neg = labels[:, :n_train] & kept, ~labels[:, :n_train] & kept
+    return X[train], X[~train], pos, neg, labels[:, ~train]
+
+
+def fold_probs(method, Xtr, Xte, pos, neg, concepts):
+    rows = [("en", "pvdm", c) for c in concepts]
+    return mth.fit_predict(method, Xtr, Xte, pos, neg, rows=rows, fold=1, seed=5, classifier={})[0]
+
+
+@pytest.mark.parametrize("name", ["svm", "mlp"])
+def test_a_concepts_svm_or_mlp_does_not_change_with_the_other_concepts_of_its_fold(name):
+    method = mth.resolve({}, [name])[name]
+    Xtr, Xte, pos, neg, _ = blobs(80, 30, 200, 5)
+    alone = fold_probs(method, Xtr, Xte, pos[[2]], neg[[2]], ["c2"])
+    # the same concept, now third of five (the others before and after it)
+    together = fold_probs(method, Xtr, Xte, pos, neg, [f"c{k}" for k in range(5)])
+    np.testing.assert_array_equal(together[2], alone[0])
+    # its seed is its own (from its name, not its place): under another name the same data differ
+    renamed = fold_probs(method, Xtr, Xte, pos[[2]], neg[[2]], ["other"])
+    assert not np.array_equal(renamed, alone)
+
+
+@pytest.mark.parametrize("name", ["svm", "mlp"])
+def test_svm_and_mlp_give_confident_right_probabilities_on_separable_concepts(name):
+    method = mth.resolve({}, [name])[name]
+    Xtr, Xte, pos, neg, truth = blobs(80, 40, 300, 3, seed=1)
+    probs = fold_probs(method, Xtr, Xte, pos, neg, ["a", "b", "c"])
+    assert probs.shape == truth.shape and ((probs >= 0) & (probs <= 1)).all()
+    assert ((probs > 0.5) == truth).mean() >= 0.95
+    assert probs[truth].mean() > 0.8 and probs[~truth].mean() < 0.2
+
+
+def test_the_mlp_trained_in_the_rows_span_is_a_stationary_point_on_all_columns():
+    """mlp trains on the coordinates of its rows' span (udm/models/mlp.py): its
+    first-layer weights lie in that span, and the objective's gradient over all
+    d columns vanishes there, as on the span (L-BFGS's tolerance)."""
+    from udm.models import mlp
+
+    Xtr, _, pos, neg, _ = blobs(60, 0, 250, 1, seed=2)
+    keep = pos[0] | neg[0]
+    X, y = Xtr[keep], pos[0][keep].astype(float)
+    model = mlp.fit(X, y.astype(np.int64), seed=3, class_weight=None, max_iter=2000)
+    W1 = model["W1"]
+    assert W1.shape == (250, 32)
+    Q = np.linalg.qr(X.T)[0]
+    assert np.abs(W1 - Q @ (Q.T @ W1)).max() < 1e-8 * np.abs(W1).max()
+    A = X @ W1 + model["b1"]
+    z = np.maximum(A, 0) @ model["w2"] + model["b2"]
+    dz = (1 / (1 + np.exp(-z)) - y) / len(y)
+    grad_W1 = X.T @ (np.outer(dz, model["w2"]) * (A > 0)) + 0.01 / len(y) * W1
+    assert np.abs(grad_W1).max() < 1e-3
 
 
 def test_the_paper_methods_do_not_change_beside_other_methods(in_repo):

@@ -354,7 +354,7 @@ properties:
       not: {enum: [predefined, lr, udm]}
     properties:
       svm:
-        description: linear SVM with Platt-calibrated probabilities (scikit-learn), on the features
+        description: linear SVM (squared hinge) with Platt-calibrated probabilities, on the features
         type: object
         additionalProperties: false
         default: {}
@@ -368,7 +368,7 @@ properties:
               class_weight: {enum: [balanced, null], default: balanced}
               calibration_folds: {type: integer, minimum: 2, maximum: 10, default: 3}
       mlp:
-        description: a one-hidden-layer perceptron (scikit-learn, L-BFGS), on the features
+        description: a one-hidden-layer perceptron (L-BFGS), on the features
         type: object
         additionalProperties: false
         default: {}

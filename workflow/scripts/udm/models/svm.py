@@ -1,17 +1,22 @@
 """Method ``svm``: a linear SVM per concept with Platt-calibrated probabilities,
 the standard per-attribute classifier of the grounded-language literature.
 
-Written as a plug-in is (docs/methods.md), fitting many concepts at once: the
-concepts of a fold share their input, so the linear kernel (the Gram matrix
-of the training rows) is computed once and every concept's SVM (scikit-learn's
-SVC, hinge loss, L2) is solved on its rows' block of it - with ~240 training
-rows and 700-2700 features that is far cheaper than a primal solver per
-concept. The probability is Platt's: a sigmoid of the SVM's decision value,
-fit on held-out decision values (`calibration_folds` stratified folds,
-shuffled with the concept's seed; too few positives or negatives for two
-folds: on the training decision values). A model is the primal weights w, b
-of the final SVM and the sigmoid's a, c: P = 1 / (1 + exp(-(a (x.w + b) + c))).
-Config: `methods.svm.params`.
+Written as a plug-in is (docs/methods.md), one concept at a time. The SVM is
+the L2-regularized squared-hinge ("L2-SVM") linear SVM, scikit-learn
+LinearSVC's default loss, with `C` and `class_weight` as there and its bias not
+penalized (as in SVC). With n <= ~240 training rows and 700-2700 features it
+is solved in the dual, on the linear kernel (the n x n Gram matrix of the
+concept's rows), exactly: Newton's method on the active set (the rows inside
+the margin), whose step solves one linear system on those rows, until the
+active set stops changing (Keerthi and DeCoste 2005; Chapelle 2007). A few
+small solves replace libsvm's thousands of SMO steps on these nearly separable
+concepts. The probability is Platt's: a sigmoid of the SVM's decision value,
+fit on held-out decision values (`calibration_folds` stratified folds, shuffled
+with the concept's seed; too few positives or negatives for two folds: on the
+training decision values) by Platt's Newton method as Lin, Lin and Weng (2007)
+give it (libsvm's). A model is the primal weights w, b of the final SVM and the
+sigmoid's a, c: P = 1 / (1 + exp(-(a (x.w + b) + c))). Config:
+`methods.svm.params`.
 """
 
 from __future__ import annotations
@@ -26,22 +31,15 @@ def check_params(params: dict) -> None:
         raise ValueError(f"class_weight must be 'balanced' or null, got {params['class_weight']!r}")
 
 
-def fit_many(X, Y, W, *, seed, C=1.0, class_weight="balanced", calibration_folds=3):
-    """One model per concept k: Y[k] its labels over X's rows, W[k] its training rows."""
-    gram = X @ X.T  # the linear kernel of every training row, shared by the concepts
-    rng = np.random.default_rng(seed)
-    models = []
-    for k in range(len(Y)):
-        rows = np.flatnonzero(W[k])
-        y = Y[k][rows]
-        K = gram[np.ix_(rows, rows)]
-        opts = dict(C=C, class_weight=class_weight)
-        decision = _held_out_decisions(K, y, int(calibration_folds), int(rng.integers(2**31)), opts)
-        alpha, b = _svm(K, y, opts)
-        w = alpha @ X[rows]  # primal weights of the linear kernel's dual solution
-        a, c = _platt(decision if decision is not None else K @ alpha + b, y)
-        models.append({"w": w, "b": float(b), "a": a, "c": c})
-    return models
+def fit(X, y, *, seed, C=1.0, class_weight="balanced", calibration_folds=3):
+    """One concept's model: X its training rows, y their 0/1 labels."""
+    X, y = np.asarray(X, dtype=np.float64), np.asarray(y, dtype=np.int64)
+    K = X @ X.T  # the linear kernel of the concept's training rows
+    decision = _held_out_decisions(K, y, C, class_weight, int(calibration_folds), int(seed))
+    cost = float(C) * _class_weights(y, class_weight)
+    beta, b = l2_svm(K, 2.0 * y - 1.0, cost)
+    a, c = platt(decision if decision is not None else K @ beta + b, y)
+    return {"w": beta @ X, "b": float(b), "a": a, "c": c}  # w: the primal weights of the dual solution
 
 
 def predict_proba(model, X):
@@ -49,17 +47,60 @@ def predict_proba(model, X):
     return 1.0 / (1.0 + np.exp(-np.clip(margin, -500, 500)))
 
 
-def _svm(K, y, opts):
-    """(dual coefficients over the rows, intercept) of an SVC on the precomputed kernel K."""
-    from sklearn.svm import SVC
-
-    svc = SVC(kernel="precomputed", **opts).fit(K, y)
-    alpha = np.zeros(len(y))
-    alpha[svc.support_] = svc.dual_coef_[0]
-    return alpha, float(svc.intercept_[0])
+def _class_weights(y, class_weight):
+    if class_weight != "balanced":
+        return np.ones(len(y))
+    counts = np.bincount(y, minlength=2)  # n / (2 n_class) per row, as scikit-learn's "balanced"
+    return (len(y) / (2.0 * np.maximum(counts, 1)))[y]
 
 
-def _held_out_decisions(K, y, folds, seed, opts):
+def l2_svm(K, s, cost, max_iter=100):
+    """(beta, b) of the squared-hinge SVM min 1/2 |w|^2 + sum_i cost_i max(0, 1 - s_i (w.x_i + b))^2
+    on the kernel K (w = sum_i beta_i x_i; s_i = +-1), exactly.
+
+    On a fixed active set A (the rows with s_i f_i < 1) the optimum solves
+    [K_AA + diag(1 / (2 cost_A)), 1; 1', 0] [beta_A; b] = [s_A; 0] (beta = 0
+    off A); Newton's method moves towards it (halving the step until the
+    objective falls) and stops when a full step keeps the active set: then the
+    point is the optimum."""
+    n = len(s)
+    beta, b = np.zeros(n), 0.0
+    active = np.ones(n, bool)  # at w = 0, b = 0 every row is inside the margin
+    value = _l2_objective(K, s, cost, beta, b)
+    for _ in range(max_iter):
+        A = np.flatnonzero(active)
+        if len(A) == 0:  # every row outside the margin: not an optimum, but no system to solve
+            break
+        system = np.empty((len(A) + 1, len(A) + 1))
+        system[:-1, :-1] = K[np.ix_(A, A)]
+        system[np.diag_indices(len(A))] += 0.5 / cost[A]
+        system[:-1, -1] = system[-1, :-1] = 1.0
+        system[-1, -1] = 0.0
+        solution = np.linalg.solve(system, np.r_[s[A], 0.0])
+        target = np.zeros(n)
+        target[A] = solution[:-1]
+        step = 1.0
+        while True:
+            new_beta, new_b = beta + step * (target - beta), b + step * (solution[-1] - b)
+            new_value = _l2_objective(K, s, cost, new_beta, new_b)
+            if new_value <= value or step < 1e-10:
+                break
+            step /= 2
+        beta, b, value = new_beta, new_b, new_value
+        now = s * (K @ beta + b) < 1.0
+        if step == 1.0 and np.array_equal(now, active):
+            break
+        active = now
+    return beta, float(b)
+
+
+def _l2_objective(K, s, cost, beta, b):
+    Kb = K @ beta
+    slack = np.maximum(0.0, 1.0 - s * (Kb + b))
+    return 0.5 * float(beta @ Kb) + float(cost @ slack**2)
+
+
+def _held_out_decisions(K, y, C, class_weight, folds, seed):
     """Every row's decision value from an SVM that did not train on it, or None
     when a class has fewer rows than two folds need."""
     from sklearn.model_selection import StratifiedKFold
@@ -68,23 +109,54 @@ def _held_out_decisions(K, y, folds, seed, opts):
     if folds < 2:
         return None
     out = np.empty(len(y))
+    s = 2.0 * y - 1.0
     for train, held in StratifiedKFold(folds, shuffle=True, random_state=seed).split(K, y):
         if len(np.unique(y[train])) < 2:
             return None
-        alpha, b = _svm(K[np.ix_(train, train)], y[train], opts)
-        out[held] = K[np.ix_(held, train)] @ alpha + b
+        fold_cost = float(C) * _class_weights(y[train], class_weight)  # the fold's own balance
+        beta, b = l2_svm(K[np.ix_(train, train)], s[train], fold_cost)
+        out[held] = K[np.ix_(held, train)] @ beta + b
     return out
 
 
-def _platt(decision, y):
-    """Platt's sigmoid (a, c) of decision values, with his smoothed targets."""
-    from sklearn.linear_model import LogisticRegression
+def platt(decision, y, max_iter=100):
+    """Platt's sigmoid (a, c), P = 1 / (1 + exp(-(a f + c))), of decision values f:
+    his smoothed targets, Newton's method with backtracking (Lin, Lin and Weng
+    2007, Algorithm 1: libsvm's sigmoid_train)."""
+    f, y = np.asarray(decision, dtype=np.float64), np.asarray(y)
+    n_pos = int(y.sum())
+    n_neg = len(y) - n_pos
+    t = np.where(y == 1, (n_pos + 1.0) / (n_pos + 2.0), 1.0 / (n_neg + 2.0))
+    # their parameters: P = 1 / (1 + exp(A f + B))
+    A, B = 0.0, float(np.log((n_neg + 1.0) / (n_pos + 1.0)))
 
-    n_pos, n_neg = int(y.sum()), int(len(y) - y.sum())
-    target = np.where(y == 1, (n_pos + 1.0) / (n_pos + 2.0), 1.0 / (n_neg + 2.0))
-    # the smoothed targets as two weighted copies of every row (LogisticRegression takes 0/1 labels)
-    Xd = np.concatenate([decision, decision])[:, None]
-    labels = np.r_[np.ones(len(y)), np.zeros(len(y))]
-    weight = np.r_[target, 1.0 - target]
-    lr = LogisticRegression(C=1e6).fit(Xd, labels, sample_weight=weight)
-    return float(lr.coef_[0, 0]), float(lr.intercept_[0])
+    def objective(A, B):
+        m = f * A + B
+        # the cross-entropy of the targets, written without overflow for either sign of m
+        return float(np.sum(np.where(m >= 0, t, t - 1.0) * m + np.log1p(np.exp(-np.abs(m)))))
+
+    value = objective(A, B)
+    for _ in range(max_iter):
+        m = f * A + B
+        e = np.exp(-np.abs(m))
+        p = np.where(m >= 0, e / (1 + e), 1 / (1 + e))  # 1 - P
+        q = 1.0 - p
+        d2 = p * q
+        h11, h22, h21 = 1e-12 + f * f @ d2, 1e-12 + d2.sum(), f @ d2
+        d1 = t - p
+        g1, g2 = float(f @ d1), float(d1.sum())
+        if abs(g1) < 1e-5 and abs(g2) < 1e-5:
+            break
+        det = h11 * h22 - h21 * h21
+        dA, dB = -(h22 * g1 - h21 * g2) / det, -(-h21 * g1 + h11 * g2) / det
+        slope = g1 * dA + g2 * dB
+        step = 1.0
+        while step >= 1e-10:
+            new = objective(A + step * dA, B + step * dB)
+            if new < value + 1e-4 * step * slope:
+                A, B, value = A + step * dA, B + step * dB, new
+                break
+            step /= 2
+        else:
+            break  # no descent: the line search failed, keep the last (A, B)
+    return -A, -B
