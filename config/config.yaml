@@ -72,9 +72,7 @@ experiments:
     negatives: [pvdm]
     fractions: [1.0]
     latent_dims: [12, 50, 100]
-    # svm and mlp: methods beyond the paper (udm.models.svm / mlp; config key `methods`);
-    # left out of low_resource: its 192 fold jobs (3 feature sets, 2 negatives, 8 fractions,
-    # 4 folds) would add about 2 hours of one core (perf/method_speed.py, docs/methods.md)
+    # svm and mlp: methods beyond the paper (udm.models.svm / mlp; config key `methods`)
     methods: [predefined, lr, udm, svm, mlp]
     figures: [f1_vs_labelled_examples, f1_by_category, probability_matrix, vae_loss]
   low_resource:
@@ -84,7 +82,8 @@ experiments:
     negatives: [all, pvdm]
     fractions: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 1.0]
     latent_dims: [50]
-    methods: [lr, udm]
+    # svm and mlp add about 5 minutes of one core over its 192 fold jobs (docs/methods.md)
+    methods: [lr, udm, svm, mlp]
     figures: [low_resource_curves, f1_vs_annotation_frequency]
   multilingual:
     dataset: synthetic
