@@ -81,21 +81,23 @@ def test_the_paper_methods_declare_their_inputs_and_fit_on_the_batched_solver():
     assert not methods["mlp"].logistic and not methods["mlp"].many and methods["mlp"].input == "features"
 
 
-def test_a_plugin_is_scored_on_the_same_test_images_and_its_saved_models_reproduce_them(in_repo):
-    centroid = mth.resolve({"centroid": {"module": PLUGIN, "params": {"temperature": 0.2}}}, ["centroid"])
-    pred, summary, classifiers, standardization = run_with(centroid, ["centroid"])
+@pytest.mark.parametrize("name", ["centroid", "svm", "mlp"])
+def test_a_method_is_scored_on_the_same_test_images_and_its_saved_models_reproduce_them(in_repo, name):
+    declared = {"centroid": {"module": PLUGIN, "params": {"temperature": 0.2}}}
+    method = mth.resolve(declared, [name])
+    pred, summary, classifiers, standardization = run_with(method, [name])
     keys = ["fold", "concept", "image_id"]
     lr = pred[pred["method"] == "lr"][keys].reset_index(drop=True)
-    mine = pred[pred["method"] == "centroid"]
+    mine = pred[pred["method"] == name]
     assert len(mine) > 0 and mine["latent_dim"].isna().all()
     pd.testing.assert_frame_equal(mine[keys].reset_index(drop=True), lr)
     # the saved models (state bytes), loaded by the method, give the same probabilities
-    saved = classifiers[classifiers["method"] == "centroid"].reset_index(drop=True)
+    saved = classifiers[classifiers["method"] == name].reset_index(drop=True)
     assert saved["state"].notna().all() and saved["coef"].map(len).eq(0).all()
     features = make_inputs()["features"]
     names = [c for c in features.columns if "__" in c]
     inputs = {(FEATURES_INPUT, None, None): (names, features[names].to_numpy())}
-    P = score(saved, standardization, inputs, methods=centroid)
+    P = score(saved, standardization, inputs, methods=method)
     at = pd.Index(features["image_id"])
     for row, probs in zip(saved.itertuples(), P):
         got = mine[(mine["fold"] == row.fold) & (mine["concept"] == row.concept)]
