@@ -168,10 +168,10 @@ def test_the_mlp_trained_in_the_rows_span_is_a_stationary_point_on_all_columns()
     keep = pos[0] | neg[0]
     X, y = Xtr[keep], pos[0][keep].astype(float)
     model = mlp.fit(X, y.astype(np.int64), seed=3, class_weight=None, max_iter=2000)
-    W1 = model["W1"]
+    W1 = model["W1"].astype(np.float64)  # saved in float32
     assert W1.shape == (250, 32)
     Q = np.linalg.qr(X.T)[0]
-    assert np.abs(W1 - Q @ (Q.T @ W1)).max() < 1e-8 * np.abs(W1).max()
+    assert np.abs(W1 - Q @ (Q.T @ W1)).max() < 1e-6 * np.abs(W1).max()  # float32 rounding, no more
     A = X @ W1 + model["b1"]
     z = np.maximum(A, 0) @ model["w2"] + model["b2"]
     dz = (1 / (1 + np.exp(-z)) - y) / len(y)

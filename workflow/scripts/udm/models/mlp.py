@@ -64,12 +64,15 @@ def fit(X, y, *, seed, hidden_units=32, alpha=0.01, class_weight="balanced", max
         loss_grad, theta0, jac=True, method="L-BFGS-B", options={"maxiter": int(max_iter), "maxfun": 15000, "gtol": TOL}
     )
     W1, b1, w2, b2 = unpack(res.x)
-    # back to the d columns: W = V A = X' (M A), without forming V
-    return {"W1": W1 if M is None else X.T @ (M @ W1), "b1": b1.copy(), "w2": w2.copy(), "b2": float(b2)}
+    # back to the d columns: W = V A = X' (M A), without forming V. Kept (and
+    # used) in float32: the d x hidden_units weights are nearly all of a saved
+    # model, and every fold's models are saved (results/<d>/classifiers/)
+    W1 = W1 if M is None else X.T @ (M @ W1)
+    return {"W1": W1.astype(np.float32), "b1": b1.copy(), "w2": w2.copy(), "b2": float(b2)}
 
 
 def predict_proba(model, X):
-    H = np.maximum(np.asarray(X, dtype=np.float64) @ model["W1"] + model["b1"], 0.0)
+    H = np.maximum(np.asarray(X, dtype=np.float64) @ model["W1"].astype(np.float64) + model["b1"], 0.0)
     return _sigmoid(H @ model["w2"] + model["b2"])
 
 
