@@ -2,6 +2,7 @@
 on the classifier driver's small hand-built frames, the saved models, seeded
 reproducibility, and the errors of bad declarations and bad plug-ins."""
 
+import hashlib
 import importlib
 import sys
 import textwrap
@@ -388,3 +389,23 @@ def test_a_plugin_on_the_embedding_gets_its_vaes_planned_without_udm(tmp_path, m
     config["experiments"]["t"]["latent_dims"] = []
     with pytest.raises(InputError, match="experiments.t.latent_dims"):
         Plan(config, mth.method_inputs(config["methods"]))
+
+
+def test_a_builtin_methods_file_is_its_source_so_editing_it_reruns_its_jobs(tmp_path):
+    svm, mlp = (mth.resolve({}, [name])[name] for name in ("svm", "mlp"))
+    assert svm.source and mlp.source and svm.source != mlp.source
+    assert svm.source == hashlib.sha256(Path(svm.module.__file__).read_bytes()).hexdigest()
+    assert mth.job_params({"svm": svm})["svm"]["source"] == svm.source
+
+
+def test_a_method_can_leave_its_fold_models_out_of_the_saved_classifiers(tmp_path, monkeypatch):
+    # mlp's module says so (its models are big); config overrides a module either way
+    assert mth.resolve({}, ["mlp"])["mlp"].save_fold_models is False
+    assert mth.resolve({"mlp": {"save_fold_models": True}}, ["mlp"])["mlp"].save_fold_models is True
+    assert mth.resolve({}, ["svm"])["svm"].save_fold_models is True
+    assert mth.resolve({"svm": {"save_fold_models": False}}, ["svm"])["svm"].save_fold_models is False
+    # the choice travels to the job, and only when off (other jobs' params stay as they were)
+    params = mth.job_params(mth.resolve({}, ["svm", "mlp"]))
+    assert params["mlp"]["save_fold_models"] is False and "save_fold_models" not in params["svm"]
+    assert mth.from_job_params(params)["mlp"].save_fold_models is False
+    assert mth.from_job_params(params)["svm"].save_fold_models is True

@@ -40,6 +40,12 @@ $defs:
         description: keyword arguments of the module's fit (or fit_many)
         type: object
         default: {}
+      save_fold_models: &save_fold_models
+        description: >
+          keep the cross-validation's models in results/<d>/classifiers/ (final models are always kept);
+          null - the module's SAVE_FOLD_MODELS, else true
+        type: [boolean, "null"]
+        default: null
   probability:
     type: number
     minimum: 0
@@ -376,6 +382,7 @@ properties:
               C: {type: number, exclusiveMinimum: 0, default: 1.0}
               class_weight: {enum: [balanced, null], default: balanced}
               calibration_folds: {type: integer, minimum: 2, maximum: 10, default: 3}
+          save_fold_models: *save_fold_models
       mlp:
         description: a one-hidden-layer perceptron (L-BFGS), on the features
         type: object
@@ -391,6 +398,7 @@ properties:
               alpha: {type: number, minimum: 0, default: 0.01}
               class_weight: {enum: [balanced, null], default: balanced}
               max_iter: {type: integer, minimum: 1, maximum: 100000, default: 200}
+          save_fold_models: *save_fold_models
     additionalProperties: {$ref: "#/$defs/plugin_method"}
   evaluation:
     type: object

@@ -28,13 +28,14 @@ solver and scikit-learn load when a method fits.
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import inspect
 import os
 import pickle
 import sys
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import ModuleType
 
 import numpy as np
@@ -72,7 +73,9 @@ class Method:
     input: str
     params: Mapping = field(default_factory=dict)
     module: ModuleType | None = None  # None: the paper's logistic regression
-    source: str | None = None  # sha256 of a plug-in's file (a job parameter)
+    source: str | None = None  # sha256 of the method's file(s) (a job parameter)
+    # keep the cross-validation's models in classifiers.parquet (final models are always kept)
+    save_fold_models: bool = True
 
     @property
     def logistic(self) -> bool:
@@ -267,7 +270,8 @@ def _from_module(name: str, module_path: str, params: Mapping, key: str) -> Meth
     builtin = module_path in BUILTIN_MODULES.values()
     if builtin and inp != BUILTIN_INPUTS[name]:
         raise AssertionError(f"udm.core.vocab.BUILTIN_INPUTS[{name!r}] must be {inp!r}, the module's INPUT")
-    source = _digest(module) if not builtin else None
+    # a built-in's own file (udm modules it imports are the rules' code digests'); a plug-in's and its helpers'
+    source = _file_digest(module) if builtin else _digest(module)
     return Method(name, inp, params, module, source)
 
 
@@ -288,6 +292,11 @@ def _check_params(name: str, module: ModuleType, fit: Callable, params: dict, ke
             check(dict(params))
         except (TypeError, ValueError) as err:
             _fail(key, f"method '{name}': {err}")
+
+
+def _file_digest(module: ModuleType) -> str:
+    with open(module.__file__, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
 
 
 def _digest(module: ModuleType) -> str:
@@ -316,15 +325,23 @@ def resolve(config_methods: Mapping | None, names: Sequence[str] | None = None) 
         elif name in BUILTIN_MODULES:
             if decl.get("module") not in (None, BUILTIN_MODULES[name]):
                 _fail(f"{key}.module", f"'{name}' is a built-in method; name your own method differently")
-            out[name] = _from_module(name, BUILTIN_MODULES[name], decl.get("params") or {}, key)
+            out[name] = _with_saving(_from_module(name, BUILTIN_MODULES[name], decl.get("params") or {}, key), decl)
         elif decl.get("module"):
-            out[name] = _from_module(name, decl["module"], decl.get("params") or {}, key)
+            out[name] = _with_saving(_from_module(name, decl["module"], decl.get("params") or {}, key), decl)
         else:
             known = sorted({*LOGISTIC, *BUILTIN_MODULES, *declared})
             raise InputError(
                 None, f"unknown method '{name}' (known: {', '.join(known)}; declare your own under 'methods')"
             )
     return out
+
+
+def _with_saving(method: Method, decl: Mapping) -> Method:
+    """The method with `save_fold_models` from its declaration, else from its
+    module's SAVE_FOLD_MODELS (default true)."""
+    default = bool(getattr(method.module, "SAVE_FOLD_MODELS", True))
+    chosen = decl.get("save_fold_models")
+    return replace(method, save_fold_models=default if chosen is None else bool(chosen))
 
 
 def method_inputs(config_methods: Mapping | None) -> dict[str, str]:
@@ -337,11 +354,14 @@ def job_params(methods: Mapping[str, Method]) -> dict:
     """What a job's params hold of its methods beyond the paper's: the module,
     the parameters and (plug-ins) the source digest, so that editing a
     plug-in or its parameters reruns exactly the jobs that use it."""
-    return {
-        name: {"module": m.module.__name__, "params": dict(m.params), "source": m.source}
-        for name, m in sorted(methods.items())
-        if not m.logistic
-    }
+    out = {}
+    for name, m in sorted(methods.items()):
+        if m.logistic:
+            continue
+        out[name] = {"module": m.module.__name__, "params": dict(m.params), "source": m.source}
+        if not m.save_fold_models:  # only when off: the other jobs' params stay as they were
+            out[name]["save_fold_models"] = False
+    return out
 
 
 def from_job_params(params: Mapping | None) -> dict[str, Method]:
@@ -349,5 +369,6 @@ def from_job_params(params: Mapping | None) -> dict[str, Method]:
     paper's three need no entry."""
     out = {name: Method(name, inp) for name, inp in LOGISTIC.items()}
     for name, entry in (params or {}).items():
-        out[name] = _from_module(name, entry["module"], entry.get("params") or {}, f"methods.{name}")
+        method = _from_module(name, entry["module"], entry.get("params") or {}, f"methods.{name}")
+        out[name] = replace(method, save_fold_models=bool(entry.get("save_fold_models", True)))
     return out

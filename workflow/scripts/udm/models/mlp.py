@@ -24,6 +24,9 @@ from __future__ import annotations
 import numpy as np
 
 INPUT = "features"
+# a model is d x hidden_units first-layer weights (90-340 KB): low_resource's ~6,000 fold
+# models per feature set would make classifiers.parquet 0.5-2 GB, so only final models are kept
+SAVE_FOLD_MODELS = False
 TOL = 1e-4  # L-BFGS's gradient tolerance (scikit-learn's MLPClassifier tol)
 
 

@@ -85,7 +85,8 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         )
         predictions.append(pred)
         summaries.append(summary)
-        classifiers.append(models)
+        unsaved = [name for name, m in methods.items() if not m.save_fold_models]
+        classifiers.append(models[~models["method"].isin(unsaved)] if unsaved else models)
         standardization.append(scaling)
     # in the artifact's order already: write_table's sort then moves no row
     write_table(concat_predictions(predictions), outputs["predictions"], "predictions")
