@@ -209,19 +209,22 @@ def test_f1_vs_labelled_examples_has_a_colour_bar_for_its_density_colours(tmp_pa
     assert points and all(c.norm.vmin == 0 and c.norm.vmax == 1 for c in points)  # one scale for both panels
 
 
-def test_low_resource_curves_have_distinct_colours_and_a_legend_of_every_line(tmp_path, drawn):
+def test_low_resource_curves_have_a_panel_per_setting_and_each_method_in_its_own_colour(tmp_path, drawn):
     figures.plot_low_resource_curves(SCORES, *paths(tmp_path, "b"), languages=["en"])
     (fig,) = drawn
-    lines = fig.axes[0].get_lines()
-    assert len(lines) == 8  # 2 feature sets x 2 negatives x (UDM, LR)
-    assert len({tuple(np.round(figures.matplotlib.colors.to_rgba(line.get_color()), 3)) for line in lines}) == 8
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(panels) == 4  # 2 feature sets x 2 negatives
+    settings = SCORES[["features", "negatives"]].drop_duplicates().itertuples(index=False)
+    assert {ax.get_title().split(" (")[0] for ax in panels} == {f"en, {f} features, {n} negatives" for f, n in settings}
+    for ax in panels:
+        udm, lr = ax.get_lines()
+        assert udm.get_color() == figures.COLOURS["udm"] and lr.get_color() == figures.COLOURS["lr"]
     (legend,) = fig.legends
-    assert len(legend.get_texts()) == 8
-    # a single setting (the multilingual figure): UDM and LR in their own colours
+    assert [t.get_text() for t in legend.get_texts()] == ["UDM-50", "category-free LR"]
+    # a single setting (the multilingual figure): one panel per language
     one = SCORES[(SCORES["features"] == "cnn") & (SCORES["negatives"] == "pvdm")]
     figures.plot_low_resource_curves(one, *paths(tmp_path, "b"), languages=["en"])
-    udm, lr = drawn[1].axes[0].get_lines()
-    assert udm.get_color() == figures.COLOURS["udm"] and lr.get_color() == figures.COLOURS["lr"]
+    assert len([ax for ax in drawn[1].axes if ax.get_visible()]) == 1
 
 
 def test_vae_loss_says_the_curves_still_fall(tmp_path, drawn):
@@ -345,10 +348,7 @@ def legend_texts(fig) -> list[str]:
     [
         ("f1_by_category", ["centroid", "centroid_z-12", "centroid_z-50"]),
         ("f1_vs_annotation_frequency", ["centroid (n = 8 concepts)", "centroid_z-50 (n = 8 concepts)"]),
-        (
-            "low_resource_curves",
-            ["centroid - cnn features, pvdm negatives", "centroid_z-50 - cnn features, all negatives"],
-        ),
+        ("low_resource_curves", ["centroid", "centroid_z-50"]),
     ],
 )
 def test_an_experiments_figures_draw_its_plugins_in_the_legend(tmp_path, drawn, figure, expected):

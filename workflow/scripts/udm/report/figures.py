@@ -269,77 +269,73 @@ def plot_low_resource_curves(
     latent_dim: int = 50,
     methods: Sequence[Drawn] | None = None,
 ) -> None:
-    """Mean concept F1 against the training fraction, one panel per language: a
-    line per method (`methods`, default UDM at `latent_dim` and category-free
-    LR) and variant (features x negatives), one line style per method."""
+    """Mean concept F1 against the training fraction: one panel per language
+    and setting (features x negatives), a line per method (`methods`, default
+    UDM at `latent_dim` and category-free LR) in the method's own colour, line
+    style and marker, so every panel compares the methods on one setting."""
     methods = list(methods) if methods is not None else [("udm", latent_dim), ("lr", None)]
     styles = method_styles(methods)
-    fig, axes = plt.subplots(1, len(languages), figsize=(6.5 * len(languages) + 1.0, 4.2), squeeze=False)
-    # a colour pair per variant (features x negatives): dark for the methods on
-    # the embedding, light for the others, so the pairs read together (several
-    # methods of a kind: told apart by line style and marker)
-    palette = plt.get_cmap("tab20")
-    entries: dict[Drawn, dict] = {md: {} for md in methods}  # legend: one column per method
-    for ax, language in zip(axes[0], languages):
-        sub = select(scores, language=language)
-        by = ["features", "negatives", "fraction"]
-        per = pd.concat(
-            [concept_scores(select(sub, method=m, latent_dim=d), by=by) for m, d in methods], ignore_index=True
+    by = ["features", "negatives", "fraction"]
+    per = {
+        language: pd.concat(
+            [concept_scores(select(scores, language=language, method=m, latent_dim=d), by=by) for m, d in methods],
+            ignore_index=True,
         )
-        variants = per[["features", "negatives"]].drop_duplicates().sort_values(["features", "negatives"])
+        for language in languages
+    }
+    panels = [
+        (language, feats, negs)
+        for language in languages
+        for negs in sorted(per[language]["negatives"].unique())
+        for feats in sorted(per[language]["features"].unique())
+        if not select(per[language], features=feats, negatives=negs).empty
+    ]
+    n_features = max([per[lang]["features"].nunique() for lang in languages] or [1])
+    # a row per (language, negatives) with a column per feature set; one setting per language: a row of languages
+    n_cols = max(1, n_features if len(panels) > len(languages) else len(panels))
+    n_rows = -(-max(len(panels), 1) // n_cols)
+    fig, axes = plt.subplots(
+        n_rows, n_cols, figsize=(5.2 * n_cols + 0.8, 3.6 * n_rows + 0.9), squeeze=False, sharey=True
+    )
+    handles: dict[str, object] = {}  # legend: one entry per method
+    for ax, (language, feats, negs) in zip(axes.flat, panels):
         n_concepts = []
-        for i, (feats, negs) in enumerate(variants.itertuples(index=False)):
-            for md in methods:
-                part = select(per, features=feats, negatives=negs, method=md[0], latent_dim=md[1])
-                if part.empty:
-                    continue
-                style = styles[md]
-                curve = part.groupby("fraction").agg(f1=("f1", "mean"), n=("concept", "nunique"))
-                n_concepts += list(curve["n"])
-                label = f"{style.label} - {feats} features, {negs} negatives"
-                shade = 0 if md[1] is not None else 1
-                (line,) = ax.plot(
-                    curve.index * 100,
-                    curve["f1"],
-                    linestyle=style.linestyle,
-                    marker=style.marker,
-                    ms=4,
-                    lw=1.6,
-                    # one variant: the methods' own colours, as in the other figures
-                    color=style.colour if len(variants) == 1 else palette((2 * i + shade) % 20),
-                    label=label,
-                )
-                entries[md].setdefault(label, line)
+        for md in methods:
+            part = select(per[language], features=feats, negatives=negs, method=md[0], latent_dim=md[1])
+            if part.empty:
+                continue
+            style = styles[md]
+            curve = part.groupby("fraction").agg(f1=("f1", "mean"), n=("concept", "nunique"))
+            n_concepts += list(curve["n"])
+            (line,) = ax.plot(
+                curve.index * 100,
+                curve["f1"],
+                linestyle=style.linestyle,
+                marker=style.marker,
+                ms=4,
+                lw=1.6,
+                color=style.colour,
+                label=style.label,
+            )
+            handles.setdefault(style.label, line)
         ax.set_xlabel("training data (% of the training folds)")
-        ax.set_ylabel("mean F1 over concepts")
         ax.set_ylim(0, 1)
-        ax.set_title(f"{language} (n = {_n_range(n_concepts)} concepts at each fraction)")
-    # one row per variant: its lines side by side (the legend fills columns
-    # first, so each method's entries make one column)
-    columns = [col for col in entries.values() if col]
-    n_rows = max([len(col) for col in columns] or [1])
-    handles = [line for col in columns for line in col.values()]
-    labels = [label for col in columns for label in col]
-    legend_in = 0.22 * n_rows + 0.25  # inches below the panels
-    fig.set_figheight(4.2 + legend_in)
-    # wide enough for the legend's columns (about 0.05 inch a character at 8 pt, plus the line)
-    longest = max([len(label) for label in labels] or [0])
-    fig.set_figwidth(max(fig.get_figwidth(), len(columns) * (0.05 * longest + 0.7) + 0.5))
+        ax.set_title(f"{language}, {feats} features, {negs} negatives (n = {_n_range(n_concepts)})", fontsize=9)
+    for ax in axes.flat[len(panels) :]:
+        ax.set_visible(False)
+    for row in axes:
+        row[0].set_ylabel("mean F1 over concepts")
     fig.legend(
-        handles,
-        labels,
+        list(handles.values()),
+        list(handles),
         loc="lower center",
-        ncol=max(len(columns), 1),
-        fontsize=8,
+        ncol=max(len(handles), 1),
+        fontsize=9,
         frameon=False,
         handlelength=3.2,  # long enough to show the dashes
     )
-    drawn = [md for md in methods if entries[md]]
-    key = ", ".join(f"{styles[md].dash}: {styles[md].label}" for md in drawn)
-    title = "Low-resource learning curves: mean F1 vs training fraction"
-    # the key on its own line where one line would not fit (about 0.085 inch a character at 10 pt)
-    fig.suptitle(f"{title}{' ' if 0.085 * (len(title) + len(key)) < fig.get_figwidth() else chr(10)}({key})")
-    fig.tight_layout(rect=(0, legend_in / fig.get_figheight(), 1, 1))
+    fig.suptitle("Low-resource learning curves: mean F1 over concepts vs training fraction (n: concepts per fraction)")
+    fig.tight_layout(rect=(0, 0.5 / fig.get_figheight(), 1, 1))
     save(fig, png_path, pdf_path)
 
 
