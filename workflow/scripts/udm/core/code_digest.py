@@ -34,18 +34,35 @@ _CACHE_VERSION = 1
 PACKAGE = "udm"
 
 
+def imported_names(tree: ast.AST, package: str = "") -> set[str]:
+    """The absolute names a module's syntax tree imports, at any depth (lazy
+    imports in functions too): `import a.b` gives ``a.b``, `from a import b`
+    ``a.b`` (a module or a name in ``a``: the caller resolves it), `from a
+    import *` ``a``. Relative imports are made absolute against `package` (the
+    module's package); one that reaches above the top-level package is left out,
+    as Python refuses it."""
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".") if package else []
+                if node.level - 1 >= len(parts):
+                    continue
+                base = ".".join([*parts[: len(parts) - (node.level - 1)], *([base] if base else [])])
+            if base:
+                names.update(base if a.name == "*" else f"{base}.{a.name}" for a in node.names)
+    return names
+
+
 def parse_module(source: str) -> tuple[list[str], str]:
     """(the `udm` names a module's source imports, as written; digest of its
     syntax tree). `from udm.a import b` gives ``udm.a.b`` (a module or a name
     in ``udm.a``: `Library.resolve` decides)."""
     tree = ast.parse(source)
-    names = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            if node.module == PACKAGE or node.module.startswith(PACKAGE + "."):
-                names.update(f"{node.module}.{a.name}" for a in node.names)
-        elif isinstance(node, ast.Import):
-            names.update(a.name for a in node.names if a.name == PACKAGE or a.name.startswith(PACKAGE + "."))
+    names = {n for n in imported_names(tree) if n == PACKAGE or n.startswith(PACKAGE + ".")}
     digest = hashlib.blake2b(ast.dump(tree).encode(), digest_size=16).hexdigest()
     return sorted(names), digest
 

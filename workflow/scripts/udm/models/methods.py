@@ -28,7 +28,6 @@ solver and scikit-learn load when a method fits.
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import inspect
 import os
@@ -36,6 +35,7 @@ import pickle
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from types import ModuleType
 
 import numpy as np
@@ -295,8 +295,9 @@ def _check_params(name: str, module: ModuleType, fit: Callable, params: dict, ke
 
 
 def _file_digest(module: ModuleType) -> str:
-    with open(module.__file__, "rb") as f:
-        return hashlib.sha256(f.read()).hexdigest()
+    from udm.models.plugin_source import file_sha256
+
+    return file_sha256(Path(module.__file__))
 
 
 def _digest(module: ModuleType) -> str:

@@ -28,6 +28,8 @@ from functools import cache
 from pathlib import Path
 from types import ModuleType
 
+from udm.core.code_digest import imported_names
+
 LIBRARY = "udm"
 
 
@@ -40,10 +42,10 @@ def source_digest(module: ModuleType) -> str:
         return "no-file"
     files = local_sources(module.__name__, Path(path))
     if len(files) == 1:  # the plug-in alone: the digest of its file, as it always was
-        return _sha256(files[module.__name__])
+        return file_sha256(files[module.__name__])
     h = hashlib.sha256()
     for name in sorted(files):
-        h.update(f"{name}\0{_sha256(files[name])}\n".encode())
+        h.update(f"{name}\0{file_sha256(files[name])}\n".encode())
     return h.hexdigest()
 
 
@@ -59,34 +61,12 @@ def local_sources(name: str, path: Path) -> dict[str, Path]:
         if file.suffix != ".py":  # a compiled module: its bytes count, its imports are not read
             continue
         package = current if file.name == "__init__.py" else current.rpartition(".")[0]
-        for imported in _imports(file.read_bytes(), package):
+        for imported in imported_names(ast.parse(file.read_bytes()), package):
             for dep, dep_file in _module_files(imported):
                 if dep not in found and _is_users(dep, dep_file, top):
                     found[dep] = dep_file
                     todo.append((dep, dep_file))
     return found
-
-
-def _imports(source: bytes, package: str) -> set[str]:
-    """The absolute names a module's source imports: `import a.b` gives a.b,
-    `from a import b` gives a.b (a module or a name in a: resolution decides),
-    relative imports are made absolute against `package`."""
-    names = set()
-    for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.Import):
-            names.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                parts = package.split(".") if package else []
-                if node.level - 1 >= len(parts):
-                    continue  # beyond the top-level package: Python would refuse it too
-                parents = parts[: len(parts) - (node.level - 1)]
-                base = ".".join([*parents, *([base] if base else [])])
-            if base:
-                names.add(base)
-                names.update(f"{base}.{a.name}" for a in node.names if a.name != "*")
-    return names
 
 
 def _module_files(name: str) -> list[tuple[str, Path]]:
@@ -140,5 +120,5 @@ def _system_roots() -> tuple[Path, ...]:
     return tuple(Path(r).resolve() for r in sorted(roots) if r)
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()

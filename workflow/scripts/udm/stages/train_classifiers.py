@@ -42,6 +42,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     labels_at = {lang: by_fraction(table) for lang, table in all_labels.items()}
     negatives_at = {lang: by_fraction(table) for lang, table in all_negatives.items()}
     methods = from_job_params(params.get("methods"))
+    unsaved = [name for name, m in methods.items() if not m.save_fold_models]  # their fold models are not kept
     embeddings = {}  # read and split once: the training fractions share their VAEs' files
     predictions, summaries, classifiers, standardization = [], [], [], []
     for i, run in enumerate(params["runs"], start=1):
@@ -85,7 +86,6 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         )
         predictions.append(pred)
         summaries.append(summary)
-        unsaved = [name for name, m in methods.items() if not m.save_fold_models]
         classifiers.append(models[~models["method"].isin(unsaved)] if unsaved else models)
         standardization.append(scaling)
     # in the artifact's order already: write_table's sort then moves no row
