@@ -1,6 +1,7 @@
 """Measure how well each `predict.rank_by` ranking names new objects (asserts nothing).
 
     python perf/predict_ranking.py [--images 100] [--features kernel] [--keep DIR] [--forcerun RULE ...]
+                                   [--configfile EXTRA.yaml ...]
 
 In a working directory (fresh, or --keep DIR holding a run of the default
 config: its results are reused): the default config's `synthetic` dataset and
@@ -12,8 +13,10 @@ prints, per ranking and method, for the true colour, shape and object word of
 every new image: the top-5 rate among all words and within its category, the
 mean rank, the frequency-only ranking's top-5 rates, and the retrieval
 precision (the share of a true word's 10 best-ranked new images that it
-names); then the same with the common words left out; then the calibration
-table (held-out folds).
+names); then the same with the common words left out; what the features could
+tell with clean labels (the true word as the class of a multinomial LR: the
+reference without the annotators' noise); then the calibration table
+(held-out folds).
 """
 
 from __future__ import annotations
@@ -102,6 +105,37 @@ def print_table(table: pd.DataFrame) -> None:
     )
 
 
+def clean_label_table(workdir: Path, fs: str, name: str, truth: pd.DataFrame) -> pd.DataFrame:
+    """`udm.evaluation.ranking.clean_label_accuracy` of one feature set: the
+    training images' features as the workflow made them, the new views'
+    extracted again by the same extractors."""
+    from udm.core.config import validated
+    from udm.core.vocab import feature_set_bases
+    from udm.evaluation.ranking import clean_label_accuracy
+    from udm.features.cnn import extract_cnn_features
+    from udm.features.combine import combine_feature_tables
+    from udm.features.kernel import extract_kernel_features
+
+    params = validated(yaml.safe_load(Path(DEFAULT).read_text()))["features"]
+    r = workdir / "results" / "synthetic"
+    images = pd.read_parquet(r / "predict" / f"{name}_images.parquet")
+    bases = feature_set_bases(fs)
+    train, new = [], []
+    for base in bases:
+        table = pd.read_parquet(r / "features" / f"{base}.parquet")
+        groups = pd.Series([c.split("__")[0] for c in table.columns if "__" in c]).value_counts(sort=False)
+        train.append((table, groups.to_dict()))
+        if base == "kernel":
+            new.append(extract_kernel_features(images, params=params["kernel"], base_dir=workdir))
+        else:
+            new.append(extract_cnn_features(images, batch_size=params["cnn"]["batch_size"], base_dir=workdir))
+    train_truth = pd.read_parquet(r / "dataset" / "ground_truth.parquet")
+    en = train_truth["language"] == "en"
+    (train_features, _), (new_features, _) = combine_feature_tables(train), combine_feature_tables(new)
+    rows = clean_label_accuracy(train_features, train_truth[en], new_features, truth[truth["language"] == "en"])
+    return pd.DataFrame(rows).set_index("category")
+
+
 def new_object_mentions(descriptions: pd.DataFrame, *, stem: bool) -> pd.DataFrame:
     """Per new object and word: how many of its English descriptions use it
     (the pipeline's tokenizer and mention counts)."""
@@ -120,11 +154,22 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=777)
     parser.add_argument("--keep", type=Path, help="working directory to use and keep")
     parser.add_argument("--forcerun", nargs="*", default=[], help="rules to rerun (e.g. train_classifiers)")
+    parser.add_argument(
+        "--configfile",
+        nargs="*",
+        type=Path,
+        default=[],
+        help="config files applied after the default (e.g. a label rule)",
+    )
     args = parser.parse_args()
     workdir = args.keep or Path(tempfile.mkdtemp(prefix="udm-ranking-"))
     workdir.mkdir(parents=True, exist_ok=True)
     truth, descriptions = new_objects(workdir, args.images, args.seed, with_descriptions=True)
     config = yaml.safe_load(Path(DEFAULT).read_text())
+    overrides = [str(f.resolve()) for f in args.configfile]
+    for extra in overrides:
+        config["labels"] = {**config["labels"], **(yaml.safe_load(Path(extra).read_text()) or {}).get("labels", {})}
+    # the run's own label rule says which words a new object's descriptions "use"
     min_mentions = int(config["labels"]["min_mentions"])
     mentions = new_object_mentions(descriptions, stem=bool(config["tokenize"]["stem"]))
     models = {"datasets": ["synthetic"], "languages": ["en"], "features": args.features}
@@ -134,7 +179,7 @@ def main() -> None:
         name = f"ranking_{fs.replace('+', '_')}"  # a predict name is [A-Za-z0-9_]
         spec = {"name": name, "dataset": "synthetic", "images": LAYOUT, "feature_set": fs}
         (workdir / f"{name}.yaml").write_text(yaml.safe_dump({"predict": spec}))
-        wall = snakemake(workdir, "predict", *force, "--configfile", DEFAULT, "models.yaml", f"{name}.yaml")
+        wall = snakemake(workdir, "predict", *force, "--configfile", DEFAULT, *overrides, "models.yaml", f"{name}.yaml")
         force = []  # once is enough
         r = workdir / "results" / "synthetic"
         probabilities = pd.read_parquet(r / "predict" / f"{name}.parquet")
@@ -145,7 +190,8 @@ def main() -> None:
         n_words = probabilities["concept"].nunique()
         default = probabilities["rank_by"].iloc[0]
         print(
-            f"\n== {fs}: {args.images} new views, {n_words} words, predict {wall:.0f} s wall; default rank_by {default}"
+            f"\n== {fs}: {args.images} new views, {n_words} words, predict {wall:.0f} s wall; default rank_by {default};"
+            f" labels.min_mentions {min_mentions}"
         )
         print_table(quality_table(probabilities, summary, en))
         print_described(described_table(probabilities, summary, mentions, min_mentions))
@@ -154,6 +200,12 @@ def main() -> None:
         kept = summary[~summary["concept"].isin(common)]
         print_table(quality_table(probabilities, kept, en, leave_out=set(common)))
         print_described(described_table(probabilities, kept, mentions, min_mentions, leave_out=set(common)))
+        ceiling = clean_label_table(workdir, fs, name, truth)
+        print(
+            "\n-- with clean labels (a multinomial LR on the training objects' true words, applied to the new views):"
+        )
+        with pd.option_context("display.float_format", "{:.2f}".format):
+            print(ceiling.rename(columns={"top_k": "top_2"}).to_string())
         calibration = pd.read_parquet(r / "models" / "final" / fs / "calibration_scores.parquet")
         print("\n-- calibration on held-out folds:")
         with pd.option_context("display.width", 250, "display.float_format", "{:.3f}".format):

@@ -333,3 +333,27 @@ def test_described_precision_counts_the_top_words_the_object_own_descriptions_us
         probabilities, summary, mentions, "calibrated", min_mentions=2, k=2, leave_out={"image"}
     )
     assert row["precision"] == 1.0 and row["frequency_precision"] == 0.5  # yellow, banana; round, yellow
+
+
+def test_clean_label_accuracy_learns_from_the_training_truth_and_only_scores_the_new():
+    from udm.evaluation.ranking import clean_label_accuracy
+
+    g = np.random.default_rng(0)
+    colours = np.array(["red", "green", "blue"])
+
+    def table(n, prefix):
+        k = np.arange(n) % 3
+        x = np.eye(3)[k] * 4 + g.normal(0, 0.5, (n, 3))  # column k says colour k
+        ids = [f"{prefix}{i}" for i in range(n)]
+        features = pd.DataFrame(x, columns=[f"color__{j}" for j in range(3)]).assign(image_id=ids, instance_id=ids)
+        return features, pd.DataFrame({"instance_id": ids, "colour": colours[k], "shape": "cube"})
+
+    train, train_truth = table(60, "t")
+    new, new_truth = table(30, "n")
+    (row,) = clean_label_accuracy(train, train_truth, new, new_truth)  # one shape word: nothing to tell
+    assert row["category"] == "colour" and row["n_classes"] == 3
+    assert row["top_1"] == 1.0 and row["top_k"] == 1.0
+    # the new objects' labels are only scored: shifted by one colour, no first choice is right
+    shifted = new_truth.assign(colour=colours[(np.arange(30) + 1) % 3])
+    (row,) = clean_label_accuracy(train, train_truth, new, shifted)
+    assert row["top_1"] == 0.0

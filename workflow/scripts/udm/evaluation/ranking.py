@@ -181,3 +181,47 @@ def described_precision(
             }
         )
     return out
+
+
+def clean_label_accuracy(
+    train: pd.DataFrame, train_truth: pd.DataFrame, new: pd.DataFrame, new_truth: pd.DataFrame, *, k: int = 2
+) -> list[dict]:
+    """What the features could tell of each true-word category with clean labels.
+
+    The word classifiers learn from what people said, and people say more than
+    one colour of an object; this is the reference without that noise: per
+    category (colour, shape, object), a multinomial logistic regression (C=1,
+    not tuned) on the training images' standardized features with their
+    object's true word as the class, applied to the new images. Returns the
+    share of new images whose true word is its first choice (``top_1``) and
+    among its first `k` (``top_k``). No new image or label enters the fit.
+
+    `train` / `new`: feature tables (image_id, instance_id, feature columns);
+    `*_truth`: instance_id -> colour, shape, object (one language)."""
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.preprocessing import StandardScaler
+
+    columns = [c for c in train.columns if c not in ("image_id", "instance_id")]
+    scaler = StandardScaler().fit(train[columns].to_numpy(dtype=np.float64))
+    x_train = scaler.transform(train[columns].to_numpy(dtype=np.float64))
+    x_new = scaler.transform(new[columns].to_numpy(dtype=np.float64))
+    truth_train = train[["instance_id"]].merge(train_truth, on="instance_id", how="left")
+    truth_new = new[["instance_id"]].merge(new_truth, on="instance_id", how="left")
+    out = []
+    for category in TRUE_WORDS:
+        # a category the truth lacks, or with one word only, has nothing to tell
+        if category not in truth_train.columns or truth_train[category].nunique() < 2:
+            continue
+        model = LogisticRegression(C=1.0, max_iter=5000).fit(x_train, truth_train[category].to_numpy())
+        order = np.argsort(-model.predict_proba(x_new), axis=1, kind="stable")
+        ranked = model.classes_[order]
+        true = truth_new[category].to_numpy()
+        out.append(
+            {
+                "category": category,
+                "n_classes": len(model.classes_),
+                "top_1": float((ranked[:, 0] == true).mean()),
+                "top_k": float((ranked[:, :k] == true[:, None]).any(axis=1).mean()),
+            }
+        )
+    return out
