@@ -149,6 +149,53 @@ def test_a_concepts_svm_or_mlp_does_not_change_with_the_other_concepts_of_its_fo
     assert not np.array_equal(renamed, alone)
 
 
+# a batched plug-in with a random part per concept, so its seeds show in its models
+BATCHED = """
+import numpy as np
+INPUT = "features"
+def fit_many(X, Y, W, *, {seed}, spread=0.5):
+    seeds = {seeds}
+    models = []
+    for y, w, s in zip(Y, W, seeds):
+        shift = X[w & (y == 1)].mean(0) - X[w & (y == 0)].mean(0)
+        models.append(shift + spread * np.random.default_rng(int(s)).normal(size=X.shape[1]))
+    return models
+def predict_proba(model, X):
+    return 1 / (1 + np.exp(-np.clip(X @ model / len(model), -30, 30)))
+"""
+
+
+def test_a_batched_plugin_gets_each_concept_its_own_seed(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    name = write_plugin(tmp_path, "batched_seeds", BATCHED.format(seed="seeds", seeds="seeds"))
+    method = mth.resolve({"b": {"module": name, "params": {"spread": 0.5}}}, ["b"])["b"]
+    assert method.many
+    Xtr, Xte, pos, neg, _ = blobs(80, 30, 20, 5)
+    alone = fold_probs(method, Xtr, Xte, pos[[2]], neg[[2]], ["c2"])
+    together = fold_probs(method, Xtr, Xte, pos, neg, [f"c{k}" for k in range(5)])
+    np.testing.assert_array_equal(together[2], alone[0])
+    assert not np.array_equal(fold_probs(method, Xtr, Xte, pos[[2]], neg[[2]], ["other"]), alone)
+
+
+def test_a_batched_plugin_of_the_one_seed_interface_still_runs_with_its_first_concepts_seed(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    name = write_plugin(tmp_path, "batched_one_seed", BATCHED.format(seed="seed", seeds="[seed] * len(Y)"))
+    method = mth.resolve({"b": {"module": name}}, ["b"])["b"]
+    Xtr, Xte, pos, neg, _ = blobs(80, 30, 20, 5)
+    together = fold_probs(method, Xtr, Xte, pos, neg, [f"c{k}" for k in range(5)])
+    first = fold_probs(method, Xtr, Xte, pos[[0]], neg[[0]], ["c0"])
+    np.testing.assert_array_equal(together[0], first[0])  # the call's seed is its first concept's
+    later = fold_probs(method, Xtr, Xte, pos[[2]], neg[[2]], ["c2"])
+    assert not np.array_equal(together[2], later[0])  # which is why `seeds` replaced it
+
+
+def test_a_batched_plugins_unknown_parameter_names_the_key_and_its_parameters(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    name = write_plugin(tmp_path, "batched_params", BATCHED.format(seed="seeds", seeds="seeds"))
+    with pytest.raises(InputError, match=r"methods\.b\.params.*its parameters: spread\)"):
+        mth.resolve({"b": {"module": name, "params": {"width": 2}}}, ["b"])
+
+
 @pytest.mark.parametrize("name", ["svm", "mlp"])
 def test_svm_and_mlp_give_confident_right_probabilities_on_separable_concepts(name):
     method = mth.resolve({}, [name])[name]

@@ -8,8 +8,9 @@ A method is a name in an experiment's `methods` list. It declares
   (the VAE's [mu, sigma] of each latent size and VAE seed, as UDM);
 * how it fits: one concept at a time (``fit(X, y, *, seed, **params)`` ->
   a model) or many concepts at once on their shared input (``fit_many(X, Y,
-  W, *, seed, **params)`` -> a list of models; ``Y[k]`` are concept k's
-  labels over X's rows, ``W[k]`` which rows are in its training set);
+  W, *, seeds, **params)`` -> a list of models; ``Y[k]`` are concept k's
+  labels over X's rows, ``W[k]`` which rows are in its training set,
+  ``seeds[k]`` its own seed);
 * how it gives probabilities: ``predict_proba(model, X)`` -> P(word), one per row;
 * how it is saved and loaded for `models` and `predict`: ``save(model)`` ->
   bytes and ``load(bytes)`` -> model (default: pickle).
@@ -185,6 +186,12 @@ def concept_seed(seed: int, method: str, row: tuple, fold: int) -> int:
     return derive_seed(seed, "method", method, *row, fold) % (2**32)
 
 
+def many_takes_seeds(fit_many: Callable) -> bool:
+    """`fit_many` takes one seed per concept (``seeds``), not one for the call
+    (``seed``, the interface before per-concept seeds; still accepted)."""
+    return "seeds" in inspect.signature(fit_many).parameters
+
+
 def fit_models(method: Method, Xtr: np.ndarray, pos: np.ndarray, neg: np.ndarray, *, rows, fold: int, seed: int):
     """A plug-in's K models (one per concept): `fit` on each concept's training
     rows, or one `fit_many` call on the shared matrix."""
@@ -192,10 +199,13 @@ def fit_models(method: Method, Xtr: np.ndarray, pos: np.ndarray, neg: np.ndarray
     if method.many:
         shown = ", ".join(repr(r[2]) for r in rows[:3]) + (" ..." if len(rows) > 3 else "")
         where = f"concepts {shown} ({len(rows)} of them), fold {fold}"
-        # one seed for the call, from its first concept: its models are fit together
-        call_seed = concept_seed(seed, method.name, rows[0], fold)
+        if many_takes_seeds(method.module.fit_many):
+            # each concept its own seed, so its model does not depend on the others of the call
+            seeds = {"seeds": np.array([concept_seed(seed, method.name, row, fold) for row in rows], dtype=np.int64)}
+        else:  # the older interface: one seed for the call, from its first concept
+            seeds = {"seed": concept_seed(seed, method.name, rows[0], fold)}
         try:
-            models = list(method.module.fit_many(Xtr, pos.astype(np.int64), pos | neg, seed=call_seed, **params))
+            models = list(method.module.fit_many(Xtr, pos.astype(np.int64), pos | neg, **seeds, **params))
         except Exception as err:
             raise MethodError(method.name, where, f"fit_many raised {type(err).__name__}: {err}") from err
         if len(models) != len(rows):
@@ -278,12 +288,15 @@ def _from_module(name: str, module_path: str, params: Mapping, key: str) -> Meth
 def _check_params(name: str, module: ModuleType, fit: Callable, params: dict, key: str) -> None:
     """The parameters bind to fit's keyword arguments, and pass the module's
     own `check_params` if it has one."""
-    n_data = 3 if fit.__name__ == "fit_many" else 2
+    many = fit.__name__ == "fit_many"
+    seeds = {"seeds": np.zeros(1, np.int64)} if many and many_takes_seeds(fit) else {"seed": 0}
     try:
-        inspect.signature(fit).bind(*([None] * n_data), seed=0, **params)
+        inspect.signature(fit).bind(*([None] * (3 if many else 2)), **seeds, **params)
     except TypeError as err:
         accepted = [
-            p.name for p in inspect.signature(fit).parameters.values() if p.kind == p.KEYWORD_ONLY and p.name != "seed"
+            p.name
+            for p in inspect.signature(fit).parameters.values()
+            if p.kind == p.KEYWORD_ONLY and p.name not in ("seed", "seeds")
         ]
         _fail(key, f"method '{name}': {err} (its parameters: {', '.join(accepted) or 'none'})")
     check = getattr(module, "check_params", None)
