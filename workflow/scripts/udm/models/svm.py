@@ -13,8 +13,8 @@ small solves replace libsvm's thousands of SMO steps on these nearly separable
 concepts. The probability is Platt's: a sigmoid of the SVM's decision value,
 fit on held-out decision values (`calibration_folds` stratified folds, shuffled
 with the concept's seed; too few positives or negatives for two folds: on the
-training decision values) by Platt's Newton method as Lin, Lin and Weng (2007)
-give it (libsvm's). A model is the primal weights w, b of the final SVM and the
+training decision values) with Platt's smoothed targets, by the Newton solver
+the calibration maps use (`udm.models.calibration.fit_platt`). A model is the primal weights w, b of the final SVM and the
 sigmoid's a, c: P = 1 / (1 + exp(-(a (x.w + b) + c))). Config:
 `methods.svm.params`.
 """
@@ -133,44 +133,13 @@ def _held_out_decisions(K, y, C, class_weight, folds, seed):
     return out
 
 
-def platt(decision, y, max_iter=100):
+def platt(decision, y):
     """Platt's sigmoid (a, c), P = 1 / (1 + exp(-(a f + c))), of decision values f:
-    his smoothed targets, Newton's method with backtracking (Lin, Lin and Weng
-    2007, Algorithm 1: libsvm's sigmoid_train)."""
-    f, y = np.asarray(decision, dtype=np.float64), np.asarray(y)
-    n_pos = int(y.sum())
-    n_neg = len(y) - n_pos
-    t = np.where(y == 1, (n_pos + 1.0) / (n_pos + 2.0), 1.0 / (n_neg + 2.0))
-    # their parameters: P = 1 / (1 + exp(A f + B))
-    A, B = 0.0, float(np.log((n_neg + 1.0) / (n_pos + 1.0)))
+    his smoothed targets, fit by the calibration maps' Newton solver
+    (`udm.models.calibration.fit_platt`, one group)."""
+    from udm.models.calibration import fit_platt, smoothed_targets
 
-    def objective(A, B):
-        m = f * A + B
-        # the cross-entropy of the targets, written without overflow for either sign of m
-        return float(np.sum(np.where(m >= 0, t, t - 1.0) * m + np.log1p(np.exp(-np.abs(m)))))
-
-    value = objective(A, B)
-    for _ in range(max_iter):
-        m = f * A + B
-        e = np.exp(-np.abs(m))
-        p = np.where(m >= 0, e / (1 + e), 1 / (1 + e))  # 1 - P
-        q = 1.0 - p
-        d2 = p * q
-        h11, h22, h21 = 1e-12 + f * f @ d2, 1e-12 + d2.sum(), f @ d2
-        d1 = t - p
-        g1, g2 = float(f @ d1), float(d1.sum())
-        if abs(g1) < 1e-5 and abs(g2) < 1e-5:
-            break
-        det = h11 * h22 - h21 * h21
-        dA, dB = -(h22 * g1 - h21 * g2) / det, -(-h21 * g1 + h11 * g2) / det
-        slope = g1 * dA + g2 * dB
-        step = 1.0
-        while step >= 1e-10:
-            new = objective(A + step * dA, B + step * dB)
-            if new < value + 1e-4 * step * slope:
-                A, B, value = A + step * dA, B + step * dB, new
-                break
-            step /= 2
-        else:
-            break  # no descent: the line search failed, keep the last (A, B)
-    return -A, -B
+    f, y = np.asarray(decision, dtype=np.float64), np.asarray(y, dtype=np.int64)
+    w = np.ones(len(f))
+    a, c = fit_platt(f, smoothed_targets(y, w), w, np.zeros(len(f), dtype=np.int64), 1)
+    return float(a[0]), float(c[0])
