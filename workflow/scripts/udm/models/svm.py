@@ -14,9 +14,9 @@ concepts. The probability is Platt's: a sigmoid of the SVM's decision value,
 fit on held-out decision values (`calibration_folds` stratified folds, shuffled
 with the concept's seed; too few positives or negatives for two folds: on the
 training decision values) with Platt's smoothed targets, by the Newton solver
-the calibration maps use (`udm.models.calibration.fit_platt`). A model is the primal weights w, b of the final SVM and the
-sigmoid's a, c: P = 1 / (1 + exp(-(a (x.w + b) + c))). Config:
-`methods.svm.params`.
+the calibration maps use (`udm.models.calibration.fit_platt`). A model is the
+primal weights w, b of the final SVM and the sigmoid's a, c:
+P = 1 / (1 + exp(-(a (x.w + b) + c))). Config: `methods.svm.params`.
 """
 
 from __future__ import annotations
