@@ -109,26 +109,21 @@ def clean_label_table(workdir: Path, fs: str, name: str, truth: pd.DataFrame) ->
     """`udm.evaluation.ranking.clean_label_accuracy` of one feature set: the
     training images' features as the workflow made them, the new views'
     extracted again by the same extractors."""
+    from udm.core.artifacts import read_metadata
     from udm.core.config import validated
     from udm.core.vocab import feature_set_bases
     from udm.evaluation.ranking import clean_label_accuracy
-    from udm.features.cnn import extract_cnn_features
     from udm.features.combine import combine_feature_tables
-    from udm.features.kernel import extract_kernel_features
+    from udm.features.extract import extract_base_features
 
-    params = validated(yaml.safe_load(Path(DEFAULT).read_text()))["features"]
+    options = validated(yaml.safe_load(Path(DEFAULT).read_text()))["features"]
     r = workdir / "results" / "synthetic"
     images = pd.read_parquet(r / "predict" / f"{name}_images.parquet")
-    bases = feature_set_bases(fs)
     train, new = [], []
-    for base in bases:
-        table = pd.read_parquet(r / "features" / f"{base}.parquet")
-        groups = pd.Series([c.split("__")[0] for c in table.columns if "__" in c]).value_counts(sort=False)
-        train.append((table, groups.to_dict()))
-        if base == "kernel":
-            new.append(extract_kernel_features(images, params=params["kernel"], base_dir=workdir))
-        else:
-            new.append(extract_cnn_features(images, batch_size=params["cnn"]["batch_size"], base_dir=workdir))
+    for base in feature_set_bases(fs):
+        path = r / "features" / f"{base}.parquet"
+        train.append((pd.read_parquet(path), read_metadata(path)["groups"]))
+        new.append(extract_base_features(images, base, options[base], base_dir=workdir))
     train_truth = pd.read_parquet(r / "dataset" / "ground_truth.parquet")
     en = train_truth["language"] == "en"
     (train_features, _), (new_features, _) = combine_feature_tables(train), combine_feature_tables(new)

@@ -22,16 +22,10 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
             raise InputError(
                 inputs["feature_table"], "the dataset has no external feature table (set datasets.<name>.features)"
             )
-    elif base == "kernel":
-        from udm.features.kernel import extract_kernel_features
+    else:  # kernel or cnn (the wildcard constraint)
+        from udm.features.extract import extract_base_features
 
-        table, groups = extract_kernel_features(images, params=params["options"], threads=threads)
-    elif base == "cnn":
-        from udm.features.cnn import extract_cnn_features
-
-        table, groups = extract_cnn_features(images, batch_size=params["options"]["batch_size"], threads=threads)
-    else:  # the wildcard constraint makes this unreachable
-        raise ValueError(base)
+        table, groups = extract_base_features(images, base, params["options"], threads=threads)
     log.info("%s features: %d images, groups %s", base, len(table), groups)
     check_not_constant(table, outputs["table"])
     write_table(table, outputs["table"], "feature_table", metadata={"groups": groups})

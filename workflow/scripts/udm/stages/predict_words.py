@@ -22,6 +22,7 @@ def new_features(spec: dict, inputs: dict, params: dict, standardization: pd.Dat
     """(feature table of the new objects, their images table)."""
     from udm.data.new_objects import read_new_feature_table, read_new_images, require_depth, table_header
     from udm.features.combine import combine_feature_tables
+    from udm.features.extract import extract_base_features
 
     fs = spec["feature_set"]
     bases = feature_set_bases(fs)
@@ -29,17 +30,7 @@ def new_features(spec: dict, inputs: dict, params: dict, standardization: pd.Dat
         images = read_new_images(spec)
         trained_with_depth = bool(read_table(inputs["train_images"], "images")["depth_path"].notna().any())
         require_depth(images, trained_with_depth, fs)
-        tables = []
-        for base in bases:
-            if base == "kernel":
-                from udm.features.kernel import extract_kernel_features
-
-                tables.append(extract_kernel_features(images, params=params["features"]["kernel"], threads=threads))
-            else:
-                from udm.features.cnn import extract_cnn_features
-
-                batch = params["features"]["cnn"]["batch_size"]
-                tables.append(extract_cnn_features(images, batch_size=batch, threads=threads))
+        tables = [extract_base_features(images, base, params["features"][base], threads=threads) for base in bases]
         features, _ = combine_feature_tables(tables, names=bases)
         return features, images
     if bases == ["external"]:
