@@ -5,22 +5,31 @@ Usage: python .ci/compare_results.py <committed results dir> <regenerated result
 Each dataset's tables come with the record of the numeric platform that made
 them (`<dataset>/tables/platform.json`, rule record_platform).
 
-- Same platform (same vector extensions, code paths, library versions and
-  numeric settings): the pipeline is deterministic, so every number must be
-  equal; any difference is a bug or an uncommitted result.
-- Another platform (or a record missing): a cell's rule depends on what computes it.
+The decision is per stage.  Each record holds the numeric fingerprints of the
+stages (udm.numerics.fingerprint: the renderer, image preprocessing, the CNN,
+kernel features, the VAE, the solver, PV-DM, svm, mlp).  A cell is fed by the
+stages its features and methods go through (`feeding_stages`):
+
+- every stage that feeds it has the same fingerprint on both sides: the
+  pipeline is deterministic, so the cell must be equal to the bit, whatever
+  the CPU names say; any difference is a bug or an uncommitted result;
+- a feeding stage's fingerprint differs (or a record has no fingerprints and
+  the platforms differ): the cross-platform rule of what computes the cell,
+  and the script prints which stages differed.
+
+Cross-platform rules:
   * keys, notes and counts (concepts per table or category): exact;
-  * cells no torch stage feeds (predefined and LR on kernel features): within
-    FLIPS_PLAIN changed test trials: PV-DM runs on OpenBLAS, whose kernels
-    follow the CPU, and a last bit can swap a negative (one Spanish LR cell
-    moved by 0.0002, one trial, between two kinds of machine);
-    `numerics.portable` pins the kernels;
-  * cells a VAE or the CNN feeds: a platform's last bits act as another draw of
-    the VAE seeds, so two platforms' means over n_seeds seeds differ by about
-    sqrt(2 / n_seeds) x seed_sd; the tolerance is Z_SEED times that (seed_sd of
-    the row, else the experiment's largest, scaled to the cell's concept
-    count), and at least FLIPS_CNN changed trials (LR on CNN features has no
-    seed spread of its own);
+  * a method's cell (every method, UDM's too): within Z_NOISE times the
+    method's measured spread under a platform-sized perturbation of its inputs
+    (PLATFORM_NOISE, written by perf/platform_noise.py from two runs that differ
+    by one library's code path), in changed test trials, for that experiment,
+    method, feature set and study setting; where no measurement covers the cell,
+    FLIPS_PLAIN (no torch stage feeds it) or FLIPS_CNN changed trials;
+  * cells a VAE feeds, in addition: a platform's last bits act as another draw
+    of the VAE seeds, so two platforms' means over n_seeds seeds differ by about
+    sqrt(2 / n_seeds) x seed_sd; the tolerance is at least Z_SEED times that
+    (seed_sd of the row, else the experiment's largest, scaled to the cell's
+    concept count);
   * noise by nature (min / max over concepts, seed spreads, intervals,
     Wilcoxon statistics, p-values) of torch-fed rows: reported, never failed.
 It prints the rule applied to each table and its largest deviation relative to
@@ -44,8 +53,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
 
 from udm.core.platform import same_platform  # noqa: E402
+from udm.numerics.fingerprint import STAGES, differing_stages  # noqa: E402
 
 EXACT = 1e-9
+PLATFORM_NOISE = ROOT / ".ci" / "platform_noise.json"
+Z_NOISE = 4.0  # a measured spread (root mean square over a group's cells) times this
 # cross-platform tolerances (docs/reproducibility.md, "How the comparison decides")
 Z_SEED = 4.0  # measured across machines: at most 2.3 x sqrt(2 / n_seeds) x seed_sd
 FLIPS_PLAIN = 3  # changed trials allowed in a cell no torch stage feeds (measured: one)
@@ -146,6 +158,56 @@ def torch_fed(row: pd.Series, column: str, features: list[str]) -> bool:
     return any(m.startswith("udm") for m in cell_methods(row, column)) or any("cnn" in f for f in feats)
 
 
+# the stages a cell goes through, beyond its features' and methods' own: every
+# cell's images come from the renderer (synthetic data) and its labels'
+# negatives from PV-DM; LR, predefined and UDM fit with the solver
+COMMON_STAGES = {"render", "pvdm"}
+FEATURE_STAGES = {"kernel": {"kernel"}, "cnn": {"preprocess", "cnn"}}
+METHOD_STAGES = {
+    "lr": {"solver"},
+    "predefined": {"solver"},
+    "udm": {"vae", "solver"},
+    "svm": {"svm"},
+    "mlp": {"mlp"},
+}
+
+
+def method_kind(method: str) -> str:
+    """udm-50 -> udm; other names as they are."""
+    return "udm" if method.startswith("udm") else method
+
+
+def cell_features(row: pd.Series, features: list[str]) -> list[str]:
+    return [str(row["features"])] if "features" in row and pd.notna(row["features"]) else features
+
+
+def feeding_stages(row: pd.Series, column: str, features: list[str]) -> set[str]:
+    """The numeric stages whose bits a cell depends on (every stage for a method
+    or feature set this script does not know: a plug-in may use any)."""
+    stages = set(COMMON_STAGES)
+    for feature_set in cell_features(row, features):
+        for base in feature_set.split("+"):
+            stages |= FEATURE_STAGES.get(base, set(STAGES) if base != "external" else set())
+    for method in cell_methods(row, column):
+        stages |= METHOD_STAGES.get(method_kind(method), set(STAGES))
+    return stages
+
+
+def noise_group(experiment: str, row: pd.Series, column: str, features: list[str]) -> str:
+    """The key of a cell's measured platform noise: experiment, methods, feature
+    sets and study setting (factor=value)."""
+    methods = "+".join(sorted(method_kind(m) for m in cell_methods(row, column)))
+    setting = f"{row['factor']}={row['value']}" if "factor" in row and "value" in row else ""
+    return "|".join((experiment, methods, ",".join(cell_features(row, features)), setting))
+
+
+def read_noise(path: Path = PLATFORM_NOISE) -> dict[str, float]:
+    """Measured spread in changed trials per noise group (empty where not measured)."""
+    if not path.exists():
+        return {}
+    return {k: float(v["rms_trials"]) for k, v in json.loads(path.read_text(encoding="utf-8"))["groups"].items()}
+
+
 def seed_spread(df: pd.DataFrame) -> tuple[float, float]:
     """The table's largest seed spread and its smallest concept count (nan where none)."""
     spreads = [pd.to_numeric(df[c], errors="coerce").max() for c in SEED_COLUMNS if c in df]
@@ -174,15 +236,26 @@ class Verdict:
 
 
 def compare_table(
-    rel: Path, old: pd.DataFrame, new: pd.DataFrame, *, same: bool, settings: Settings, fallback: tuple[float, float]
+    rel: Path,
+    old: pd.DataFrame,
+    new: pd.DataFrame,
+    *,
+    differing: set[str],
+    settings: Settings,
+    fallback: tuple[float, float],
+    noise: dict[str, float] | None = None,
 ) -> Verdict:
-    verdict = Verdict(str(rel), "exact (same numeric platform)" if same else "cross-platform")
+    """`differing`: the stages whose fingerprints differ between the two runs."""
+    noise = noise or {}
+    verdict = Verdict(str(rel), "exact (equal fingerprints)")
     if list(old.columns) != list(new.columns) or old.shape != new.shape:
         verdict.problems.append(
             f"shape/columns changed {old.shape} {list(old.columns)} -> {new.shape} {list(new.columns)}"
         )
         return verdict
-    features = settings.experiment_features.get(experiment_of(rel.stem), ["cnn"])  # unknown: may be torch-fed
+    experiment = experiment_of(rel.stem)
+    features = settings.experiment_features.get(experiment, ["cnn"])  # unknown: may be torch-fed
+    moved: set[str] = set()  # the differing stages that feed a cell of this table
     trials = settings.n_trials * settings.n_folds
     noise_scale = math.sqrt(2.0 / settings.n_seeds)
     # a row's seed_sd comes from n_seeds VAEs, a rough estimate (3 seeds: 2 degrees of
@@ -208,26 +281,33 @@ def compare_table(
                     verdict.problems.append(where)
                 continue
             deviation = abs(x[i] - y[i])
-            if same or is_count(col) or col in ("latent_dim", "fraction", "value"):
+            row = old.iloc[i]
+            fed_by_moved = feeding_stages(row, col, features) & differing
+            if not fed_by_moved or is_count(col) or col in ("latent_dim", "fraction", "value"):
                 verdict.check(deviation, 0.0, where)
                 continue
-            row = old.iloc[i]
+            moved |= fed_by_moved
             n_cell = _concepts(old, i, col)
+            measured = noise.get(noise_group(experiment, row, col, features))
+            # a changed trial moves one concept's F1 by at most 1 / trials, the mean by 1 / (trials n)
+            per_concept = col in NOISE_COLUMNS
             if not torch_fed(row, col, features):
-                # a changed trial moves one concept's F1 by at most 1 / trials, the mean by 1 / (trials n)
-                per_concept = col in NOISE_COLUMNS
-                verdict.check(deviation, FLIPS_PLAIN / (trials * (1 if per_concept else n_cell)), where)
+                flips = Z_NOISE * measured if measured is not None else FLIPS_PLAIN
+                verdict.check(deviation, flips / (trials * (1 if per_concept else n_cell)), where)
             elif col in NOISE_COLUMNS:
                 verdict.report(deviation, where)
             else:
                 # CNN features' last bits flip a few predictions; a VAE's act as other seeds
-                tolerance = FLIPS_CNN / (trials * n_cell)
+                flips = Z_NOISE * measured if measured is not None else FLIPS_CNN
+                tolerance = flips / (trials * n_cell)
                 if any(m.startswith("udm") for m in cell_methods(row, col)):
                     sd, n_ref = _row_spread(old.iloc[i], new.iloc[i], fallback)
                     sd = np.nanmax([sd, pooled])
                     if sd == sd:  # not nan
                         tolerance = max(tolerance, Z_SEED * noise_scale * sd * math.sqrt(max(n_ref, 1) / n_cell))
                 verdict.check(deviation, tolerance, where)
+    if moved:
+        verdict.rule = f"cross-platform where {', '.join(sorted(moved))} differ, exact elsewhere"
     return verdict
 
 
@@ -251,20 +331,33 @@ def _row_spread(old_row: pd.Series, new_row: pd.Series, fallback: tuple[float, f
     return fallback
 
 
-def compare(committed: Path, regenerated: Path, settings: Settings | None = None) -> tuple[list[str], list[Verdict]]:
+def dataset_differences(old: dict | None, new: dict | None) -> set[str]:
+    """The stages whose fingerprints differ (printed); without fingerprints on
+    both sides, none where the platforms are the same and all where not."""
+    stages = differing_stages((old or {}).get("fingerprints"), (new or {}).get("fingerprints"))
+    if stages is not None:
+        what = ", ".join(sorted(stages)) if stages else "none"
+        print(f"  stages whose numeric fingerprints differ: {what}")
+        return stages
+    same = old is not None and new is not None and same_platform(old, new)
+    why = "same" if same else ("a record is missing" if old is None or new is None else "differ")
+    print(f"  no fingerprints to compare; numeric platforms {why}: {'exact' if same else 'cross-platform rules'}")
+    return set() if same else set(STAGES)
+
+
+def compare(
+    committed: Path, regenerated: Path, settings: Settings | None = None, noise: dict[str, float] | None = None
+) -> tuple[list[str], list[Verdict]]:
     settings = settings or Settings.from_config()
+    noise = read_noise() if noise is None else noise
     problems, verdicts = [], []
     tables = sorted(committed.glob("*/tables/*.csv"))
     if not tables:
         return ["no committed tables found under " + str(committed)], []
-    platforms = {}
+    differing = {}
     for dataset in sorted({p.relative_to(committed).parts[0] for p in tables}):
-        old, new = read_record(committed, dataset), read_record(regenerated, dataset)
-        platforms[dataset] = old is not None and new is not None and same_platform(old, new)
-        why = "same" if platforms[dataset] else ("a record is missing" if old is None or new is None else "differ")
-        print(
-            f"{dataset}: numeric platforms {why}: {'exact comparison' if platforms[dataset] else 'cross-platform rules'}"
-        )
+        print(f"{dataset}:")
+        differing[dataset] = dataset_differences(read_record(committed, dataset), read_record(regenerated, dataset))
     frames = {}
     for old_path in tables:
         rel = old_path.relative_to(committed)
@@ -284,7 +377,9 @@ def compare(committed: Path, regenerated: Path, settings: Settings | None = None
         spreads[key] = (float(s), float(n))
     for rel, (old, new) in frames.items():
         fallback = spreads.get((rel.parts[0], experiment_of(rel.stem)), (math.nan, math.nan))
-        verdict = compare_table(rel, old, new, same=platforms[rel.parts[0]], settings=settings, fallback=fallback)
+        verdict = compare_table(
+            rel, old, new, differing=differing[rel.parts[0]], settings=settings, fallback=fallback, noise=noise
+        )
         verdicts.append(verdict)
         problems += [f"{rel}: {p}" for p in verdict.problems]
     for fig in sorted(committed.glob("*/figures/*")):

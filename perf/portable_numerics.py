@@ -33,7 +33,7 @@ import numpy as np
 SCRIPTS = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
 sys.path.insert(0, str(SCRIPTS))
 
-from udm.core.platform import PORTABLE_ENV, cpu_info  # noqa: E402
+from udm.core.platform import PORTABLE_ENV, cpu_info, portable_env  # noqa: E402
 
 # a CPU one step below this one: AVX without AVX2/FMA (Sandy Bridge)
 CAPPED_AVX = {
@@ -65,7 +65,7 @@ PINNED_AVX = {
 }
 SETTINGS = {
     "host default": {},
-    "host, portable": dict(PORTABLE_ENV),
+    "host, portable": portable_env(cpu_info()),
     "capped AVX": CAPPED_AVX,
     "capped SSE4.2": CAPPED_SSE,
     "host, pinned AVX": PINNED_AVX,

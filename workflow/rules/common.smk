@@ -376,7 +376,7 @@ def predict_outputs(wc=None):
 # this file again on its node before it runs its script.
 import os  # noqa: E402
 
-from udm.core.platform import PORTABLE_ENV, cpu_info, parse_identity, portable_problem  # noqa: E402
+from udm.core.platform import cpu_info, parse_identity, portable_env, portable_problem  # noqa: E402
 
 NUMERICS = stage_params(config["numerics"])
 if NUMERICS["portable"]:
@@ -385,6 +385,6 @@ if NUMERICS["portable"]:
     if portable_problem(cpu_info()):
         print(f"WARNING: {portable_problem(cpu_info())}", file=sys.stderr)
     else:
-        os.environ.update(PORTABLE_ENV)
+        os.environ.update(portable_env(cpu_info()))
 # the platform as the DAG sees it (a change reruns the platform record)
 PLATFORM = parse_identity(NUMERICS["portable"])

@@ -37,10 +37,20 @@ PORTABLE_ENV = {
 }
 # what the portable path needs of the CPU (/proc/cpuinfo flag names)
 PORTABLE_NEEDS = ("avx", "avx2", "fma")
+# numpy and OpenCV dispatch their own SIMD loops (numpy: SVML for power, arctan2
+# and more; OpenCV: blur, resize) to AVX-512 where the CPU has it; their pins take
+# names of what to switch off, so they are set on AVX-512 CPUs only (elsewhere
+# OpenCV warns of each unknown name).  The synthetic renderer is dispatch-sensitive:
+# OpenCV's SSE4 path flips one pixel in 17 of 81 views against its AVX2 path.
+AVX512_DISPATCH_ENV = {
+    "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR",
+    "OPENCV_CPU_DISABLE": "AVX512F,AVX512-COMMON,AVX512-SKX,AVX512-CNL,AVX512-CLX,AVX512-ICL,AVX_VNNI",
+}
 
 # variables that change a run's numbers (or its code paths); recorded when set
 NUMERIC_ENV = (
     *PORTABLE_ENV,
+    *AVX512_DISPATCH_ENV,
     "MKL_ENABLE_INSTRUCTIONS",
     "MKL_DEBUG_CPU_TYPE",
     "DNNL_MAX_CPU_ISA",
@@ -107,12 +117,20 @@ def portable_problem(cpu: dict) -> str | None:
     return None
 
 
+def portable_env(cpu: dict) -> dict[str, str]:
+    """The variables `numerics.portable` sets on this CPU: every library on its
+    AVX2 path, and on an AVX-512 CPU numpy's and OpenCV's dispatch held there too."""
+    if "avx512f" in cpu.get("vector_extensions", []):
+        return {**PORTABLE_ENV, **AVX512_DISPATCH_ENV}
+    return dict(PORTABLE_ENV)
+
+
 def numeric_settings(portable: bool, environ=os.environ) -> dict:
     """The run's numeric settings: the switch, whether its pins are in force (not
     on a CPU without the pinned path), and every numeric variable set."""
     return {
         "portable": bool(portable),
-        "pinned": all(environ.get(k) == v for k, v in PORTABLE_ENV.items()),
+        "pinned": all(environ.get(k) == v for k, v in portable_env(cpu_info()).items()),
         "environment": {k: environ[k] for k in NUMERIC_ENV if k in environ},
     }
 
@@ -211,13 +229,17 @@ def code_paths() -> dict:
     }
 
 
-def platform_record(portable: bool, threads: dict) -> dict:
-    """Everything about the platform that decides a result's last bits."""
-    return {
+def platform_record(portable: bool, threads: dict, fingerprints: dict | None = None) -> dict:
+    """Everything about the platform that decides a result's last bits; with the
+    numeric fingerprints of its stages (udm.numerics.fingerprint) where given."""
+    record = {
         **parse_identity(portable),
         "code_paths": code_paths(),
         "threads": threads,
     }
+    if fingerprints is not None:
+        record["fingerprints"] = fingerprints
+    return record
 
 
 def same_platform(a: dict, b: dict) -> bool:

@@ -28,6 +28,11 @@ def platform_rows(record: dict) -> pd.DataFrame:
     rows.append(("numerics.portable", f"{str(num['portable']).lower()} ({pinned})"))
     env = ", ".join(f"{k}={v!r}" for k, v in num["environment"].items()) or "none"
     rows.append(("numeric environment", env))
+    fingerprints = record.get("fingerprints")
+    if fingerprints:
+        for stage, value in fingerprints["stages"].items():
+            parts = ", ".join(f"{k} {v}" for k, v in fingerprints["parts"][stage].items())
+            rows.append((f"fingerprint: {stage}", f"{value} ({parts})"))
     return pd.DataFrame(rows, columns=["what", "value"])
 
 
