@@ -24,7 +24,7 @@ tokenize:
   extra_keep_words: []
 
 labels:
-  min_mentions: 2
+  min_mentions: 1  # the paper's rule: "in any of that object's descriptions"
   min_positive_instances: 3
 
 negatives:

@@ -40,7 +40,7 @@ def as_dict(labels, split):
     }
 
 
-def test_default_rule_min_mentions_2():
+def test_min_mentions_2_leaves_single_mentions_neither():
     labels = build_fold_labels(make_tokens(), FOLDS, 0, None, min_mentions=2, min_positive_instances=3)
     assert sorted(labels["concept"].unique()) == ["red"]  # blue/cube: too few positives; object: no negative
     train = as_dict(labels, "train")

@@ -61,14 +61,14 @@ def test_a_plugin_parameter_is_a_variant_run_of_that_method_only():
     assert hot.latent_dim is None  # the plug-in reads the features: no latent size
     assert overrides[hot.method_run] == {"methods": {"centroid": {"temperature": 1.0}}}
     # a label setting changes both methods' side
-    labels = by_label["labels.min_mentions=1"]
-    assert labels.method_run == labels.lr_run == "tiny/variants/min_mentions_1"
+    labels = by_label["labels.min_mentions=2"]
+    assert labels.method_run == labels.lr_run == "tiny/variants/min_mentions_2"
 
     plan = Plan(config(), INPUTS)
     run = hot.method_run
     assert plan.labels_run(run) == "tiny" and plan.vae_run(run) == "tiny" and plan.vae_jobs(run) == []
     assert [s["methods"] for s in plan.settings(run, "kernel", "p50")] == [["centroid"]]
-    assert plan.settings("tiny/variants/min_mentions_1", "kernel", "p50")[0]["methods"] == ["centroid", "lr"]
+    assert plan.settings("tiny/variants/min_mentions_2", "kernel", "p50")[0]["methods"] == ["centroid", "lr"]
     # the default rows read the dataset's own classifier job, which trains the plug-in
     assert "centroid" in plan.settings("tiny", "kernel", "p50")[0]["methods"]
     assert not any("temperature_0.1" in r for r in plan.runs())

@@ -35,7 +35,7 @@ def test_default_values_reuse_the_dataset_and_others_become_variants():
     h = by_label["vae.hidden_units=32"]
     assert h.method_run == "tiny/variants/hidden_units_32" and h.lr_run == "tiny"  # LR reads no VAE setting
     assert by_label["latent_dim=4"].method_run == "tiny" and by_label["latent_dim=4"].latent_dim == 4
-    assert overrides["tiny/variants/min_mentions_1"] == {"labels": {"min_mentions": 1}}
+    assert overrides["tiny/variants/min_mentions_2"] == {"labels": {"min_mentions": 2}}
     assert len([r for r in overrides if "predefined" not in r]) == 5
 
 
@@ -51,7 +51,7 @@ def test_variant_runs_read_only_what_they_change():
     assert plan.vae_run(run) == run and plan.labels_run(run) == "tiny"
     assert {s["language"]: s["methods"] for s in plan.settings(run, "kernel", "p50")} == {"en": ["udm"]}
     # the label rule: its own labels, both methods
-    run = "tiny/variants/min_mentions_1"
+    run = "tiny/variants/min_mentions_2"
     assert plan.labels_run(run) == run and plan.vae_run(run) == "tiny"
     assert plan.settings(run, "kernel", "p50")[0]["methods"] == ["lr", "udm"]
     # pretraining on the labelled images: one set of VAEs per fraction

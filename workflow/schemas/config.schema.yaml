@@ -266,7 +266,7 @@ properties:
     additionalProperties: false
     default: {}
     properties:
-      min_mentions: {type: integer, minimum: 1, default: 2}
+      min_mentions: {type: integer, minimum: 1, default: 1}
       min_positive_instances: {type: integer, minimum: 1, default: 3}
   negatives:
     type: object

@@ -119,7 +119,7 @@ def build_fold_labels(
     fold: int,
     train_description_ids=None,
     *,
-    min_mentions: int = 2,
+    min_mentions: int = 1,
     min_positive_instances: int = 3,
 ) -> pd.DataFrame:
     """The "labels" artifact rows of one fold.
@@ -171,7 +171,7 @@ def build_labels(
     folds: pd.DataFrame,
     train_description_ids_by_fold: Mapping[int, object],
     *,
-    min_mentions: int = 2,
+    min_mentions: int = 1,
     min_positive_instances: int = 3,
 ) -> pd.DataFrame:
     """ "labels" rows of every fold named in `train_description_ids_by_fold`."""
