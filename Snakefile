@@ -28,6 +28,7 @@ include: "workflow/rules/metrics.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/studies.smk"
+include: "workflow/rules/claims.smk"
 include: "workflow/rules/platform.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/models.smk"
@@ -42,4 +43,5 @@ rule all:
         rules.tables.input,
         rules.figures.input,
         rules.studies.input,
+        rules.claims.input,
         rules.platform.input,

@@ -393,6 +393,26 @@ def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
     assert (np.abs(pa[differ] - 0.5) < 1e-4).all()
 
 
+def test_tiny_run_tabulates_the_papers_claims_from_its_tables(tiny_run):
+    """results/claims.csv reads the tiny experiments that config `claims` names
+    (.test/config/config.yaml): Table 1's interval is the paired table's."""
+    workdir, _ = tiny_run
+    claims = pd.read_csv(workdir / "results" / "claims.csv").set_index("claim_id")
+    assert (workdir / "results" / "claims.md").exists() and (workdir / "results" / "claims.html").exists()
+    paired = pd.read_csv(workdir / "results" / "tiny" / "tables" / "tiny_table_paired.csv")
+    pair = paired[(paired["reference"] == "udm-4") & (paired["baseline"] == "lr")].iloc[0]
+    mean = claims.loc["table1.mean.udm50_above_lr"]
+    assert mean["basis"] == "paired" and mean["settings"].startswith("tiny_table; ")
+    assert (mean["ci_low"], mean["ci_high"]) == pytest.approx((pair["ci_low"], pair["ci_high"]), abs=1e-4)
+    expected = "holds" if pair["ci_low"] > 0 else "reversed" if pair["ci_high"] < 0 else "level"
+    assert mean["verdict"] == expected
+    # what the tiny run does not have: a reason, never a figure
+    assert claims.loc["table1.mean.udm50_above_udm12", "reason"] == "udm-12 is not in tiny_table's table"
+    assert claims.loc["multilingual.es.udm_above_lr_10", "reason"] == "config claims.multilingual is null"
+    assert claims.loc["low.udm_above_lr_10", "verdict"] == "not comparable"  # tiny_low has no 10%
+    assert set(claims["verdict"]) <= {"holds", "level", "reversed", "not comparable"}
+
+
 @pytest.fixture(scope="module")
 def tiny_report(tiny_run):
     workdir, config = tiny_run
@@ -412,6 +432,7 @@ def test_report_target_writes_html_with_every_table_and_figure(tiny_report):
         "What the pipeline does",  # the workflow description page (workflow/report/workflow.rst)
         "F1 per concept by category",  # files named by what they are
         "platform.html",  # the numeric platform of the run (rule record_platform)
+        "claims.html",  # the paper's claims against the run (rule tabulate_claims)
         "The numeric platform that computed dataset",  # its caption (workflow/report/platform.rst)
     ]:
         assert name in html, name

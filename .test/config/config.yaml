@@ -76,3 +76,10 @@ experiments:
 run_experiments:
 - tiny_table
 - tiny_low
+# the paper's claims (results/claims.csv) read the tiny experiments
+claims:
+  table1: tiny_table
+  low_resource: tiny_low
+  multilingual: null
+  larger: null
+  cnn_minimum: null

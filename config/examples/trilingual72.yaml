@@ -85,3 +85,12 @@ experiments:
     figures: [low_resource_curves]
 
 run_experiments: [tri_table1, tri_multilingual]
+
+# The paper's claims (results/claims.csv, docs/claims.md) read these experiments;
+# the 300-object, CNN and low-resource (English) claims do not apply here.
+claims:
+  table1: tri_table1
+  multilingual: tri_multilingual
+  low_resource: null
+  larger: null
+  cnn_minimum: null

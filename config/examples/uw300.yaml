@@ -73,3 +73,14 @@ experiments:
     figures: [low_resource_curves]
 
 run_experiments: [uw300_table1, uw300_low_resource]
+
+# The paper's claims (results/claims.csv, docs/claims.md) read these experiments:
+# Table 1's claims from uw300_table1; the 300-object claim and the low-resource
+# claims from uw300_low_resource at 10% (this is the paper's 300-object set). No
+# Spanish or Hindi descriptions, no CNN minimum (one feature table): left out.
+claims:
+  table1: uw300_table1
+  low_resource: uw300_low_resource
+  larger: uw300_low_resource
+  multilingual: null
+  cnn_minimum: null

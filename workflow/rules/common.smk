@@ -35,6 +35,7 @@ from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
 from udm.data.table_header import check_predict_table  # noqa: E402
 from udm.models.methods import job_params, resolve  # noqa: E402
 from udm.models.study_params import check_study_params, with_params  # noqa: E402
+from udm.report.claim_sources import claim_inputs, claim_sources  # noqa: E402
 
 # every method the config can name: built-ins and plug-ins (imported and checked here)
 METHODS = resolve(config["methods"])
@@ -43,6 +44,8 @@ PLAN = Plan(config, {name: m.input for name, m in METHODS.items()})
 check_study_params(config, METHODS)
 check_synthetic_datasets(config["datasets"], config["cv"]["n_folds"])
 DATASETS = PLAN.datasets()
+# the experiments and the study each group of the paper's claims reads (config `claims`)
+CLAIM_SOURCES = claim_sources(config)
 # the final models (`models`) and what `predict` applies them to
 DEPLOY = Deploy(config, PLAN)
 if DEPLOY.predict:  # a prediction table the final models cannot read fails now, not after training them

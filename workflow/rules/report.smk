@@ -9,6 +9,7 @@ rule make_report:
         rules.tables.input,
         rules.figures.input,
         rules.studies.input,
+        rules.claims.input,
         rules.platform.input,
     output:
         report="results/report.html",

@@ -440,6 +440,18 @@ properties:
     default: []
     uniqueItems: true
     items: {type: string}
+  claims:
+    description: the experiment (or study) of the run that each group of the paper's claims reads (results/claims.csv; null leaves a group out); see docs/claims.md
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      table1: {type: [string, "null"], default: table1}
+      low_resource: {type: [string, "null"], default: low_resource}
+      multilingual: {type: [string, "null"], default: multilingual}
+      larger: {type: [string, "null"], default: larger}
+      cnn_minimum: {type: [string, "null"], default: larger}
+      sensitivity: {type: [string, "null"], default: sensitivity}
   models:
     description: final word classifiers on all of a dataset's instances (the `models` target); see config/README.md
     type: object

@@ -108,6 +108,8 @@ def _paired(scores: pd.DataFrame, experiment: dict, fractions: list[float], seed
     embedded = set(experiment.get("embedding_methods", ()))
     others = [m for m in experiment["methods"] if m != "udm"]
     baselines = [(m, latent if m in embedded else None) for m in others]
+    if "udm" in experiment["methods"]:  # the latent sweep: the reference size against each other size
+        baselines += [("udm", d) for d in experiment["latent_dims"] if d != latent]
     beyond = beyond_paper(experiment) if "lr" in others else []
     against_lr = [(m, latent if m in embedded else None) for m in beyond]
     frames = []
