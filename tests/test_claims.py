@@ -125,8 +125,11 @@ TABLES = {
         ]
     ),
     "table1_per_category": pd.DataFrame(
-        [("predefined", None, 0.8, 5, 0.6, 5, 0.7, 10), ("lr", None, 0.7, 5, 0.5, 5, 0.6, 10),
-         ("udm-50", 50, 0.7, 5, 0.7, 5, 0.7, 10)],
+        [
+            ("predefined", None, 0.8, 5, 0.6, 5, 0.7, 10),
+            ("lr", None, 0.7, 5, 0.5, 5, 0.6, 10),
+            ("udm-50", 50, 0.7, 5, 0.7, 5, 0.7, 10),
+        ],
         columns=["method", "latent_dim", "colour_f1", "colour_n", "shape_f1", "shape_n", "object_f1", "object_n"],
     ),  # fmt: skip
     "larger_paired": paired([("udm-50", "lr", 40, 0.46, 0.39, 0.07, 0.02, 0.12)]),
@@ -167,7 +170,9 @@ def test_category_claims_name_the_claimed_best_method_first():
 
 
 def test_a_group_not_run_gives_not_comparable_rows_with_the_reason():
-    df = rows_for(larger=source("big", spec={**SPEC, "features": ["cnn"], "fractions": [0.1], "methods": ["lr", "udm"]}))
+    df = rows_for(
+        larger=source("big", spec={**SPEC, "features": ["cnn"], "fractions": [0.1], "methods": ["lr", "udm"]})
+    )
     t1 = df[df.index.str.startswith("table1.")]
     assert len(t1) == 10 and (t1["verdict"] == v.NOT_COMPARABLE).all() and (t1["reason"] == "table1 not run").all()
     big = df.loc["larger.udm_above_lr_10"]

@@ -145,7 +145,11 @@ def _from_paired(claim_id, section, claim, paper, source, settings, row, claimed
     diff = sign * float(row["mean_difference"])
     lo, hi = sorted((sign * float(row["ci_low"]), sign * float(row["ci_high"])))
     a, b = (row["reference"], row["baseline"]) if claimed_first else (row["baseline"], row["reference"])
-    fa, fb = (row["mean_reference"], row["mean_baseline"]) if claimed_first else (row["mean_baseline"], row["mean_reference"])
+    fa, fb = (
+        (row["mean_reference"], row["mean_baseline"])
+        if claimed_first
+        else (row["mean_baseline"], row["mean_reference"])
+    )
     return _row(
         claim_id,
         section,
@@ -200,7 +204,7 @@ def table1_claims(tables: dict, source: dict) -> list[dict]:
             claims.append((f"table1.{stat}.udm50_above_{other.replace('-', '')}", "table1", stat, "udm-50", other))
     for base in ("lr", "predefined"):
         claims.append((f"micro.udm50_above_{base}", "micro", "micro", "udm-50", base))
-    for category, (figures, best) in PER_CATEGORY.items():
+    for category, (_, best) in PER_CATEGORY.items():
         for other in (m for m in ("predefined", "lr", "udm-50") if m != best):
             claim_id = f"category.{category}.{best.replace('-', '')}_above_{other.replace('-', '')}"
             claims.append((claim_id, "category", category, best, other))
@@ -298,7 +302,15 @@ def cnn_minimum_claims(tables: dict, source: dict) -> list[dict]:
     settings = _settings(source, **chosen, data=fraction)
     return [
         _from_points(
-            claim_id, "cnn", claim, CNN_MINIMUM, source, settings, ref, _method_value(table, ref, "min_f1"), "lr",
+            claim_id,
+            "cnn",
+            claim,
+            CNN_MINIMUM,
+            source,
+            settings,
+            ref,
+            _method_value(table, ref, "min_f1"),
+            "lr",
             _method_value(table, "lr", "min_f1"),
         )  # fmt: skip
     ]
@@ -319,7 +331,9 @@ def low_resource_claims(tables: dict, source: dict) -> list[dict]:
     column = fraction_column(0.1)
     udm = main[main["method"].astype(str).str.startswith("udm")]
     if column not in main.columns or udm.empty:
-        rows.append(_absent("low.udm_floor_10", "low", floor_claim, paper, f"{source['name']} has no 10% UDM row", source))
+        rows.append(
+            _absent("low.udm_floor_10", "low", floor_claim, paper, f"{source['name']} has no 10% UDM row", source)
+        )
     for _, r in udm.sort_values(["features", "negatives"]).iterrows() if column in main.columns else []:
         value = float(r[column])
         rows.append(
@@ -353,8 +367,13 @@ def low_resource_claims(tables: dict, source: dict) -> list[dict]:
             settings = _settings(source, features=r["features"], negatives=r["negatives"], data=pct)
             rows.append(
                 _from_paired(
-                    f"low.udm_above_lr_{pct[:-1]}.{r['features']}.{r['negatives']}", "low", claim,
-                    "UDM above the baselines (Fig. 3, no figure in the text)", source, settings, r,
+                    f"low.udm_above_lr_{pct[:-1]}.{r['features']}.{r['negatives']}",
+                    "low",
+                    claim,
+                    "UDM above the baselines (Fig. 3, no figure in the text)",
+                    source,
+                    settings,
+                    r,
                 )  # fmt: skip
             )
     return rows
