@@ -82,34 +82,63 @@ def preprocess() -> dict[str, str]:
 
 
 def cnn() -> dict[str, str]:
+    """The network on seeded inputs of its own (its bits alone: `network`, `single`,
+    and the stem convolution), and on the rendered, preprocessed views (`pipeline`,
+    which also moves when the renderer or the preprocessing does)."""
     import torch
 
     from udm.features.cnn import embed, load_model
 
     torch.set_num_threads(1)
-    model, x = load_model(), _network_inputs()
+    model = load_model()
+    fixed = (_rng("cnn", "fixed").random((4, 3, 224, 224), dtype=np.float32) - 0.5) * 2
     with torch.inference_mode():
-        stem = model._bn0(model._conv_stem(torch.from_numpy(x)))
-    return {"stem": digest(stem.numpy()), "batch4": digest(embed(model, x)), "single": digest(embed(model, x[:1]))}
+        stem = model._bn0(model._conv_stem(torch.from_numpy(fixed)))
+    return {
+        "stem": digest(stem.numpy()),
+        "network": digest(embed(model, fixed)),
+        "single": digest(embed(model, fixed[:1])),
+        "pipeline": digest(embed(model, _network_inputs())),
+    }
+
+
+def _plain_view() -> tuple[np.ndarray, np.ndarray]:
+    """A view made by exact arithmetic only (no renderer): a lit disc on a tilted
+    wall, RGB uint8 and depth uint16 in mm."""
+    rows, cols = np.mgrid[0:128, 0:128]
+    r2 = (rows - 60) ** 2 + (cols - 66) ** 2
+    disc = r2 < 40**2
+    rgb = np.stack([120 + rows // 4, 110 + cols // 5, 100 + (rows + cols) // 8], -1).astype(np.uint8)
+    rgb[disc] = np.stack([200 - r2[disc] // 20, 60 + rows[disc] // 3, 40 + cols[disc] // 4], -1).astype(np.uint8)
+    depth = (1200 + rows * 2 - cols).astype(np.float64)
+    depth[disc] = 800 - np.sqrt(40.0**2 - r2[disc]) * 3
+    return rgb[..., ::-1].copy(), np.round(depth).astype(np.uint16)
 
 
 def kernel() -> dict[str, str]:
+    """Kernel features of the plain view (their bits alone) and of the rendered one."""
     import cv2
 
     from udm.features.kernel import view_features
     from udm.features.segment import View
 
-    bgr, depth = _rendered_view()
-    rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB).astype(np.float32) / 255.0
-    params = {
-        "work_size": 128,
-        "focal_length_px": 570.0,
-        "depth_tolerance_mm": 30.0,
-        "depth_edge_mm": 15.0,
-        "min_object_fraction": 0.01,
-    }
-    out = view_features(View(rgb=rgb, depth=depth.astype(np.float32), scale=1.0), params, "fingerprint")
-    return {group: digest(values) for group, values in out.items()}
+    parts = {}
+    for name, (bgr, depth) in (("plain", _plain_view()), ("rendered", _rendered_view())):
+        rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB).astype(np.float32) / 255.0
+        view = View(rgb=rgb, depth=depth.astype(np.float32), scale=1.0)
+        for group, values in view_features(view, KERNEL_PARAMS, "fingerprint").items():
+            parts[f"{name}_{group}"] = digest(values)
+    return parts
+
+
+# the kernel features' defaults (workflow/schemas/config.schema.yaml, features.kernel)
+KERNEL_PARAMS = {
+    "work_size": 128,
+    "focal_length_px": 570.0,
+    "depth_tolerance_mm": 30.0,
+    "depth_edge_mm": 15.0,
+    "min_object_fraction": 0.01,
+}
 
 
 def vae() -> dict[str, str]:
