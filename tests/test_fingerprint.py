@@ -49,10 +49,10 @@ def test_the_command_agrees_with_itself_and_names_a_differing_part(printed, tmp_
     again = run_cli("--compare", str(record))
     assert again.returncode == 0 and "every stage's fingerprint is equal" in again.stdout, again.stdout + again.stderr
     prints["stages"]["cnn"] = "0" * 12
-    prints["parts"]["cnn"]["batch4"] = "0" * 12
+    prints["parts"]["cnn"]["network"] = "0" * 12
     record.write_text(json.dumps({"cpu": {"model": "there"}, "fingerprints": prints}))
     differs = run_cli("--compare", str(record))
-    assert differs.returncode == 1 and "cnn: 000000000000 ->" in differs.stdout and "(parts: batch4)" in differs.stdout
+    assert differs.returncode == 1 and "cnn: 000000000000 ->" in differs.stdout and "(parts: network)" in differs.stdout
 
 
 def test_differing_stages_and_digest():
