@@ -149,6 +149,39 @@ def test_ill_conditioned_systems_still_reach_the_optimum():
     np.testing.assert_allclose(f["dual"], f["primal"], rtol=1e-10)
 
 
+def raw_mu_sigma(seed=0, N=400, latent=100, active=15, K=12):
+    """A raw VAE embedding [mu, sigma] at 10% data: most latent units collapsed
+    (mu ~ 0, sigma ~ 1, near-constant), 20-60 rows per concept (the dual)."""
+    g = np.random.default_rng(seed)
+    mu = np.hstack([g.normal(size=(N, active)), 0.01 * g.normal(size=(N, latent - active))])
+    sigma = np.hstack([0.1 + 0.02 * g.random((N, active)), 0.99 + 0.002 * g.random((N, latent - active))])
+    Y, inc = np.zeros((K, N)), np.zeros((K, N), bool)
+    for k in range(K):
+        score = mu[:, :active] @ g.normal(size=active) + 2.0 * g.normal(size=N)
+        Y[k] = score > np.quantile(score, 0.8)
+        n = int(g.integers(20, 60))
+        pos = g.choice(np.flatnonzero(Y[k] == 1), size=n // 3, replace=False)
+        inc[k, pos] = True
+        inc[k, g.choice(np.flatnonzero(Y[k] == 0), size=n - n // 3, replace=False)] = True
+    return np.hstack([mu, sigma]), Y, class_weights(Y, inc, "balanced")
+
+
+def test_large_c_on_near_constant_columns_reaches_the_optimum_in_the_dual():
+    """At C = 1e5 the dual's Schur complement for the intercept cancels to
+    nothing when near-constant columns (raw sigmas) nearly span the intercept:
+    the first step found no decrease and concepts were left at w = 0, a
+    constant classifier. The stable form must end where the primal ends."""
+    X, Y, S = raw_mu_sigma()
+    C = 1e5
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # every concept converges
+        dual = fit_logistic_batched(X, Y, S, C=C, space="dual")
+    primal = fit_logistic_batched(X, Y, S, C=C, space="primal")
+    assert (np.abs(dual[0]).max(axis=1) > 0).all()
+    f_dual, f_primal = objective(X, Y, S, *dual, C=C), objective(X, Y, S, *primal, C=C)
+    np.testing.assert_allclose(f_dual, f_primal, rtol=1e-9)
+
+
 def test_unconverged_fits_are_reported():
     Xtr, _, Y, S = make_problem(N=60, d=40, K=3, seed=8)
     with pytest.warns(RuntimeWarning, match="did not converge in 1 Newton steps"):

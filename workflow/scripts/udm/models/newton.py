@@ -281,7 +281,17 @@ def fit_dual(Gc, y, s, C, tol, max_iter, third_order):
     M = I + R G R (R = diag(sqrt(C s p (1-p)))); R M^-1 R G v equals
     (G + R^-2)^-1 G v, whose matrix is the Gram block plus a diagonal.  The
     unpenalized intercept is eliminated by a Schur complement.  Returns alpha,
-    b, whether it converged and an error flag (1: not positive definite)."""
+    b, whether it converged and an error flag (1: not positive definite).
+
+    v - (G + D)^-1 G v (D = R^-2) and the Schur complement 1^T cd - cd^T G
+    (G + D)^-1 1 are differences of near-equal terms when D is small (large C)
+    and the intercept is nearly in the span of X's columns (near-constant
+    columns, e.g. raw VAE sigmas): at C = 1e5 they can lose every digit, and
+    the step is no descent.  A step that finds no decrease is therefore redone,
+    and the concept finished, in the *stable* form, in float64: the same
+    quantities as solves with no subtraction, (G + D)^-1 D v and 1^T (G +
+    D)^-1 1.  Concepts whose steps all decrease f keep the first form bit for
+    bit."""
     n = Gc.shape[0]
     alpha = np.zeros(n)
     Ga = np.zeros(n)
@@ -294,6 +304,7 @@ def fit_dual(Gc, y, s, C, tol, max_iter, third_order):
     p = np.empty(n)
     inv_cd = np.empty(n)
     use64 = False
+    stable = False
     for _ in range(max_iter):
         gb = 0.0
         for i in range(n):
@@ -308,10 +319,17 @@ def fit_dual(Gc, y, s, C, tol, max_iter, third_order):
         gradient2 = v @ GV[0] + gb * gb
         while True:
             info = _factor_gram(Gc, inv_cd, M32, M64, use64)
-            Z = V - _solve(GV, M32, M64, use64)
-            GZ = _times(Z, Gc)
-            schur = max(cd.sum() - cd @ GZ[1], 1e-300)
-            db = (gb - cd @ GZ[0]) / schur
+            if stable:
+                # Z = (G + D)^-1 D V; with v = alpha + e, gb - cd^T G Z[0] = 1^T Z[0] - 1^T alpha
+                Z = _solve(V * inv_cd, M32, M64, use64)
+                GZ = _times(Z, Gc)
+                schur = max(Z[1].sum(), 1e-300)
+                db = (Z[0].sum() - alpha.sum()) / schur
+            else:
+                Z = V - _solve(GV, M32, M64, use64)
+                GZ = _times(Z, Gc)
+                schur = max(cd.sum() - cd @ GZ[1], 1e-300)
+                db = (gb - cd @ GZ[0]) / schur
             da = Z[0] - Z[1] * db
             Gda = GZ[0] - GZ[1] * db
             decrement = v @ Gda + gb * db
@@ -334,10 +352,14 @@ def fit_dual(Gc, y, s, C, tol, max_iter, third_order):
             third = cd * (1.0 - 2.0 * p) * dm * dm
             T = np.empty((1, n))
             T[0] = third
-            GT = _times(T, Gc)
-            Zt = T - _solve(GT, M32, M64, use64)
-            GZt = _times(Zt, Gc)
-            dbt = (third.sum() - cd @ GZt[0]) / schur
+            if stable:
+                Zt = _solve(T * inv_cd, M32, M64, use64)
+                GZt = _times(Zt, Gc)
+                dbt = Zt[0].sum() / schur
+            else:
+                Zt = T - _solve(_times(T, Gc), M32, M64, use64)
+                GZt = _times(Zt, Gc)
+                dbt = (third.sum() - cd @ GZt[0]) / schur
             ca, cGa, cb = da + 0.5 * (Zt[0] - Z[1] * dbt), Gda + 0.5 * (GZt[0] - GZ[1] * dbt), db + 0.5 * dbt
             cheb_slope = v @ cGa + gb * cb
             if cheb_slope > 0:
@@ -345,6 +367,9 @@ def fit_dual(Gc, y, s, C, tol, max_iter, third_order):
         dm = Gda + db
         finishing = 0.5 * decrement <= tol * max(1.0, abs(f))
         t = _step_size(finishing, f, slope, alpha @ Ga, alpha @ Gda, da @ Gda, m, dm, y, s, C)
+        if t == 0.0 and not stable:  # no decrease (t = 1 when finishing): redo the step in the stable form
+            stable = use64 = True
+            continue
         alpha = alpha - t * da
         Ga = Ga - t * Gda
         b -= t * db
