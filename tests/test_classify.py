@@ -9,6 +9,7 @@ from udm.core.artifacts import frame_of
 from udm.core.config import defaults
 from udm.core.errors import InputError
 from udm.models.classify import train_and_predict
+from udm.models.saved import FEATURES_INPUT
 
 GROUPS = {"color": 3, "shape": 4, "object": 5}
 CLASSES = ["apple", "banana", "cube", "lime"]
@@ -398,3 +399,48 @@ def test_classifier_rows_of_fits_whose_column_lists_have_one_length():
     assert by_concept.loc["cup", "columns"] == ["c2", "c3"]
     assert by_concept.loc["cup", "group"] == "shape" and by_concept.loc["red", "category"] == "color"
     assert df["fold"].tolist() == [0, 0, 1] and df["latent_dim"].isna().all()
+
+
+def test_unscaled_features_reach_the_solver_unscaled(baseline, monkeypatch):
+    """`classifier.standardize_features: false` gives LR and the predefined
+    baseline the features as extracted (the research code's LR); UDM's input
+    is untouched, so its probabilities stay bit for bit."""
+    import udm.models.methods as mth
+
+    seen = []
+    fit = mth.fit_logistic
+
+    def recording(Xtr, pos, neg, classifier):
+        seen.append(Xtr.copy())
+        return fit(Xtr, pos, neg, classifier)
+
+    monkeypatch.setattr(mth, "fit_logistic", recording)
+    args = make_inputs()
+    raw = args["features"].set_index("image_id").loc[np.sort(args["train_image_ids"][0].astype(str))]
+    columns = [c for c in raw.columns if "__" in c]
+    pred, _, _, scaling = train_and_predict(
+        **{**args, "params": {**CLASSIFIER, "standardize_features": False}}, return_models=True
+    )
+    first = raw[columns].to_numpy(np.float64)
+    assert any(X.shape == first.shape and np.array_equal(X, first) for X in seen)  # fold 0's LR, unscaled
+    colour = raw[[c for c in columns if c.startswith("color__")]].to_numpy(np.float64)
+    assert any(X.shape == colour.shape and np.array_equal(X, colour) for X in seen)  # the colour group's
+    rows = scaling[scaling["input"] == FEATURES_INPUT]
+    assert len(rows) == 4  # one identity per fold
+    assert all((np.asarray(m) == 0).all() and (np.asarray(s) == 1).all() for m, s in zip(rows["mean"], rows["scale"]))
+    new, base = frame_of(pred), baseline[0]
+    udm = (base["method"] == "udm").to_numpy()
+    np.testing.assert_array_equal(new.loc[udm, "probability"], base.loc[udm, "probability"])
+    lr = (base["method"] == "lr").to_numpy()
+    assert np.abs(new.loc[lr, "probability"].to_numpy() - base.loc[lr, "probability"].to_numpy()).max() > 1e-4
+
+
+def test_default_settings_standardize_the_features(baseline):
+    """The defaults (standardized features, balanced weights) are today's
+    results: naming them explicitly changes nothing."""
+    pred, _ = run(params={**CLASSIFIER, "standardize_features": True, "class_weight": "balanced"})
+    np.testing.assert_array_equal(pred["probability"], baseline[0]["probability"])
+    with pytest.raises(InputError, match="classifier.standardize_features"):
+        run(params={**CLASSIFIER, "standardize_features": "no"})
+    with pytest.raises(InputError, match="classifier.class_weight"):
+        run(params={**CLASSIFIER, "class_weight": "tiles"})

@@ -40,6 +40,8 @@ def test_default_config_is_valid_and_gets_defaults():
         (lambda c: c["experiments"]["table1"].update(latent_dims=[0, 50]), "latent_dims"),
         (lambda c: c["cv"].update(n_folds="four"), "n_folds"),
         (lambda c: c["classifier"].update(solver="newton"), "solver"),
+        (lambda c: c["classifier"].update(class_weight="tiles"), "class_weight"),
+        (lambda c: c["classifier"].update(standardize_features="no"), "standardize_features"),
     ],
 )
 def test_bad_key_is_rejected_with_its_name(change, key):

@@ -58,6 +58,28 @@ def test_balanced_weights_match_sklearn_compute_class_weight():
         class_weights(Y, inc, "weird")
 
 
+def test_tile_weights_equal_repeating_the_minority_rows():
+    """`class_weight: tile` is the research code's `minority *= n_major //
+    n_minor`: the same fit as on the minority's rows repeated that often."""
+    g = np.random.default_rng(4)
+    X = g.normal(size=(23, 6))
+    y = np.zeros(23)
+    y[:5] = 1.0  # 5 positives, 18 negatives: each positive 18 // 5 = 3 times
+    S = class_weights(y[None], np.ones((1, 23), bool), "tile")
+    np.testing.assert_array_equal(S[0], np.where(y == 1, 3.0, 1.0))
+    tiled = np.concatenate([np.tile(X[:5], (3, 1)), X[5:]])
+    tiled_y = np.concatenate([np.ones(15), np.zeros(18)])
+    for C in (1.0, 1e5):
+        weighted = fit_logistic_batched(X, y[None], S, C=C)
+        repeated = fit_logistic_batched(tiled, tiled_y[None], np.ones((1, 33)), C=C)
+        np.testing.assert_allclose(weighted[0], repeated[0], rtol=1e-6, atol=1e-8)
+        np.testing.assert_allclose(weighted[1], repeated[1], rtol=1e-6, atol=1e-8)
+    # the majority positive: the negatives are tiled; excluded rows stay 0; balanced classes 1 each
+    Y = np.array([[1, 1, 1, 1, 1, 0, 0, 0], [1, 1, 0, 0, 1, 0, 0, 0]], float)
+    inc = np.array([[1, 1, 1, 1, 1, 1, 1, 0], [1, 1, 1, 1, 0, 0, 0, 0]], bool)
+    np.testing.assert_array_equal(class_weights(Y, inc, "tile"), [[1, 1, 1, 1, 1, 2, 2, 0], [1, 1, 1, 1, 0, 0, 0, 0]])
+
+
 @pytest.mark.parametrize("d, mode", [(700, "balanced"), (50, "balanced"), (50, None)])
 def test_batched_agrees_with_sklearn(d, mode):
     Xtr, Xte, Y, S = make_problem(d=d, K=12, mode=mode, seed=d)

@@ -344,9 +344,20 @@ properties:
           UDM's classifiers (false - the paper: [mu, sigma] as the encoder gives it)
         type: boolean
         default: false
+      standardize_features:
+        description: >
+          standardize the visual features with training-fold statistics before the
+          feature and group classifiers (LR, predefined, svm, mlp); false gives them the
+          features as extracted (the original research code's LR). The VAE reads
+          standardized features either way
+        type: boolean
+        default: true
       C: {type: number, exclusiveMinimum: 0, default: 1.0}
       class_weight:
-        enum: [balanced, null]
+        description: >
+          balanced (weights n / (2 n_class)), tile (the minority class's rows repeated
+          n_majority // n_minority times: the original research code) or null
+        enum: [balanced, tile, null]
         default: balanced
       max_iter: {type: [integer, "null"], minimum: 1, maximum: 100000, default: null}
       category_groups:

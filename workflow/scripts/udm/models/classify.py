@@ -49,6 +49,8 @@ from udm.models.saved import (
 from udm.models.standardize import Standardizer
 
 SOLVERS = ("batched", "sklearn")
+# balanced (scikit-learn's), tile (the minority class repeated: the original research code) or none
+CLASS_WEIGHTS = ("balanced", "tile", None)
 # the classifier_summary artifact's columns and keys (udm.core.artifacts.SCHEMAS)
 SUMMARY_COLUMNS, SUMMARY_KEYS = SCHEMAS["classifier_summary"]
 PREDICTION_COLUMNS, PREDICTION_KEYS = SCHEMAS["predictions"]
@@ -107,7 +109,16 @@ def check_params(params: Mapping) -> dict:
     """The classifier settings of the validated config (config schema,
     `classifier`), checked; bad values raise InputError. `tol` is optional and
     not a config key: the solver benchmark sets it for the reference solver."""
-    required = ("solver", "C", "class_weight", "max_iter", "category_groups", "embedding", "standardize_embedding")
+    required = (
+        "solver",
+        "C",
+        "class_weight",
+        "max_iter",
+        "category_groups",
+        "embedding",
+        "standardize_embedding",
+        "standardize_features",
+    )
     missing = [k for k in required if k not in params]
     if missing:
         raise InputError(None, f"classifier settings lack {missing} (pass the validated config's classifier section)")
@@ -120,6 +131,7 @@ def check_params(params: Mapping) -> dict:
         "category_groups": dict(params["category_groups"]),
         "embedding": params["embedding"],
         "standardize_embedding": bool(params["standardize_embedding"]),
+        "standardize_features": params["standardize_features"],
     }
     if out["embedding"] not in ("mu_sigma", "mu"):
         raise InputError(None, f"classifier.embedding must be mu_sigma or mu, got {out['embedding']!r}")
@@ -127,8 +139,14 @@ def check_params(params: Mapping) -> dict:
         raise InputError(None, f"classifiers.solver must be one of {SOLVERS}, got {out['solver']!r}")
     if not isinstance(out["C"], (int, float)) or not out["C"] > 0:
         raise InputError(None, f"classifiers.C must be a number > 0, got {out['C']!r}")
-    if out["class_weight"] not in ("balanced", None):
-        raise InputError(None, f"classifiers.class_weight must be 'balanced' or null, got {out['class_weight']!r}")
+    if out["class_weight"] not in CLASS_WEIGHTS:
+        raise InputError(
+            None, f"classifier.class_weight must be 'balanced', 'tile' or null, got {out['class_weight']!r}"
+        )
+    if not isinstance(out["standardize_features"], bool):
+        raise InputError(
+            None, f"classifier.standardize_features must be true or false, got {out['standardize_features']!r}"
+        )
     if out["max_iter"] is not None and (not isinstance(out["max_iter"], int) or out["max_iter"] < 1):
         raise InputError(None, f"classifiers.max_iter must be a positive integer or null, got {out['max_iter']!r}")
     if out["tol"] is not None and (not isinstance(out["tol"], (int, float)) or not out["tol"] > 0):
@@ -212,6 +230,19 @@ def _rows(table: pd.DataFrame | pd.Index, ids: np.ndarray, what: str, source: st
 def _standardized(train: np.ndarray, test: np.ndarray) -> tuple[np.ndarray, np.ndarray, Standardizer]:
     scaler = Standardizer().fit(train)
     return scaler.transform(train).astype(np.float64), scaler.transform(test).astype(np.float64), scaler
+
+
+def feature_view(
+    train: np.ndarray, test: np.ndarray, fold: int, columns: Sequence[str], params: Mapping
+) -> tuple[np.ndarray, np.ndarray, Scaling]:
+    """The feature columns the feature and group methods read: standardized
+    with the training rows' statistics, or as extracted where
+    `classifier.standardize_features` is off (the original research code's
+    LR); and that standardization (the identity when off)."""
+    if not params["standardize_features"]:
+        return train, test, identity_scaling(fold, FEATURES_INPUT, None, None, columns)
+    Xtr, Xte, scaler = _standardized(train, test)
+    return Xtr, Xte, Scaling(fold, FEATURES_INPUT, None, None, list(columns), scaler.mean_, scaler.scale_)
 
 
 class EmbeddingParts:
@@ -607,8 +638,8 @@ def train_and_predict(
                 continue
             tr = _rows(feat_index, train_ids, f"fold {fold} training", _src(sources, "features"))
             te = _rows(feat_index, test_ids, f"fold {fold} test", _src(sources, "features"))
-            Xtr_all, Xte_all, scaler = _standardized(Xall[tr], Xall[te])
-            scalings.append(Scaling(fold, FEATURES_INPUT, None, None, all_columns, scaler.mean_, scaler.scale_))
+            Xtr_all, Xte_all, scaling = feature_view(Xall[tr], Xall[te], fold, all_columns, params)
+            scalings.append(scaling)
             tasks: list[_Task] = []  # the fold's solver calls, fitted together below
             for name, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
                 batch, method = batches[(name, view)], methods[name]

@@ -23,13 +23,13 @@ from udm.models.classify import (
     _embedding_view,
     _fold_tasks,
     _rows,
-    _standardized,
     _summary_frame,
     check_params,
     check_settings,
     feature_columns,
+    feature_view,
 )
-from udm.models.saved import FEATURES_INPUT, Fit, Scaling, classifier_frame, standardization_frame
+from udm.models.saved import Fit, Scaling, classifier_frame, standardization_frame
 
 
 def view_columns(columns: Mapping[str, list[str]], spec: str) -> list[str]:
@@ -87,8 +87,9 @@ def train_final_classifiers(
             FINAL_FOLD, settings, labels, negatives, train_inst, cats, columns, params, None, inputs_of
         )
         tr = _rows(feat, train_ids, "training", "features")
-        X, _, scaler = _standardized(feat[all_columns].to_numpy(dtype=np.float64)[tr], np.zeros((0, len(all_columns))))
-        scalings.append(Scaling(FINAL_FOLD, FEATURES_INPUT, None, None, all_columns, scaler.mean_, scaler.scale_))
+        Xall = feat[all_columns].to_numpy(dtype=np.float64)[tr]
+        X, _, scaling = feature_view(Xall, Xall[:0], FINAL_FOLD, all_columns, params)
+        scalings.append(scaling)
         col_pos = {c: i for i, c in enumerate(all_columns)}
         for name, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
             batch, method = batches[(name, view)], methods[name]

@@ -92,11 +92,14 @@ def announce_compile() -> bool:
     return True
 
 
-def class_weights(Y: np.ndarray, included: np.ndarray, mode: Literal["balanced"] | None) -> np.ndarray:
+def class_weights(Y: np.ndarray, included: np.ndarray, mode: Literal["balanced", "tile"] | None) -> np.ndarray:
     """Sample weights S (K x N) for labels Y (K x N, 0/1) and an inclusion mask.
 
     ``"balanced"`` follows scikit-learn's ``compute_class_weight``: a row of class
-    k gets n_included / (2 * n_included_of_class_k); ``None`` gives 1.  Excluded
+    k gets n_included / (2 * n_included_of_class_k).  ``"tile"`` is the
+    original research code's oversampling: the minority class's rows repeated
+    n_majority // n_minority times (a row repeated r times is a row of weight
+    r in the objective), the majority's once.  ``None`` gives 1.  Excluded
     rows get 0.
     """
     Y = np.asarray(Y)
@@ -106,13 +109,17 @@ def class_weights(Y: np.ndarray, included: np.ndarray, mode: Literal["balanced"]
     S = inc.astype(np.float64)
     if mode is None:
         return S
-    if mode != "balanced":
-        raise ValueError(f"class_weight must be 'balanced' or None, got {mode!r}")
+    if mode not in ("balanced", "tile"):
+        raise ValueError(f"class_weight must be 'balanced', 'tile' or None, got {mode!r}")
     pos = (Y == 1) & inc
     neg = (Y != 1) & inc
     n = inc.sum(axis=1, keepdims=True).astype(np.float64)
     n_pos = pos.sum(axis=1, keepdims=True)
     n_neg = neg.sum(axis=1, keepdims=True)
+    if mode == "tile":
+        w_pos = np.where((n_pos > 0) & (n_pos < n_neg), n_neg // np.maximum(n_pos, 1), 1.0)
+        w_neg = np.where((n_neg > 0) & (n_neg < n_pos), n_pos // np.maximum(n_neg, 1), 1.0)
+        return np.where(pos, w_pos, 0.0) + np.where(neg, w_neg, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         w_pos = np.where(n_pos > 0, n / (2.0 * n_pos), 0.0)
         w_neg = np.where(n_neg > 0, n / (2.0 * n_neg), 0.0)
