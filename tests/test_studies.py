@@ -194,3 +194,70 @@ def test_crossed_study_dry_run_plans_its_variants_and_heat_map(tmp_path):
     # the dataset and 3 variants (standardized; C 0.1; both), sharing the dataset's VAEs
     assert stats["train_classifiers"] == "4" and stats["pretrain_vae"] == "1"
     assert stats["plot_study_heatmap"] == "1" and "plot_study" not in stats
+
+
+RESEARCH = yaml.safe_load((REPO / ".test" / "config" / "research_code_study.yaml").read_text())
+
+
+def tiny_research_config(**study_changes) -> dict:
+    default = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    studies = {name: {**spec, **study_changes} for name, spec in RESEARCH["studies"].items()}
+    return validated({**default, **TINY, **RESEARCH, "studies": studies})
+
+
+def test_a_set_of_settings_is_one_row_with_one_variant_run_for_both_methods():
+    rows, overrides = study_rows(tiny_research_config())
+    by_factor = {r.factor: r for r in rows if not r.default}
+    both = by_factor["research code"]
+    run = "tiny/variants/C_100000+standardize_features_false+class_weight_tile"
+    assert both.method_run == both.lr_run == run  # the settings reach LR: LR from the variant too
+    assert both.value == "C=100000, standardize_features=false, class_weight=tile"
+    assert overrides[run] == {"classifier": {"C": 100000.0, "standardize_features": False, "class_weight": "tile"}}
+    # each alone shares the one-factor variants' names; C=1 is the default row
+    assert by_factor["classifier.class_weight"].lr_run == "tiny/variants/class_weight_tile"
+    assert [r.label for r in rows if r.default] == ["classifier.C=1"]
+    plan = Plan(tiny_research_config())
+    assert plan.section(run, "classifier")["standardize_features"] is False
+    assert plan.settings(run, "kernel", "p50")[0]["methods"] == ["lr", "udm"]
+
+
+def test_a_set_of_default_values_is_the_default_row_and_sets_are_not_crossed():
+    import pytest
+
+    from udm.core.errors import InputError
+
+    same = [{"set": {"classifier.C": 1.0, "classifier.class_weight": "balanced"}, "name": "pipeline"}]
+    rows, overrides = study_rows(tiny_research_config(factors=same))
+    assert [(r.factor, r.default, r.method_run) for r in rows] == [("pipeline", True, "tiny")] and not overrides
+    with pytest.raises(InputError, match=r"studies\.tiny_research_code\.factors.*crossed"):
+        study_rows(tiny_research_config(design="crossed"))
+
+
+def test_a_set_factor_is_validated_naming_the_key():
+    import pytest
+
+    bad = [{"set": {"latent_dim": 4}}]
+    with pytest.raises(Exception, match="latent_dim"):
+        tiny_research_config(factors=bad)
+
+
+def test_research_code_study_dry_run_plans_its_variants(tmp_path):
+    """config/studies/research_code.yaml over the default config: 4 variant
+    runs (all three settings, each alone) for kernel and cnn, Spanish in the
+    kernel jobs, two tables and plots."""
+    cmd = [
+        sys.executable, "-m", "snakemake", "-n", "--cores", "1", "--snakefile", str(REPO / "Snakefile"),
+        "--directory", str(tmp_path), "--configfile", str(REPO / "config" / "studies" / "research_code.yaml"),
+    ]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    stats = dict(line.split() for line in out.split("Job stats:")[1].splitlines()[3:] if len(line.split()) == 2)
+    # the default experiments' 4 (3 feature sets of synthetic, 1 of synthetic_large) + 4 variants x 2 feature sets
+    assert stats["train_classifiers"] == "12" and stats["pretrain_vae"] == "4"  # the variants read the dataset's VAEs
+    assert stats["make_study_tables"] == "2" and stats["plot_study"] == "2"
+    assert "results/synthetic/variants/C_100000+standardize_features_false+class_weight_tile/" in out
+
+
+def test_research_code_study_tiny_dry_run(tmp_path):
+    stats = dry_run_stats(tmp_path, "research_code_study.yaml")
+    # the dataset's kernel job and the 4 variants' (the set; C; unscaled features; tile)
+    assert stats["train_classifiers"] == "5" and stats["evaluate_predictions"] == "5"

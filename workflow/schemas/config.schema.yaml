@@ -227,7 +227,10 @@ $defs:
         items:
           type: object
           additionalProperties: false
-          required: [key, values]
+          # {key, values}: one row per value; {set}: one row changing several settings at once
+          oneOf:
+            - required: [key, values]
+            - required: [set]
           properties:
             key:
               description: >
@@ -235,6 +238,14 @@ $defs:
                 or "methods.<method>.params.<name>", a parameter of the study's method
               type: string
             values: {type: array, minItems: 1}
+            set:
+              description: >
+                settings changed together in one row ("<section>.<key>": value, of labels /
+                negatives / vae / classifier); one_at_a_time studies only
+              type: object
+              minProperties: 1
+              propertyNames: {pattern: "^(labels|negatives|vae|classifier)\\.[A-Za-z0-9_.]+$"}
+            name: {type: string, description: "the set's row name in the table (default - its keys)"}
 
 properties:
   seed:

@@ -14,6 +14,12 @@ itself (a classifier setting reuses the labels and the VAEs; a VAE setting
 reuses the labels and LR's predictions), so nothing is computed twice. The
 factor `latent_dim` needs no variant: the dataset's own VAEs of that size serve.
 
+A factor may instead be one *set* of settings changed together (`{set:
+{classifier.C: 100000, classifier.class_weight: tile}, name: ...}`): one row,
+whose variant run changes them all at once (named as a crossed study's,
+`.../variants/C_100000+class_weight_tile`), with LR from that run unless every
+setting is UDM's alone. A set names settings of the variant sections only.
+
 A *crossed* study (`design: crossed`) has one row per combination of its
 factors' values, to measure interactions (does raw Z's gain depend on C?). Its
 variant runs change every non-default setting of a combination at once
@@ -192,11 +198,15 @@ def study_rows(config: dict, inputs: dict[str, str] | None = None) -> tuple[list
         # a method that reads no embedding has no latent size
         latent = int(study["latent_dim"]) if inputs[method] == "embedding" else None
         for factor in study["factors"]:
-            _check_factor(config, name, factor["key"], inputs)
+            for key in factor_keys(factor):
+                _check_factor(config, name, key, inputs)
         if study.get("design", "one_at_a_time") == "crossed":
             rows += _crossed_rows(config, name, overrides, latent)
             continue
         for factor in study["factors"]:
+            if "set" in factor:
+                rows.append(_set_row(config, name, factor, overrides, latent))
+                continue
             key = factor["key"]
             for value in factor["values"]:
                 if key == LATENT_FACTOR:
@@ -214,6 +224,31 @@ def study_rows(config: dict, inputs: dict[str, str] | None = None) -> tuple[list
         for run, entry in predefined_runs(config, name).items():
             overrides[run] = entry["overrides"]
     return rows, overrides
+
+
+def factor_keys(factor: dict) -> list[str]:
+    """The settings a factor names: its key, or the keys of its set."""
+    return list(factor["set"]) if "set" in factor else [factor["key"]]
+
+
+def _set_row(config: dict, name: str, factor: dict, overrides: dict[str, dict[str, dict]], latent) -> StudyRow:
+    """The row of a factor that changes a set of settings at once; adds its
+    variant run's overrides to `overrides`."""
+    study = config["studies"][name]
+    dataset, method = study["dataset"], study_method(config, name)
+    chosen = dict(factor["set"])
+    bad = [k for k in chosen if k == LATENT_FACTOR or k.startswith(METHOD_PARAMS)]
+    if bad:
+        _fail(f"studies.{name}.factors", f"'{bad[0]}': a set names settings of {', '.join(VARIANT_SECTIONS)} only")
+    changed = {k: v for k, v in chosen.items() if v != setting(config, k)}
+    run = crossed_run(dataset, changed) if changed else dataset
+    for key, value in changed.items():
+        _override(overrides, run, key, value)
+    # LR from the variant when any of its settings reaches LR (C, class weights, features, labels)
+    lr_run = dataset if all(reads_lr_of_dataset(k) for k in changed) else run
+    value = ", ".join(f"{k.split('.')[-1]}={format_value(v)}" for k, v in chosen.items())
+    label = factor.get("name") or " + ".join(chosen)
+    return StudyRow(name, label, value, not changed, run, lr_run, latent, tuple(chosen.items()), method)
 
 
 def _check_method(config: dict, name: str, inputs: dict[str, str]) -> None:
@@ -277,6 +312,10 @@ def _crossed_rows(config: dict, name: str, overrides: dict[str, dict[str, dict]]
     variant runs' overrides to `overrides`."""
     study = config["studies"][name]
     dataset, method = study["dataset"], study_method(config, name)
+    if any("set" in f for f in study["factors"]):
+        _fail(
+            f"studies.{name}.factors", "a crossed study crosses {key, values} factors; a set belongs to one_at_a_time"
+        )
     keys = [f["key"] for f in study["factors"]]
     if len(set(keys)) != len(keys):
         _fail(f"studies.{name}.factors", "a crossed study names each key once")

@@ -37,6 +37,8 @@ def check_study_params(config: Mapping, methods: Mapping[str, Method]) -> None:
     which checks that the factor names the study's method."""
     for name in config["run_studies"]:
         for factor in config["studies"][name]["factors"]:
+            if "set" in factor:  # a set names no method parameter (udm.core.studies)
+                continue
             method_param = split_method_param(factor["key"])
             if method_param is None:
                 continue
