@@ -58,6 +58,28 @@ def test_balanced_weights_match_sklearn_compute_class_weight():
         class_weights(Y, inc, "weird")
 
 
+def test_tile_weights_equal_repeating_the_minority_rows():
+    """`class_weight: tile` is the research code's `minority *= n_major //
+    n_minor`: the same fit as on the minority's rows repeated that often."""
+    g = np.random.default_rng(4)
+    X = g.normal(size=(23, 6))
+    y = np.zeros(23)
+    y[:5] = 1.0  # 5 positives, 18 negatives: each positive 18 // 5 = 3 times
+    S = class_weights(y[None], np.ones((1, 23), bool), "tile")
+    np.testing.assert_array_equal(S[0], np.where(y == 1, 3.0, 1.0))
+    tiled = np.concatenate([np.tile(X[:5], (3, 1)), X[5:]])
+    tiled_y = np.concatenate([np.ones(15), np.zeros(18)])
+    for C in (1.0, 1e5):
+        weighted = fit_logistic_batched(X, y[None], S, C=C)
+        repeated = fit_logistic_batched(tiled, tiled_y[None], np.ones((1, 33)), C=C)
+        np.testing.assert_allclose(weighted[0], repeated[0], rtol=1e-6, atol=1e-8)
+        np.testing.assert_allclose(weighted[1], repeated[1], rtol=1e-6, atol=1e-8)
+    # the majority positive: the negatives are tiled; excluded rows stay 0; balanced classes 1 each
+    Y = np.array([[1, 1, 1, 1, 1, 0, 0, 0], [1, 1, 0, 0, 1, 0, 0, 0]], float)
+    inc = np.array([[1, 1, 1, 1, 1, 1, 1, 0], [1, 1, 1, 1, 0, 0, 0, 0]], bool)
+    np.testing.assert_array_equal(class_weights(Y, inc, "tile"), [[1, 1, 1, 1, 1, 2, 2, 0], [1, 1, 1, 1, 0, 0, 0, 0]])
+
+
 @pytest.mark.parametrize("d, mode", [(700, "balanced"), (50, "balanced"), (50, None)])
 def test_batched_agrees_with_sklearn(d, mode):
     Xtr, Xte, Y, S = make_problem(d=d, K=12, mode=mode, seed=d)
@@ -147,6 +169,39 @@ def test_ill_conditioned_systems_still_reach_the_optimum():
         assert (np.abs(C * r.sum(1, keepdims=True)) / scale).max() < 1e-6
         f[space] = objective(X, Y, S, coef, intercept, C=C)
     np.testing.assert_allclose(f["dual"], f["primal"], rtol=1e-10)
+
+
+def raw_mu_sigma(seed=0, N=400, latent=100, active=15, K=12):
+    """A raw VAE embedding [mu, sigma] at 10% data: most latent units collapsed
+    (mu ~ 0, sigma ~ 1, near-constant), 20-60 rows per concept (the dual)."""
+    g = np.random.default_rng(seed)
+    mu = np.hstack([g.normal(size=(N, active)), 0.01 * g.normal(size=(N, latent - active))])
+    sigma = np.hstack([0.1 + 0.02 * g.random((N, active)), 0.99 + 0.002 * g.random((N, latent - active))])
+    Y, inc = np.zeros((K, N)), np.zeros((K, N), bool)
+    for k in range(K):
+        score = mu[:, :active] @ g.normal(size=active) + 2.0 * g.normal(size=N)
+        Y[k] = score > np.quantile(score, 0.8)
+        n = int(g.integers(20, 60))
+        pos = g.choice(np.flatnonzero(Y[k] == 1), size=n // 3, replace=False)
+        inc[k, pos] = True
+        inc[k, g.choice(np.flatnonzero(Y[k] == 0), size=n - n // 3, replace=False)] = True
+    return np.hstack([mu, sigma]), Y, class_weights(Y, inc, "balanced")
+
+
+def test_large_c_on_near_constant_columns_reaches_the_optimum_in_the_dual():
+    """At C = 1e5 the dual's Schur complement for the intercept cancels to
+    nothing when near-constant columns (raw sigmas) nearly span the intercept:
+    the first step found no decrease and concepts were left at w = 0, a
+    constant classifier. The stable form must end where the primal ends."""
+    X, Y, S = raw_mu_sigma()
+    C = 1e5
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # every concept converges
+        dual = fit_logistic_batched(X, Y, S, C=C, space="dual")
+    primal = fit_logistic_batched(X, Y, S, C=C, space="primal")
+    assert (np.abs(dual[0]).max(axis=1) > 0).all()
+    f_dual, f_primal = objective(X, Y, S, *dual, C=C), objective(X, Y, S, *primal, C=C)
+    np.testing.assert_allclose(f_dual, f_primal, rtol=1e-9)
 
 
 def test_unconverged_fits_are_reported():

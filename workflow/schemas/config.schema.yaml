@@ -227,7 +227,10 @@ $defs:
         items:
           type: object
           additionalProperties: false
-          required: [key, values]
+          # {key, values}: one row per value; {set}: one row changing several settings at once
+          oneOf:
+            - required: [key, values]
+            - required: [set]
           properties:
             key:
               description: >
@@ -235,6 +238,14 @@ $defs:
                 or "methods.<method>.params.<name>", a parameter of the study's method
               type: string
             values: {type: array, minItems: 1}
+            set:
+              description: >
+                settings changed together in one row ("<section>.<key>": value, of labels /
+                negatives / vae / classifier); one_at_a_time studies only
+              type: object
+              minProperties: 1
+              propertyNames: {pattern: "^(labels|negatives|vae|classifier)\\.[A-Za-z0-9_.]+$"}
+            name: {type: string, description: "the set's row name in the table (default - its keys)"}
 
 properties:
   seed:
@@ -344,9 +355,20 @@ properties:
           UDM's classifiers (false - the paper: [mu, sigma] as the encoder gives it)
         type: boolean
         default: false
+      standardize_features:
+        description: >
+          standardize the visual features with training-fold statistics before the
+          feature and group classifiers (LR, predefined, svm, mlp); false gives them the
+          features as extracted (the original research code's LR). The VAE reads
+          standardized features either way
+        type: boolean
+        default: true
       C: {type: number, exclusiveMinimum: 0, default: 1.0}
       class_weight:
-        enum: [balanced, null]
+        description: >
+          balanced (weights n / (2 n_class)), tile (the minority class's rows repeated
+          n_majority // n_minority times: the original research code) or null
+        enum: [balanced, tile, null]
         default: balanced
       max_iter: {type: [integer, "null"], minimum: 1, maximum: 100000, default: null}
       category_groups:
