@@ -44,3 +44,13 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
     if _left_out:
         tiers = ", ".join(f"{n} {tier} (-m {tier})" for tier, n in sorted(_left_out.items()))
         terminalreporter.write_line(f"tests of other tiers not run here: {tiers}; .ci/run runs every tier")
+
+
+@pytest.fixture(scope="session")
+def plugin_run(tmp_path_factory):
+    """The tiny workflow with the example plug-in, final models and `predict`,
+    finished once for every module that reads it (test_plugins.py, and
+    test_rerun_matrix.py's dry runs on a copy): (workdir, plug-in file, config args)."""
+    from test_plugins import finished_plugin_run
+
+    return finished_plugin_run(tmp_path_factory.mktemp("plugin"))

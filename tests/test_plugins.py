@@ -48,17 +48,28 @@ def with_plugin(workdir: Path, name: str = "nearest_centroid") -> Path:
     return target
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    workdir = tmp_path_factory.mktemp("plugin")
+# every target of the tiny workflow with the plug-in: what the run below finishes
+TARGETS = ("all", "models", "predict")
+
+
+def finished_plugin_run(workdir: Path) -> tuple[Path, Path, list[str]]:
+    """The tiny workflow with the plug-in, final models and `predict` on new
+    images, run to completion in `workdir`: (workdir, the plug-in's file, the
+    --configfile arguments). conftest.py's `plugin_run` runs it once for every
+    module that reads it."""
     plugin = with_plugin(workdir)
     generate_synthetic(TINY["datasets"]["tiny"]["synthetic"], ["en"], TINY["seed"] + 1000, workdir / "new_objects")
     predict = workdir / "predict.yaml"
     spec = {"name": "fresh", "dataset": "tiny", "images": LAYOUT, "method": "centroid", "words": ["red", "banana"]}
     predict.write_text(yaml.safe_dump({"predict": spec}))
     configs = ["--configfile", str(TINY_CONFIG), str(PLUGIN_CONFIG), str(predict)]
-    snakemake(workdir, "tables", "models", "predict", *configs)
+    snakemake(workdir, *TARGETS, *configs)
     return workdir, plugin, configs
+
+
+@pytest.fixture(scope="module")
+def run(plugin_run):
+    return plugin_run
 
 
 def test_the_plugin_is_scored_on_the_same_test_images_as_the_paper_methods(run):
@@ -102,7 +113,7 @@ def test_editing_the_plugin_reruns_its_classifier_jobs_and_what_follows_only(run
     text = plugin.read_text()
     try:
         plugin.write_text(text + "\n# an edit\n")
-        dry = snakemake(workdir, "tables", "models", "predict", *configs, "--dry-run")
+        dry = snakemake(workdir, *TARGETS, *configs, "--dry-run")
         out = dry.stdout + dry.stderr
         for rerun in (
             "train_classifiers",

@@ -6,6 +6,10 @@ executor: slurm
 jobs: 50
 latency-wait: 60
 rerun-incomplete: true
+# code changes rerun jobs through their params' code digests (workflow/rules/
+# common.smk, code_digest), by content; Snakemake's own code trigger would
+# rerun every script rule after a touch or a fresh clone (script mtimes)
+rerun-triggers: [mtime, params, input, software-env]
 show-failed-logs: true
 printshellcmds: true
 

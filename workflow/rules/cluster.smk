@@ -17,6 +17,7 @@ localrules:
     plot_study_heatmap,
     measure_embedding_scale,
     record_visual_inputs,
+    record_instance_inputs,
     plot_predictions,
     tabulate_calibration,
     all,

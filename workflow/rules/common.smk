@@ -27,6 +27,7 @@ from udm.core.studies import (  # noqa: E402
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
 from udm.data.ingest.manifest import (  # noqa: E402
     image_manifest_digest,
+    instance_inputs_digest,
     source_digest,
     source_files,
     visual_inputs_digest,
@@ -70,10 +71,14 @@ LIBRARY = Library(SCRIPTS)
 
 
 def code_digest(script):
-    """Params: a digest of the library modules a rule script imports, at any
-    depth (udm.core.code_digest). Editing one reruns exactly the jobs whose
-    stage imports it, and what follows; comments and formatting do not count."""
-    return LIBRARY.digest(SCRIPTS / f"{script}.py")
+    """Params: a digest of a rule script and of the library modules it imports,
+    at any depth (udm.core.code_digest). Editing one reruns exactly the jobs
+    whose stage imports it, and what follows; comments and formatting do not
+    count. This is the workflow's code trigger: the profiles leave out
+    Snakemake's own, which reruns a script rule whenever the script's mtime is
+    newer than its outputs (a touch, a fresh clone, a branch switched back)."""
+    path = SCRIPTS / f"{script}.py"
+    return f"{LIBRARY.parse(path)[1]}:{LIBRARY.digest(path)}"
 
 
 def stage_params(value):
@@ -97,6 +102,12 @@ def from_dataset(pattern):
     """Input function: `pattern` for the job's wildcards, with a variant run
     reading its dataset's file (stages upstream of every study setting)."""
     return lambda wc: expand(pattern, **{**dict(wc.items()), "dataset": base_dataset(wc.dataset)})[0]
+
+
+def ancient_from_dataset(pattern):
+    """from_dataset, as an `ancient` input: its timestamp does not count."""
+    find = from_dataset(pattern)
+    return lambda wc: ancient(find(wc))
 
 
 def section(name):

@@ -39,10 +39,31 @@ rule prepare_dataset:
         "../scripts/prepare_dataset.py"
 
 
+# The digest of what the instances and images tables are made of (the visual
+# inputs and, where ids in the text can state a class, the text files), as a
+# file rewritten exactly when it changes. The VAEs and the contact sheet read
+# those tables (and the folds) as `ancient` inputs and rerun through this
+# file, so a description edit, which rewrites every dataset table, leaves them.
+rule record_instance_inputs:
+    output:
+        digest="results/{dataset}/dataset/instance_inputs.txt",
+    log:
+        "logs/{dataset}/record_instance_inputs.log",
+    localrule: True
+    params:
+        digest=lambda wc: instance_inputs_digest(config["datasets"][wc.dataset], config["seed"]),
+        # the dataset stage's code makes the tables and the folds: editing it reruns the VAEs
+        code=code_digest("prepare_dataset"),
+    shell:
+        "echo {params.digest} > {output.digest} 2> {log}"
+
+
 rule plot_contact_sheet:
+    # str(): ancient() flags its argument in place, and the dataset rule's own output must stay plain
     input:
-        images=rules.prepare_dataset.output.images,
-        instances=rules.prepare_dataset.output.instances,
+        images=ancient(str(rules.prepare_dataset.output.images)),
+        instances=ancient(str(rules.prepare_dataset.output.instances)),
+        instance_inputs=rules.record_instance_inputs.output.digest,
     output:
         sheet=report(
             "results/{dataset}/dataset/contact_sheet.png",

@@ -10,8 +10,11 @@
 rule pretrain_vae:
     input:
         features=feature_inputs,
-        images=from_dataset(rules.prepare_dataset.output.images),
-        folds=from_dataset(rules.prepare_dataset.output.folds),
+        # ancient: a dataset rerun rewrites these; they count through instance_inputs
+        # (what instances, classes and images are made of) and params n_folds, seed
+        images=ancient_from_dataset(rules.prepare_dataset.output.images),
+        folds=ancient_from_dataset(rules.prepare_dataset.output.folds),
+        instance_inputs=from_dataset(rules.record_instance_inputs.output.digest),
     output:
         embeddings=directory("results/{dataset}/embeddings/{fs}"),
         models=directory("results/{dataset}/models/vae/{fs}"),
@@ -32,6 +35,7 @@ rule pretrain_vae:
         numerics=NUMERICS,
         runs=lambda wc: PLAN.vae_runs(wc.dataset, wc.fs),
         vae=section("vae"),
+        n_folds=config["cv"]["n_folds"],
         seed=config["seed"],
         code=code_digest("pretrain_vae"),
     script:

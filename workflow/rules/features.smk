@@ -15,6 +15,8 @@ rule record_visual_inputs:
     localrule: True
     params:
         digest=lambda wc: visual_inputs_digest(config["datasets"][wc.dataset], config["seed"]),
+        # the dataset stage's code makes the images table: editing it reruns the features
+        code=code_digest("prepare_dataset"),
     shell:
         "echo {params.digest} > {output.digest} 2> {log}"
 

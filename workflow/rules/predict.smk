@@ -28,7 +28,10 @@ rule predict_words:
         predict=stage_params(DEPLOY.predict),
         # the final models' methods beyond the paper's (a saved model is loaded by its method)
         methods=method_params(config["models"]["methods"]),
-        features=stage_params(config["features"]),
+        # the options of the prediction's own feature extractors: another's (cnn for kernel) reruns nothing
+        features=lambda wc: stage_params(
+            {b: o for b, o in config["features"].items() if b in feature_set_bases(DEPLOY.predict["feature_set"])}
+        ),
         dataset_features=lambda wc: stage_params(config["datasets"][wc.dataset].get("features") or {}),
         # changes when a new image is edited, added or removed (a params change reruns the job)
         image_manifest=image_manifest_digest({"source": "files", "images": (DEPLOY.predict or {}).get("images")}),

@@ -6,10 +6,9 @@
 
 
 rule compile_solver:
-    input:
-        # editing the solver recompiles it
-        workflow.source_path("../scripts/udm/models/newton.py"),
-        workflow.source_path("../scripts/udm/models/logistic.py"),
+    # no file inputs: an edit of the solver's modules reruns it through params
+    # code (their syntax trees), and a checkout moved to another path, whose
+    # absolute source paths would differ, reruns nothing
     output:
         marker="results/.cache/solver_compiled.txt",
     log:

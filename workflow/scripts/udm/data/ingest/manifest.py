@@ -154,3 +154,24 @@ def visual_inputs_digest(spec: Mapping, seed: int, cache: DigestCache | None = N
         }
     text = json.dumps(parts, sort_keys=True, default=str)
     return hashlib.blake2b(text.encode(), digest_size=16).hexdigest()
+
+
+def classes_from_text(spec: Mapping) -> bool:
+    """Whether description or annotation ids can decide an instance's class:
+    not when a {class} image folder or `class_regex` states every instance's
+    class (a text disagreeing with them is an error, udm.data.ingest.assemble)."""
+    images = spec.get("images") or {}
+    return not ("{class}" in str(images.get("rgb_pattern", "")) or spec.get("class_regex"))
+
+
+def instance_inputs_digest(spec: Mapping, seed: int, cache: DigestCache | None = None) -> str:
+    """One digest of what a dataset's instances (ids, classes) and images
+    tables are made from: the visual inputs and, where they can state classes,
+    the description and category files. The folds follow from these, the seed
+    and `cv.n_folds`; a description edit that cannot move an instance to
+    another class leaves this digest, and so the VAEs, alone."""
+    parts = {"visual": visual_inputs_digest(spec, seed, cache)}
+    if spec["source"] == "files" and classes_from_text(spec):
+        parts["text"] = files_digest(source_files(spec), cache)
+    text = json.dumps(parts, sort_keys=True)
+    return hashlib.blake2b(text.encode(), digest_size=16).hexdigest()
