@@ -23,12 +23,13 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 from test_ingest import INSTANCES, feature_csv, gls_lines, uw_spec, uw_tree, write_bytes, write_gls
 
 from udm.core.artifacts import ArtifactError, read_metadata, read_table
-from udm.core.errors import InputError
+from udm.core.errors import InputError, NotWritableError
 from udm.data.folds import assign_folds
 from udm.data.ingest.assemble import ingest_dataset
 from udm.data.ingest.textio import read_text
@@ -38,6 +39,7 @@ from udm.data.table_header import table_fits
 REPO = Path(__file__).resolve().parents[1]
 TINY_CONFIG = REPO / ".test" / "config" / "config.yaml"
 TINY = yaml.safe_load(TINY_CONFIG.read_text())
+DEFAULTS = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
 
 
 @dataclass(frozen=True)
@@ -196,6 +198,106 @@ def predict_table(columns: list[str], feature_set: str, train: list[str] | None 
     return build
 
 
+def no_testable_concept(d: Path):
+    """3 classes x 4 instances, 2 folds: the words frequent enough to be concepts
+    are used by every test instance of their fold or by none (the defect of a
+    crash in the evaluation, after training)."""
+    from udm.text.negatives import labels_and_negatives_by_fraction
+    from udm.text.tokenize import keep_words_with, tokenize_descriptions
+
+    instances = pd.DataFrame(
+        {"instance_id": [f"{c}_{i}" for c in ("apple", "bowl", "lemon") for i in range(1, 5)]}
+    ).assign(**{"class": lambda t: t["instance_id"].str.split("_").str[0]})
+    folds = assign_folds(instances, 2, seed=0)
+    fold_of = dict(zip(folds["instance_id"], folds["fold"]))
+    rows, k = [], 0
+    for inst, cls in zip(instances["instance_id"], instances["class"]):
+        word = "shiny" if fold_of[inst] == 0 or (k := k + 1) <= 3 else "dull"
+        rows += [(f"{inst}#{j}", inst, "en", "a", f"a {word} {cls}") for j in range(2)]
+    descriptions = pd.DataFrame(rows, columns=["description_id", "instance_id", "language", "annotator", "text"])
+    tokens = tokenize_descriptions(descriptions, "en", stem=False, keep_words=keep_words_with([]))
+    labels = {**DEFAULTS["labels"], "min_positive_instances": 3}
+    return lambda: list(
+        labels_and_negatives_by_fraction(
+            tokens,
+            folds,
+            descriptions,
+            [1.0],
+            0,
+            label_params=labels,
+            pvdm_params=DEFAULTS["negatives"]["pvdm"],
+            keep_fraction=0.5,
+            strategies=["all"],
+            map_units=map,
+        )
+    )
+
+
+def feature_set_twice(d: Path):
+    from udm.core.plan import load_experiments
+
+    experiment = {**TINY["experiments"]["tiny_table"], "features": ["kernel+kernel"]}
+    config = {**TINY, "experiments": {"tiny_table": experiment}, "run_experiments": ["tiny_table"]}
+    config["datasets"] = {"tiny": {"source": "synthetic", **TINY["datasets"]["tiny"]}}
+    return lambda: load_experiments(config)
+
+
+def description_folder(d: Path):
+    spec = _uw(d)
+    (d / "en.txt").unlink()
+    (d / "en.txt").mkdir()
+    return ingest(d, spec)
+
+
+def bom_mid_file(d: Path):
+    lines = gls_lines()
+    lines[2] = "\ufeff" + lines[2]
+    spec = _uw(d, lines=lines)
+    return ingest(d, spec)
+
+
+def empty_predict_folder(d: Path):
+    from udm.data.ingest.manifest import check_image_folder
+
+    (d / "new").mkdir()
+    images = {"root": str(d / "new"), "rgb_pattern": "{class}/{instance}/{image}_rgb.png"}
+    return lambda: check_image_folder(images, "predict.images")
+
+
+def read_only_results(d: Path):
+    from udm.core.artifacts import write_table
+
+    folder = d / "results"
+    folder.mkdir()
+    folder.chmod(0o555)
+    if os.access(folder, os.W_OK):  # root writes a read-only folder anyway
+        pytest.skip("run as root: a read-only folder is writable")
+    table = pd.DataFrame({"instance_id": ["a"], "fold": np.array([0], np.int16)})
+    return lambda: write_table(table, folder / "folds.parquet", "folds")
+
+
+def wordless_instance(d: Path):
+    from udm.core.artifacts import write_table
+    from udm.stages.tokenize_descriptions import main
+
+    texts = {"apple_1": "a red apple", "apple_2": "it is the ...", "bowl_1": "a blue bowl"}
+    descriptions = pd.DataFrame(
+        {
+            "description_id": [f"{i}#0" for i in texts],
+            "instance_id": list(texts),
+            "language": "en",
+            "annotator": "a",
+            "text": list(texts.values()),
+        }
+    )
+    write_table(descriptions, d / "descriptions.parquet", "descriptions")
+    outputs = {"tokens": d / "tokens.parquet", "mentions": d / "mentions.parquet"}
+    params = {"tokenize": {"stem": False, "extra_keep_words": []}}
+    return lambda: main(
+        inputs={"descriptions": d / "descriptions.parquet"}, outputs=outputs, params=params, wildcards={"lang": "en"}
+    )
+
+
 GREY = np.full((6, 5), 90, np.uint8)
 RGB_PATH = "apple/apple_1/apple_1_1_1_crop.png"
 DEPTH_PATH = "apple/apple_1/apple_1_1_1_depthcrop.png"
@@ -214,10 +316,21 @@ CASES = [
     Case("utf16_be_no_bom", "encoding", utf16_be_description, "error", ("not UTF-8 (looks like UTF-16 BE)",)),
     Case("latin1", "encoding", latin1_description, "error", ("en.txt:9:", "invalid UTF-8", "save the file as UTF-8")),
     Case("utf8_bom", "encoding", utf8_bom_description, "accepted"),
+    Case("bom_mid_file", "encoding", bom_mid_file, "error", ("en.txt:3:", "byte-order mark (U+FEFF) in the middle")),
     # description lines
     Case("nul_byte", "descriptions", nul_in_description, "warning", ("en.txt", "NUL byte", "line(s) 2")),
     Case("no_comma", "descriptions", no_comma_line, "error", ("en.txt:9:", "no comma")),
     Case("unknown_id", "descriptions", unknown_id_line, "error", ("en.txt:9:", "'apple_9'", "no known instance")),
+    Case(
+        "description_path_folder", "descriptions", description_folder, "error", ("en.txt:", "is a folder, not a file")
+    ),
+    Case(
+        "wordless_instance",
+        "descriptions",
+        wordless_instance,
+        "warning",
+        ("1 instance(s) whose descriptions hold only stop words or punctuation", "apple_2"),
+    ),
     # annotations
     Case(
         "bare_id_object_first",
@@ -272,6 +385,20 @@ CASES = [
         ("apple_1_1_1_depthcrop.png", "8-bit", "16-bit"),
     ),
     Case("truncated_png", "images", truncated_png, "error", ("apple_1_1_1_crop.png", "cannot be read")),
+    Case(
+        "depth_saturated",
+        "images",
+        image_change(DEPTH_PATH, np.full((6, 5), 65535, np.uint16)),
+        "warning",
+        ("1 depth map(s) vary by less than 5 mm", "apple_1_1_1_depthcrop.png", "saturated at 65535"),
+    ),
+    Case(
+        "depth_in_metres",
+        "images",
+        image_change(DEPTH_PATH, (np.arange(30).reshape(6, 5) % 3).astype(np.uint16)),
+        "warning",
+        ("vary by less than 5 mm", "depth in metres", "apple_1_1_1_depthcrop.png"),
+    ),
     # cross-validation folds
     Case(
         "n_folds_too_large_synthetic",
@@ -289,6 +416,21 @@ CASES = [
         ("cv.n_folds=3", "4 instances", "largest workable value is 2"),
     ),
     Case("n_folds_files", "folds", file_folds(2), "accepted"),
+    Case(
+        "no_testable_concept",
+        "folds",
+        no_testable_concept,
+        "error",
+        ("none can be tested in any fold", "12 instances in 2 folds (cv.n_folds)", "labels.min_positive_instances = 3"),
+    ),
+    # config
+    Case(
+        "feature_set_twice",
+        "config",
+        feature_set_twice,
+        "error",
+        ("experiments.tiny_table.features", "'kernel+kernel' names a feature set twice"),
+    ),
     # intermediate artifacts
     Case(
         "truncated_parquet",
@@ -325,6 +467,20 @@ CASES = [
         predict_table(["f_1", "f_0"], "external", ["f_0", "f_1"]),
         "error",
         ("not those of the training feature table",),
+    ),
+    Case(
+        "predict_empty_image_folder",
+        "predict",
+        empty_predict_folder,
+        "error",
+        ("predict.images.root holds no file matching", "no new images to predict"),
+    ),
+    Case(
+        "read_only_results",
+        "artifacts",
+        read_only_results,
+        "error",
+        ("folds.parquet: cannot write", "the results folder must be writable"),
     ),
     Case("predict_table_kernel", "predict", predict_table(["color__0", "shape__0", "object__0"], "kernel"), "accepted"),
 ]
@@ -376,7 +532,7 @@ def test_catalogue(case: Case, tmp_path, caplog):
     call = case.build(tmp_path)
     with caplog.at_level(logging.WARNING):
         if case.verdict == "error":
-            with pytest.raises((InputError, ArtifactError)) as info:
+            with pytest.raises((InputError, ArtifactError, NotWritableError)) as info:
                 call()
             text = str(info.value)
         else:
@@ -591,7 +747,17 @@ def e2e_predict(mini_run, tmp_path):
     assert "bad.csv: predict.features: the 'kernel' final models cannot read this table" in text
 
 
+def e2e_config(mini_run, tmp_path):
+    twice = tmp_path / "twice.yaml"
+    twice.write_text("experiments:\n  tiny_table:\n    features: [kernel+kernel]\n")
+    result = snakemake(tmp_path, "-n", "--configfile", str(TINY_CONFIG), str(twice), check=False)
+    assert result.returncode != 0
+    text = result.stdout + result.stderr  # an error at parse time
+    assert "config key 'experiments.tiny_table.features': 'kernel+kernel' names a feature set twice" in text
+
+
 E2E = {
+    "config": e2e_config,
     "encoding": e2e_encoding,
     "descriptions": e2e_descriptions,
     "annotation": e2e_annotation,

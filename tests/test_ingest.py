@@ -22,7 +22,9 @@ INSTANCES = {"apple_1": "apple", "apple_2": "apple", "coffee_mug_1": "coffee_mug
 
 def write_png(path: Path, depth: bool = False, value: int = 100) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    img = np.full((6, 5), 1000 + value, np.uint16) if depth else np.full((6, 5, 3), value, np.uint8)
+    # depth with relief (a real object's varies by centimetres; a flat map is a warning)
+    relief = (1000 + value + 10 * np.arange(30).reshape(6, 5)).astype(np.uint16)
+    img = relief if depth else np.full((6, 5, 3), value, np.uint8)
     assert cv2.imwrite(str(path), img)
 
 

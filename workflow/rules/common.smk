@@ -26,6 +26,7 @@ from udm.core.studies import (  # noqa: E402
 )
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
 from udm.data.ingest.manifest import (  # noqa: E402
+    check_image_folder,
     image_manifest_digest,
     instance_inputs_digest,
     source_digest,
@@ -48,6 +49,8 @@ DATASETS = PLAN.datasets()
 DEPLOY = Deploy(config, PLAN)
 if DEPLOY.predict:  # a prediction table the final models cannot read fails now, not after training them
     check_predict_table(config, DEPLOY.predict, DEPLOY.feature_sets(DEPLOY.predict["dataset"]))
+if DEPLOY.predict and DEPLOY.predict.get("images"):  # an empty image folder fails now, not after the final models are trained
+    check_image_folder(DEPLOY.predict["images"], "predict.images")
 
 
 wildcard_constraints:

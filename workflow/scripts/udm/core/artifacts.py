@@ -25,7 +25,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from udm.core.errors import DiskFullError
+from udm.core.errors import NOT_WRITABLE, DiskFullError, NotWritableError
 
 # artifact name -> (columns in order, sort keys)
 SCHEMAS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -483,8 +483,13 @@ def atomic_write(path: str | os.PathLike) -> Iterator[Path]:
     onto `path` with mode 0666 & ~umask (mkstemp creates 0600), on any error it is
     removed.  ENOSPC becomes `DiskFullError` naming `path`."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        if exc.errno in NOT_WRITABLE:
+            raise NotWritableError(path, exc.strerror or str(exc)) from None
+        raise
     os.close(fd)
     tmp = Path(name)
     try:
@@ -495,6 +500,8 @@ def atomic_write(path: str | os.PathLike) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
         if isinstance(exc, OSError) and not isinstance(exc, DiskFullError) and exc.errno == errno.ENOSPC:
             raise DiskFullError(path) from exc
+        if isinstance(exc, OSError) and not isinstance(exc, NotWritableError) and exc.errno in NOT_WRITABLE:
+            raise NotWritableError(path, exc.strerror or str(exc)) from None
         raise
 
 

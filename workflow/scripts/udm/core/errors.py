@@ -41,3 +41,24 @@ class DiskFullError(OSError):
 
     def __str__(self) -> str:
         return f"{self.filename}: No space left on device (nothing half-written was kept; free space and rerun)"
+
+
+class NotWritableError(OSError):
+    """The results folder (or a file in it) cannot be written: read-only, or
+    owned by someone else. Names the file and what to do."""
+
+    def __init__(self, path: str | os.PathLike, reason: str = "Permission denied"):
+        super().__init__(errno.EACCES, reason, str(path))
+
+    def __str__(self) -> str:
+        return (
+            f"{self.filename}: cannot write ({self.strerror}): the results folder must be writable "
+            "(a read-only copy or mount? run in a writable --directory, or fix its permissions)"
+        )
+
+    def __reduce__(self):
+        return type(self), (self.filename, self.strerror)
+
+
+# errno values that mean "this place cannot be written", whatever the disk space
+NOT_WRITABLE = (errno.EACCES, errno.EPERM, errno.EROFS)

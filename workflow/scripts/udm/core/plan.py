@@ -78,6 +78,8 @@ def load_experiments(config: dict, inputs: dict[str, str] | None = None) -> dict
                     f"language '{lang}' is not one of dataset '{dataset}''s languages {spec['languages']}",
                 )
         for fs in raw["features"]:
+            if len(set(feature_set_bases(fs))) < len(feature_set_bases(fs)):
+                _fail(f"{key}.features", f"'{fs}' names a feature set twice; join different ones, e.g. kernel+cnn")
             for base in feature_set_bases(fs):
                 if base not in BASE_FEATURE_SETS:
                     _fail(

@@ -38,7 +38,7 @@ def run(smk: Any, main: Callable[..., Any], **kwargs: Any) -> Any:
     use_retaining_pool()
     logger = logging.getLogger(smk.rule)
     from udm.core.artifacts import ArtifactError
-    from udm.core.errors import DiskFullError, InputError
+    from udm.core.errors import DiskFullError, InputError, NotWritableError
 
     start = time.perf_counter()
     try:
@@ -47,7 +47,7 @@ def run(smk: Any, main: Callable[..., Any], **kwargs: Any) -> Any:
         logger.error("bad input: %s", err)
         print(f"\nERROR (rule {smk.rule}): {err}\n", file=sys.stderr)
         sys.exit(1)
-    except (DiskFullError, ArtifactError) as err:
+    except (DiskFullError, NotWritableError, ArtifactError) as err:
         logger.error("%s", err)
         print(f"\nERROR (rule {smk.rule}): {err}\n", file=sys.stderr)
         sys.exit(1)

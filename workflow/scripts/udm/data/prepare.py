@@ -73,6 +73,8 @@ def summary_lines(summary: dict) -> list[str]:
         lines.append(f"image files checked by: {summary['images_verified']}")
     if summary.get("grey_rgb_images"):
         lines.append(f"RGB images with one grey channel (colour features grey): {summary['grey_rgb_images']}")
+    if summary.get("flat_depth_maps"):
+        lines.append(f"depth maps that barely vary (metres or saturated?): {summary['flat_depth_maps']}")
     if summary.get("blank_depth_maps"):
         lines.append(f"all-zero depth maps kept (images.allow_blank_depth): {summary['blank_depth_maps']}")
     if "unused_image_files" in summary:

@@ -11,7 +11,7 @@ log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
-    from udm.text.tokenize import keep_words_with, mention_counts, tokenize_descriptions
+    from udm.text.tokenize import keep_words_with, mention_counts, tokenize_descriptions, wordless_instances
 
     language = wildcards["lang"]
     options = params["tokenize"]
@@ -24,5 +24,16 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     )
     n_empty = int((tokens["tokens"].map(len) == 0).sum())
     log.info("%s: %d descriptions, %d with no token left after stop words", language, len(tokens), n_empty)
-    write_table(tokens, outputs["tokens"], "tokens")
+    # such an instance is a negative of every word: say so (the count is in the artifact's metadata)
+    wordless = wordless_instances(tokens)
+    if wordless:
+        shown = ", ".join(wordless[:10]) + (f", ... ({len(wordless) - 10} more)" if len(wordless) > 10 else "")
+        log.warning(
+            "%s: %d instance(s) whose descriptions hold only stop words or punctuation, so a negative for every "
+            "word: %s",
+            language,
+            len(wordless),
+            shown,
+        )
+    write_table(tokens, outputs["tokens"], "tokens", metadata={"wordless_instances": len(wordless)})
     write_table(mention_counts(tokens), outputs["mentions"], "mentions")

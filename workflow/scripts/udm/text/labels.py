@@ -106,6 +106,31 @@ def no_concept_message(
     )
 
 
+def testable_concepts(labels: pd.DataFrame) -> pd.DataFrame:
+    """(fold, concept) pairs the evaluation can score: the fold's test
+    instances hold a positive and a negative of the concept."""
+    test = labels[labels["split"] == "test"]
+    counts = test.groupby(["fold", "concept"])["label"].agg(["min", "max"]).reset_index()
+    return counts.loc[(counts["min"] == 0) & (counts["max"] == 1), ["fold", "concept"]].reset_index(drop=True)
+
+
+def no_testable_concept_message(
+    language: str, fraction_text: str, labels: pd.DataFrame, folds: pd.DataFrame, *, min_positive_instances: int
+) -> str:
+    """Why no concept can be scored: the instances, the folds and the threshold."""
+    per_fold = folds.groupby("fold")["instance_id"].nunique()
+    n_concepts = labels["concept"].nunique()
+    return (
+        f"{language} at {fraction_text} training data: {n_concepts} concept(s), but none can be tested in any "
+        "fold: a concept is scored in a fold whose test instances hold one that uses the word and one that does "
+        f"not. {folds['instance_id'].nunique()} instances in {len(per_fold)} folds (cv.n_folds) leave "
+        f"{per_fold.min()}-{per_fold.max()} test instances per fold, and a word needs "
+        f"labels.min_positive_instances = {min_positive_instances} training instances: the words frequent enough "
+        "to be concepts are used by every test instance or by none. Give more instances per class, or change "
+        "cv.n_folds or labels.min_positive_instances"
+    )
+
+
 def _check_params(min_mentions: int, min_positive_instances: int) -> None:
     if min_mentions < 1:
         raise InputError(None, f"labels.min_mentions must be at least 1, got {min_mentions}")

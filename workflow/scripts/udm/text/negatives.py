@@ -29,7 +29,12 @@ from udm.core.seeds import derive_seed
 from udm.core.vocab import fraction_column, fraction_label
 from udm.core.workers import UnitMap, in_process
 from udm.data.subsets import training_descriptions
-from udm.text.labels import build_fold_labels, no_concept_message
+from udm.text.labels import (
+    build_fold_labels,
+    no_concept_message,
+    no_testable_concept_message,
+    testable_concepts,
+)
 from udm.text.pvdm import train_paragraph_vectors
 
 STRATEGIES = ("all", "pvdm")
@@ -221,6 +226,17 @@ def labels_and_negatives_by_fraction(
             }
             raise InputError(
                 None, no_concept_message(language, fraction_column(fraction), train_by_fold, **label_params)
+            )
+        if testable_concepts(labels).empty:  # the evaluation would have nothing to score: stop before training
+            raise InputError(
+                None,
+                no_testable_concept_message(
+                    language,
+                    fraction_column(fraction),
+                    labels,
+                    folds,
+                    min_positive_instances=label_params["min_positive_instances"],
+                ),
             )
         negative_parts = [part for _, fold_negatives, _ in parts for part in fold_negatives]
         vector_parts = [fold_vectors for _, _, fold_vectors in parts if fold_vectors is not None]

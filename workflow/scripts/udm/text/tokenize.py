@@ -238,3 +238,10 @@ def normalize_categories(categories: pd.DataFrame, stem: bool) -> pd.DataFrame:
         )
     categories = categories.assign(token=tokens).explode("token").dropna(subset=["token"])
     return categories.drop_duplicates(["language", "token"]).reset_index(drop=True)
+
+
+def wordless_instances(tokens: pd.DataFrame) -> list[str]:
+    """The instances none of whose descriptions kept a token (stop words or
+    punctuation only), sorted."""
+    has_word = tokens["tokens"].map(len).gt(0).groupby(tokens["instance_id"]).any()
+    return sorted(map(str, has_word.index[~has_word.to_numpy()]))

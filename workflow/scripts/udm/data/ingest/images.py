@@ -154,8 +154,9 @@ def verify_readable(images: pd.DataFrame, allow_blank_depth: bool = False) -> di
     """Decode every RGB and depth file; the first one OpenCV cannot read is an
     error, and so is a depth file that is not 16-bit, one-channel and the size of
     its RGB view (`check_depth`), or all zeros (unless `allow_blank_depth`).
-    Returns the counts of grey RGB files and (allowed) blank depth maps."""
-    grey, blank = [], []
+    A depth map whose measured values barely vary is a warning.
+    Returns the counts of grey RGB files, (allowed) blank and flat depth maps."""
+    grey, blank, flat = [], [], []
     for rgb_path, depth_path in zip(images["rgb_path"], images["depth_path"]):
         rgb = _decode(rgb_path)
         if rgb.ndim == 2 or rgb.shape[2] < 3:
@@ -172,9 +173,27 @@ def verify_readable(images: pd.DataFrame, allow_blank_depth: bool = False) -> di
                         "fix or remove the view, or set images.allow_blank_depth: true to keep it",
                     )
                 blank.append(depth_path)
+            elif depth_span(depth) < MIN_DEPTH_SPAN_MM:
+                flat.append(depth_path)
     _warn_files(grey, "RGB image(s) have one grey channel, not three colours: their colour features are grey")
     _warn_files(blank, "depth map(s) are all zeros, kept as images.allow_blank_depth is true")
-    return {"grey_rgb_images": len(grey), "blank_depth_maps": len(blank)}
+    _warn_files(
+        flat,
+        f"depth map(s) vary by less than {MIN_DEPTH_SPAN_MM} mm over their measured pixels (depth in metres, "
+        "saturated at 65535, or one constant value?): their shape features are as degenerate as a blank map's; "
+        "depth must be 16-bit millimetres",
+    )
+    return {"grey_rgb_images": len(grey), "blank_depth_maps": len(blank), "flat_depth_maps": len(flat)}
+
+
+# a real object's depth varies by centimetres; metres (0-2) or a saturated 65535 by nothing
+MIN_DEPTH_SPAN_MM = 5
+
+
+def depth_span(depth) -> int:
+    """The range of a depth map's measured (non-zero) values, in its units."""
+    measured = depth[depth > 0]
+    return int(measured.max()) - int(measured.min()) if measured.size else 0
 
 
 def verify_depth_headers(images: pd.DataFrame) -> dict[str, int]:

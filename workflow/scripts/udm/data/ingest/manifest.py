@@ -21,6 +21,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import stat
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -71,6 +72,8 @@ class DigestCache:
             st = os.stat(path)
         except OSError:
             return "missing"
+        if not stat.S_ISREG(st.st_mode):  # a folder: the dataset stage says so, naming the key's file
+            return "not a file"
         key = [st.st_size, st.st_mtime_ns, st.st_ctime_ns, st.st_ino]
         entry = self.entries.get(path)
         if entry is not None and entry[:4] == key:
@@ -175,3 +178,19 @@ def instance_inputs_digest(spec: Mapping, seed: int, cache: DigestCache | None =
         parts["text"] = files_digest(source_files(spec), cache)
     text = json.dumps(parts, sort_keys=True)
     return hashlib.blake2b(text.encode(), digest_size=16).hexdigest()
+
+
+def check_image_folder(images: Mapping, key: str) -> None:
+    """An error naming `key` when no file under `images["root"]` matches its
+    `rgb_pattern` (each {field} matching one path part or more): cheap, so a
+    parse finds an empty or mistyped folder before any job runs."""
+    import glob
+    import re
+
+    from udm.core.errors import InputError
+
+    root, pattern = str(images["root"]), str(images["rgb_pattern"])
+    if glob.glob(os.path.join(glob.escape(root), re.sub(r"\{[^{}]*\}", "*", pattern)), recursive=False):
+        return
+    where = "does not exist" if not os.path.isdir(root) else f"holds no file matching {key}.rgb_pattern {pattern!r}"
+    raise InputError(root, f"{key}.root {where}: there are no new images to predict")

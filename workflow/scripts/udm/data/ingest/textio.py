@@ -23,6 +23,8 @@ LINE_BREAK_BYTES = re.compile(rb"\r\n|\r|\n")
 
 def read_text(path: str | os.PathLike) -> str:
     """The whole file as text; invalid UTF-8 is an error naming its line."""
+    if Path(path).is_dir():
+        raise InputError(path, "is a folder, not a file: the config key naming it must name a file")
     try:
         data = Path(path).read_bytes()
     except OSError as exc:
@@ -33,7 +35,7 @@ def read_text(path: str | os.PathLike) -> str:
     if utf16:
         raise InputError(path, f"file is not UTF-8 (looks like {utf16}); save the file as UTF-8")
     try:
-        return data.decode("utf-8")
+        text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         breaks = list(LINE_BREAK_BYTES.finditer(data, 0, exc.start))
         line = len(breaks) + 1
@@ -42,6 +44,16 @@ def read_text(path: str | os.PathLike) -> str:
         raise InputError(
             path, f"invalid UTF-8 at byte {column} of the line ({bad!r}); save the file as UTF-8", line
         ) from None
+    stray = text.find("\ufeff")
+    if stray >= 0:  # files joined with `cat`, each with its own byte-order mark
+        line = len(LINE_BREAK_BYTES.findall(data, 0, len(text[:stray].encode()))) + 1
+        raise InputError(
+            path,
+            "a byte-order mark (U+FEFF) in the middle of the file, as where files that each began with one were "
+            "joined; remove it (only the file's first bytes may hold one)",
+            line,
+        )
+    return text
 
 
 def utf16_guess(data: bytes) -> str | None:
