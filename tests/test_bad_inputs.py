@@ -265,15 +265,14 @@ def empty_predict_folder(d: Path):
 
 
 def read_only_results(d: Path):
-    from udm.core.artifacts import write_table
+    from udm.core.artifacts import write_text_atomic
 
     folder = d / "results"
     folder.mkdir()
     folder.chmod(0o555)
     if os.access(folder, os.W_OK):  # root writes a read-only folder anyway
         pytest.skip("run as root: a read-only folder is writable")
-    table = pd.DataFrame({"instance_id": ["a"], "fold": np.array([0], np.int16)})
-    return lambda: write_table(table, folder / "folds.parquet", "folds")
+    return lambda: write_text_atomic("{}\n", folder / "summary.json")
 
 
 def wordless_instance(d: Path):
@@ -480,7 +479,7 @@ CASES = [
         "artifacts",
         read_only_results,
         "error",
-        ("folds.parquet: cannot write", "the results folder must be writable"),
+        ("summary.json: cannot write", "the results folder must be writable"),
     ),
     Case("predict_table_kernel", "predict", predict_table(["color__0", "shape__0", "object__0"], "kernel"), "accepted"),
 ]

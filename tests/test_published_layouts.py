@@ -470,6 +470,12 @@ def check_each_edit_plans_everything(workdir: Path, example: str, edits: dict) -
             if reruns == VISUAL:
                 assert planned.pop("record_visual_inputs") == 1, name
                 assert planned.pop("extract_features") == ran["extract_features"], name
+                # the VAEs and the contact sheet read what the images are (record_instance_inputs)
+                assert planned.pop("record_instance_inputs") == 1, name
+                assert planned.pop("pretrain_vae") == ran["pretrain_vae"], name
+                planned.pop("plot_contact_sheet", None)
+            elif planned.pop("record_instance_inputs", None):  # no {class} folder: the text states the classes
+                assert planned.pop("pretrain_vae") == ran["pretrain_vae"], name
             assert planned == full, name
         finally:
             undo()

@@ -49,7 +49,8 @@ DATASETS = PLAN.datasets()
 DEPLOY = Deploy(config, PLAN)
 if DEPLOY.predict:  # a prediction table the final models cannot read fails now, not after training them
     check_predict_table(config, DEPLOY.predict, DEPLOY.feature_sets(DEPLOY.predict["dataset"]))
-if DEPLOY.predict and DEPLOY.predict.get("images"):  # an empty image folder fails now, not after the final models are trained
+# an empty image folder fails now, not after the final models are trained
+if DEPLOY.predict and DEPLOY.predict.get("images"):
     check_image_folder(DEPLOY.predict["images"], "predict.images")
 
 
