@@ -151,9 +151,12 @@ SCORED = {
     "evaluate_predictions",
     "make_tables",
     "plot_figure",
+    "tabulate_claims",
     "calibrate_final_models",
     "tabulate_calibration",
 }
+# what the tables feed: the figures and the claims table
+TABLES = {"make_tables", "plot_figure", "tabulate_claims"}
 # the final models and what applies them
 FINAL = {"train_final_models", "calibrate_final_models", "tabulate_calibration", "predict_words", "plot_predictions"}
 TEXT = {"tokenize_descriptions", "select_negatives"}
@@ -215,7 +218,7 @@ ROWS = [
         "evaluation",
         "tiny",
         config("evaluation: {n_trials: 9}\n"),
-        S("evaluate_predictions", "make_tables", "plot_figure"),
+        S("evaluate_predictions", TABLES),
     ),
     Row("figure_list", "tiny", config(f"experiments: {{tiny_table: {{figures: {FIGURES}}}}}\n"), S("plot_figure")),
     Row("predict", "tiny", config("predict: {words: [red, lemon]}\n"), S("predict_words", "plot_predictions")),
@@ -233,23 +236,30 @@ ROWS = [
         "module_features",
         "tiny",
         module("features/kernel.py"),
-        S("extract_features", "pretrain_vae", SCORED, FINAL),
+        # the platform record's fingerprints run the kernel features and the VAE
+        S("extract_features", "pretrain_vae", SCORED, FINAL, "record_platform"),
         own_checkout=True,
     ),
-    Row("module_embeddings", "tiny", module("models/vae.py"), S("pretrain_vae", SCORED, FINAL), own_checkout=True),
+    Row(
+        "module_embeddings",
+        "tiny",
+        module("models/vae.py"),
+        S("pretrain_vae", SCORED, FINAL, "record_platform"),
+        own_checkout=True,
+    ),
     Row("module_predictions", "tiny", module("models/classify.py"), S(SCORED, FINAL), own_checkout=True),
     Row(
         "module_metrics",
         "tiny",
         module("stages/evaluate_predictions.py"),
-        S("evaluate_predictions", "make_tables", "plot_figure"),
+        S("evaluate_predictions", TABLES),
         own_checkout=True,
     ),
     Row(
         "module_tables",
         "tiny",
         module("report/experiment_tables.py"),
-        S("make_tables", "plot_figure"),
+        S(TABLES),
         own_checkout=True,
     ),
     Row("module_figures", "tiny", module("report/experiment_figures.py"), S("plot_figure"), own_checkout=True),
@@ -275,7 +285,7 @@ ROWS = [
         S("predict_words", "plot_predictions"),
         own_checkout=True,
     ),
-    Row("rule_script", "tiny", script("make_tables.py"), S("make_tables"), own_checkout=True),
+    Row("rule_script", "tiny", script("make_tables.py"), S("make_tables", "tabulate_claims"), own_checkout=True),
     # ---- a plug-in, the checkout, timestamps
     Row(
         "plugin_file",
