@@ -13,10 +13,8 @@ from __future__ import annotations
 import json
 import logging
 import os
-import re
 import shutil
 import subprocess
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +24,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from dry_runs import planned_rules, run_snakemake
 from test_ingest import INSTANCES, feature_csv, gls_lines, uw_spec, uw_tree, write_bytes, write_gls
 
 from udm.core.artifacts import ArtifactError, read_metadata, read_table
@@ -575,26 +574,11 @@ def test_warnings_are_counted_in_the_dataset_summary(tmp_path):
 
 
 def snakemake(workdir: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "snakemake", *args, "--cores", "2", "--snakefile", str(REPO / "Snakefile")]
-    cmd += ["--directory", str(workdir)]
-    result = subprocess.run(cmd, capture_output=True, text=True, cwd=workdir)
-    if check and result.returncode != 0:
-        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}")
-    return result
+    return run_snakemake(REPO / "Snakefile", workdir, *args, check=check)
 
 
 def planned(result: subprocess.CompletedProcess) -> set[str]:
-    """The rules of a dry run's 'Job stats' table (the target rule left out)."""
-    text = result.stdout + result.stderr
-    if "Nothing to be done" in text:
-        return set()
-    rules = set()
-    for line in text.split("Job stats:")[1].splitlines()[3:]:
-        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
-        if not m:
-            break
-        rules.add(m.group(1))
-    return rules - {"total", "features"}
+    return planned_rules(result.stdout + result.stderr, {"features"})
 
 
 def mini_dataset(d: Path, annotation_lines: list[str] | None = None) -> Path:

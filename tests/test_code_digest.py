@@ -4,13 +4,13 @@ stages that import it; comments and formatting do not count."""
 
 from __future__ import annotations
 
-import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from dry_runs import planned_rules
 
 from udm.core.code_digest import Library
 
@@ -73,15 +73,7 @@ def snakemake(workdir: Path, snakefile: Path, *args: str) -> str:
 
 
 def planned(text: str) -> set[str]:
-    if "Nothing to be done" in text:
-        return set()
-    rules = set()
-    for line in text.split("Job stats:")[1].splitlines()[3:]:
-        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
-        if not m:
-            break
-        rules.add(m.group(1))
-    return rules - {"total", "tokens", "features"}
+    return planned_rules(text, {"tokens", "features"})
 
 
 def edit(path: Path, old: str, new: str) -> None:

@@ -20,10 +20,8 @@ sets (they are planned whenever anything under them is).
 from __future__ import annotations
 
 import os
-import re
 import shutil
 import subprocess
-import sys
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -33,6 +31,7 @@ import cv2
 import numpy as np
 import pytest
 import yaml
+from dry_runs import planned_rules, run_snakemake
 from test_ingest import feature_csv, gls_lines, uw_tree, write_gls
 
 REPO = Path(__file__).resolve().parents[1]
@@ -303,26 +302,11 @@ ROWS = [
 
 
 def snakemake(checkout: Path, workdir: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "snakemake", *args, "--cores", "2", "--snakefile", str(checkout / "Snakefile")]
-    cmd += ["--directory", str(workdir)]
-    result = subprocess.run(cmd, capture_output=True, text=True, cwd=workdir)
-    if check and result.returncode != 0:
-        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}")
-    return result
+    return run_snakemake(checkout / "Snakefile", workdir, *args, check=check)
 
 
 def planned(result: subprocess.CompletedProcess) -> set[str]:
-    """The rules of a dry run's 'Job stats' table, the named targets left out."""
-    text = result.stdout + result.stderr
-    if "Nothing to be done" in text:
-        return set()
-    rules = set()
-    for line in text.split("Job stats:")[1].splitlines()[3:]:
-        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
-        if not m:
-            break
-        rules.add(m.group(1))
-    return rules - {"total"} - TARGET_RULES
+    return planned_rules(result.stdout + result.stderr, TARGET_RULES)
 
 
 def files_dataset(d: Path) -> Path:
