@@ -208,7 +208,7 @@ def test_the_plugin_study_tables_the_plugin_against_lr(study_run):
     assert list(table.columns[:2]) == ["factor", "value"] and "centroid_f1" in table and "udm_f1" not in table
     temperature = table[table["factor"] == "methods.centroid.params.temperature"]
     assert sorted(temperature["value"].astype(float).unique()) == [0.02, 0.1, 1.0]
-    assert set(table.loc[table["default"], "value"]) == {"0.1", "2"}
+    assert set(table.loc[table["default"], "value"]) == {"0.1", "1"}  # labels.min_mentions: the paper's 1
     assert (table["n_concepts"] > 0).all() and table["difference"].notna().all()
     assert np.allclose(table["difference"], table["centroid_f1"] - table["lr_f1"], atol=2e-4)  # 4 decimals
     # the temperature scales the margin only: P > 0.5 on the same images, so the same F1 in every row

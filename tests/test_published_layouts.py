@@ -450,14 +450,20 @@ DATASET, VISUAL, NOTHING = "dataset", "visual", "nothing"
 
 def check_each_edit_plans_everything(workdir: Path, example: str, edits: dict) -> None:
     """After a finished run: each edit (name -> (paths, edit, what it reruns))
-    alone makes the dry run plan the dataset stage and every job downstream of it
-    (what `--forcerun prepare_dataset` plans), with the feature extraction too for
-    a visual input, or nothing for a touch; with every edit undone, the unchanged
-    rerun plans nothing (so the state each edit started from was the finished run's)."""
-    full = plan(workdir, example, "--forcerun", "prepare_dataset")
+    alone makes the dry run plan the dataset stage and every job downstream of it:
+    what `--forcerun prepare_dataset` plans where the edit leaves what the VAEs
+    read alone (a text file whose classes come from the image folders), and with
+    the VAEs (`--forcerun prepare_dataset record_instance_inputs`) where it
+    changes it (the images, the feature table, a text that states the classes);
+    with the feature extraction too for a visual input, or nothing for a touch.
+    With every edit undone, the unchanged rerun plans nothing (so the state each
+    edit started from was the finished run's)."""
+    text_only = plan(workdir, example, "--forcerun", "prepare_dataset")
+    full = plan(workdir, example, "--forcerun", "prepare_dataset", "record_instance_inputs")
     ran = RUN_JOBS[str(workdir)]
     assert full["prepare_dataset"] == 1 and full["make_tables"] == ran["make_tables"] == 2
     assert full["plot_figure"] == ran["plot_figure"] and full["train_classifiers"] == ran["train_classifiers"]
+    assert full["pretrain_vae"] == ran["pretrain_vae"] and "pretrain_vae" not in text_only
     assert "extract_features" not in full  # the features read the dataset tables' content only
     for name, (paths, edit, reruns) in edits.items():
         undo = restorer(*paths)
@@ -470,13 +476,11 @@ def check_each_edit_plans_everything(workdir: Path, example: str, edits: dict) -
             if reruns == VISUAL:
                 assert planned.pop("record_visual_inputs") == 1, name
                 assert planned.pop("extract_features") == ran["extract_features"], name
-                # the VAEs and the contact sheet read what the images are (record_instance_inputs)
-                assert planned.pop("record_instance_inputs") == 1, name
-                assert planned.pop("pretrain_vae") == ran["pretrain_vae"], name
-                planned.pop("plot_contact_sheet", None)
-            elif planned.pop("record_instance_inputs", None):  # no {class} folder: the text states the classes
-                assert planned.pop("pretrain_vae") == ran["pretrain_vae"], name
-            assert planned == full, name
+                assert planned == full, name
+            elif "record_instance_inputs" in planned:  # no {class} folder: the text states the classes
+                assert planned == full, name
+            else:
+                assert planned == text_only, name
         finally:
             undo()
     assert plan(workdir, example) == {}

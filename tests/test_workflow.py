@@ -215,6 +215,7 @@ def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_pat
         "evaluate_predictions",
         "make_tables",
         "plot_figure",
+        "tabulate_claims",  # the claims table reads the tables
         # the calibration reads the out-of-fold probabilities
         "calibrate_final_models",
         "tabulate_calibration",
