@@ -1,7 +1,7 @@
 # Cluster execution: the light rules run in the Snakemake process itself, not
 # as cluster jobs (each would otherwise wait in the queue for seconds of work).
-# The tables, figures, study tables and plots, contact sheet, prediction figures
-# and report are made from finished artifacts in seconds, and the visual inputs'
+# The tables, figures, claims table, study tables and plots, contact sheet,
+# prediction figures and report are made from finished artifacts in seconds, and the visual inputs'
 # digest from cached file digests; the named targets only collect files.
 # Memory, runtime, retries and job groups for SLURM are set in
 # profiles/slurm/config.yaml, not here.
@@ -20,6 +20,7 @@ localrules:
     record_instance_inputs,
     plot_predictions,
     tabulate_calibration,
+    tabulate_claims,
     all,
     dataset,
     tokens,
@@ -34,3 +35,4 @@ localrules:
     studies,
     models,
     predict,
+    claims,
