@@ -3,15 +3,26 @@
 # embedded synthetic dataset and writes the paper's tables and figures.
 
 import os
+import sys
 
 from snakemake.utils import min_version
 
 min_version("9.11")
 
 
+# the library lives next to the rule scripts
+sys.path.insert(0, os.path.join(workflow.basedir, "workflow", "scripts"))
+
+from udm.core.yaml_syntax import check_yaml_syntax  # noqa: E402
+
 # the defaults, found beside this Snakefile whatever the working directory
-# (--directory elsewhere); --configfile files are merged over them
-configfile: os.path.join(workflow.basedir, "config", "config.yaml")
+# (--directory elsewhere); --configfile files are merged over them. Checked
+# first: Snakemake's loader would not say where a syntax error is.
+DEFAULT_CONFIG = os.path.join(workflow.basedir, "config", "config.yaml")
+check_yaml_syntax(DEFAULT_CONFIG)
+
+
+configfile: DEFAULT_CONFIG
 
 
 report: "workflow/report/workflow.rst"

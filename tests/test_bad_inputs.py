@@ -29,6 +29,7 @@ from test_ingest import INSTANCES, feature_csv, gls_lines, uw_spec, uw_tree, wri
 
 from udm.core.artifacts import ArtifactError, read_metadata, read_table
 from udm.core.errors import InputError, NotWritableError
+from udm.core.yaml_syntax import check_yaml_syntax
 from udm.data.folds import assign_folds
 from udm.data.ingest.assemble import ingest_dataset
 from udm.data.ingest.textio import read_text
@@ -263,6 +264,12 @@ def empty_predict_folder(d: Path):
     return lambda: check_image_folder(images, "predict.images")
 
 
+def broken_yaml(d: Path):
+    path = d / "config.yaml"
+    path.write_text("datasets:\n  mine:\n    source: files\n    languages: [en\n")
+    return lambda: check_yaml_syntax(path)
+
+
 def read_only_results(d: Path):
     from udm.core.artifacts import write_text_atomic
 
@@ -428,6 +435,13 @@ CASES = [
         feature_set_twice,
         "error",
         ("experiments.tiny_table.features", "'kernel+kernel' names a feature set twice"),
+    ),
+    Case(
+        "yaml_syntax",
+        "config",
+        broken_yaml,
+        "error",
+        ("config.yaml:5:1:", "not valid YAML", "while parsing a flow sequence from line 4"),
     ),
     # intermediate artifacts
     Case(

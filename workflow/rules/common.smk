@@ -10,9 +10,7 @@ from snakemake.utils import validate
 
 validate(config, schema="../schemas/config.schema.yaml")
 
-# the library lives next to the rule scripts
-sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
-
+# the library (workflow/scripts) is on sys.path: the Snakefile puts it there
 from udm.core.code_digest import Library  # noqa: E402
 from udm.core.deploy import Deploy  # noqa: E402
 from udm.core.plan import Plan  # noqa: E402
