@@ -55,6 +55,7 @@ _TIMESTAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]$")
 _RULE = re.compile(r"^(local)?rule (\w+):$")
 _FIELD = re.compile(r"^\s+(\w+): (.*)$")
 _FINISHED = re.compile(r"^Finished jobid: (\d+)")
+_ELAPSED = re.compile(r"^Elapsed time: (?:(\d+) days?, )?(\d+):(\d\d):(\d\d(?:\.\d+)?)$", re.M)
 
 
 @dataclasses.dataclass
@@ -118,6 +119,21 @@ def parse_jobs(text: str) -> dict[int, Job]:
             jobs[int(m.group(1))].finished = stamp
     close()
     return jobs
+
+
+def recorded_wall(text: str, jobs: dict[int, Job]) -> str | None:
+    """What the log says the run took: Snakemake's elapsed time and the job span."""
+    parts = []
+    if m := _ELAPSED.search(text):
+        days, h, mi, s = m.groups()
+        elapsed = int(days or 0) * 86400 + int(h) * 3600 + int(mi) * 60 + float(s)
+        parts.append(f"elapsed {elapsed:.1f} s (Snakemake's, DAG building included)")
+    starts = [j.started for j in jobs.values() if j.started]
+    ends = [j.finished for j in jobs.values() if j.finished]
+    if starts and ends:
+        span = (max(ends) - min(starts)).total_seconds()
+        parts.append(f"first job start to last job end {span:.0f} s")
+    return "recorded run: " + ", ".join(parts) if parts else None
 
 
 def dependencies(jobs: dict[int, Job]) -> dict[int, set[int]]:
@@ -314,7 +330,8 @@ def report(
     lines.append("-------+--------------------------")
     for machine in machines:
         wall = startup + simulate(jobs, deps, machine)
-        lines.append(f"{machine.nodes:>6} | {_fmt(wall)}")
+        size = machine.cores if names == "cores" else machine.nodes
+        lines.append(f"{size:>6} | {_fmt(wall)}")
     cost = machines[-1].cost
     path = critical_path(jobs, deps, cost)
     lines.append("")
@@ -411,7 +428,8 @@ def machines_from_args(args: argparse.Namespace) -> list[Machine]:
 
 def main(argv: Iterable[str] | None = None) -> None:
     args = parse_args(argv)
-    jobs = parse_jobs(args.listing.read_text())
+    text = args.listing.read_text()
+    jobs = parse_jobs(text)
     if not jobs:
         raise SystemExit(f"{args.listing}: no Snakemake job blocks found")
     run_dir = args.run_dir or default_run_dir(args.listing)
@@ -419,6 +437,8 @@ def main(argv: Iterable[str] | None = None) -> None:
     deps = dependencies(jobs)
     names = "cores" if args.local else "nodes"
     print(report(jobs, deps, machines_from_args(args), args.startup, names))
+    if recorded := recorded_wall(text, jobs):
+        print(recorded)
 
 
 if __name__ == "__main__":

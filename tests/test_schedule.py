@@ -147,3 +147,15 @@ def test_command_line_prints_the_table_and_the_critical_path(tmp_path, capsys):
     assert "2 jobs, 20.0 s of job time" in out
     assert "     2 |     30.0 s (0 min 30.0 s)" in out  # 2 x (5 s latency + 10 s)
     assert out.rstrip().endswith("total 30.0 s (0 min 30.0 s)")
+
+
+def test_recorded_wall_reads_the_elapsed_time_and_the_job_span():
+    log = (
+        "[Fri Dec 25 05:51:20 2026]\nlocalrule a:\n    output: x\n    jobid: 1\n"
+        "Shell command: None\n[Fri Dec 25 05:53:56 2026]\nFinished jobid: 1 (Rule: a)\n"
+        "Elapsed time: 0:02:47.764963\n"
+    )
+    jobs = schedule.parse_jobs(log)
+    assert schedule.recorded_wall(log, jobs) == (
+        "recorded run: elapsed 167.8 s (Snakemake's, DAG building included), first job start to last job end 156 s"
+    )
