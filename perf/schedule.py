@@ -33,8 +33,12 @@ on a shared machine, Snakemake's own start-up (DAG building, add it with
 `--startup`), memory limits, retries. Durations are those of the recorded run, so
 a job that ran with 2 threads there is taken at that time whatever N is.
 
-    python perf/schedule.py /tmp/run/.snakemake/log/<date>.snakemake.log \
-        --run-dir /tmp/run
+Examples (the run's directory is found from the log's path, or give --run-dir):
+
+    python perf/schedule.py RUN/.snakemake/log/DATE.snakemake.log
+    python perf/schedule.py RUN/.snakemake/log/DATE.snakemake.log --local --nodes 1 2
+    snakemake --dry-run --forceall ... > plan.txt
+    python perf/schedule.py plan.txt --run-dir RUN --default-seconds 5
 """
 
 from __future__ import annotations
@@ -354,7 +358,13 @@ def parse_args(argv: Iterable[str] | None = None) -> argparse.Namespace:
         help="the run's working directory, where the benchmark paths point "
         "(default: two levels above a .snakemake/log/ file, else the current one)",
     )
-    parser.add_argument("--nodes", type=int, nargs="+", default=list(NODE_COUNTS))
+    parser.add_argument(
+        "--nodes",
+        type=int,
+        nargs="+",
+        default=list(NODE_COUNTS),
+        help="the node counts (with --local: core counts) to predict (default: 1 2 4 8 16 64)",
+    )
     parser.add_argument(
         "--latency",
         type=float,
