@@ -56,7 +56,7 @@ ROOT = Path(__file__).resolve().parents[1]
 NODE_COUNTS = (1, 2, 4, 8, 16, 64)
 
 _TIMESTAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]$")
-_RULE = re.compile(r"^(local)?rule (\w+):$")
+_RULE = re.compile(r"^\s*(?:local)?(?:rule|checkpoint) (\w+):$")  # indented in a group
 _FIELD = re.compile(r"^\s+(\w+): (.*)$")
 _FINISHED = re.compile(r"^Finished jobid: (\d+)")
 _ELAPSED = re.compile(r"^Elapsed time: (?:(\d+) days?, )?(\d+):(\d\d):(\d\d(?:\.\d+)?)$", re.M)
@@ -104,7 +104,7 @@ def parse_jobs(text: str) -> dict[int, Job]:
             continue
         if m := _RULE.match(line):
             close()
-            current = {"rule": m.group(2), "started": stamp}
+            current = {"rule": m.group(1), "started": stamp}
             continue
         if current is not None and (m := _FIELD.match(line)):
             key, value = m.groups()

@@ -131,6 +131,18 @@ Shell command: None
     assert jobs[2].seconds == pytest.approx(8.32)
 
 
+def test_group_members_and_checkpoints_are_jobs_too():
+    listing = (
+        "group job text (jobs in lexicogr. order):\n"
+        "    localrule tokenize_descriptions:\n        output: t\n        jobid: 3\n"
+        "    rule select_negatives:\n        input: t\n        output: n\n        jobid: 4\n"
+        "checkpoint split:\n    input: n\n    output: s\n    jobid: 5\n"
+    )
+    jobs = schedule.parse_jobs(listing)
+    assert [jobs[j].rule for j in (3, 4, 5)] == ["tokenize_descriptions", "select_negatives", "split"]
+    assert schedule.dependencies(jobs) == {3: set(), 4: {3}, 5: {4}}
+
+
 def test_local_rules_are_read_from_the_workflow():
     local = schedule.read_local_rules(ROOT / "workflow" / "rules" / "cluster.smk")
     assert {"all", "plot_figure", "make_tables"} <= local
