@@ -13,10 +13,10 @@ dry run).
 
 What it models (list scheduling, as Snakemake's scheduler does it):
 - a job is ready when all the jobs it depends on have finished;
-- whenever a slot is free, the ready jobs start in order of priority: the longest
-  remaining path from the job to the end of the run (its own time, latency
-  included, plus its longest chain of dependants), ties by jobid; a job that does
-  not fit is passed over for one that does (backfill);
+- whenever a slot is free, the ready jobs start in order of priority: the rule's
+  `priority:` first, then the longest remaining path from the job to the end of the
+  run (its own time, latency included, plus its longest chain of dependants), ties
+  by jobid; a job that does not fit is passed over for one that does (backfill);
 - cluster mode (the default): N nodes. Without `--cores-per-node` a node runs one
   job at a time (each node has the cores its job asks for); with it a node runs jobs
   while their threads add up to at most that many cores. A submitted job holds its
@@ -72,6 +72,7 @@ class Job:
     outputs: tuple[str, ...] = ()
     benchmark: str | None = None
     threads: int = 1
+    priority: int = 0
     wildcards: str = ""
     started: datetime | None = None
     finished: datetime | None = None
@@ -112,7 +113,7 @@ def parse_jobs(text: str) -> dict[int, Job]:
                 current[key + "s"] = _paths(value)
             elif key == "benchmark":
                 current["benchmark"] = value.strip()
-            elif key in ("jobid", "threads"):
+            elif key in ("jobid", "threads", "priority"):
                 current[key] = int(value)
             elif key == "wildcards":
                 current["wildcards"] = value.strip()
@@ -254,7 +255,7 @@ def simulate(jobs: dict[int, Job], deps: dict[int, set[int]], machine: Machine) 
     now = 0.0
     done = 0
     while done < len(jobs):
-        ready.sort(key=lambda j: (-priority[j], j))
+        ready.sort(key=lambda j: (-jobs[j].priority, -priority[j], j))
         for j in list(ready):
             need = machine.need(jobs[j])
             if machine.is_local(jobs[j]):

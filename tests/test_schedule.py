@@ -64,6 +64,8 @@ def test_longest_remaining_path_goes_first():
     # job 3 heads a chain 3 -> 4; run by jobid, 1 and 2 would go first (30 s)
     jobs, deps = dag({1: 10, 2: 10, 3: 10, 4: 10}, [(3, 4)])
     assert wall(jobs, deps, 2) == 20
+    jobs[1].priority = jobs[2].priority = 10  # a rule's priority: comes before the path
+    assert wall(jobs, deps, 2) == 30
 
 
 def test_cores_per_node_packs_jobs_by_threads():
