@@ -17,6 +17,8 @@ rule record_platform:
         ),
     log:
         "logs/{dataset}/record_platform.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/record_platform.tsv"
     threads: 1
     resources:
         mem_mb=1000,
