@@ -25,7 +25,7 @@ from threadpoolctl import threadpool_limits
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow" / "scripts"))
 
-from udm.models.logistic import class_weights, fit_logistic_batched, objective, predict_proba  # noqa: E402
+from udm.models.solvers.logistic import class_weights, fit_logistic_batched, objective, predict_proba  # noqa: E402
 
 
 def workload(N: int, d: int, n_concepts: int, row_share: float = 0.5, seed: int = 0):

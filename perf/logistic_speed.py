@@ -23,7 +23,7 @@ from threadpoolctl import threadpool_limits
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow" / "scripts"))
 
-from udm.models.logistic import class_weights, fit_logistic_batched, fit_logistic_sklearn, predict_proba  # noqa: E402
+from udm.models.solvers.logistic import class_weights, fit_logistic_batched, fit_logistic_sklearn, predict_proba  # noqa: E402
 from udm.models.standardize import Standardizer  # noqa: E402
 
 VIEWS = {"lr classical": 703, "lr cnn": 1983, "predefined object": 350, "udm-12": 24, "udm-50": 100, "udm-100": 200}

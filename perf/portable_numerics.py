@@ -107,7 +107,7 @@ def probe(out_dir: Path, epochs: int, n_images: int) -> dict[str, float]:
     seconds["cnn"] = time.perf_counter() - start
     np.save(out_dir / "cnn.npy", features.filter(like="cnn__").to_numpy())
 
-    from udm.models.logistic import fit_logistic_batched
+    from udm.models.solvers.logistic import fit_logistic_batched
 
     Xs = rng.standard_normal((240, 100))
     Y = (rng.random((40, 240)) < 0.3).astype(float)

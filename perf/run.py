@@ -8,7 +8,7 @@
 
 `--repeat N` runs cases 1, 2 and 6 N times (new working directories) and
 prints min / median / max. The solver's compile is cached user-wide
-(udm.models.solver_cache), so only a machine's first run compiles it;
+(udm.models.solvers.solver_cache), so only a machine's first run compiles it;
 `--fresh-solver-cache` makes every cold run compile it, as that first run.
 
 1. The cold default run (every experiment of config/config.yaml) in a fresh

@@ -7,7 +7,7 @@ import pytest
 from sklearn.utils.class_weight import compute_class_weight
 from threadpoolctl import threadpool_limits
 
-from udm.models.logistic import (
+from udm.models.solvers.logistic import (
     class_weights,
     fit_logistic_batched,
     fit_logistic_sklearn,
@@ -214,7 +214,7 @@ def test_unconverged_fits_are_reported():
 def test_chebyshev_steps_reach_the_same_optimum(monkeypatch, space):
     """Third-order (Chebyshev) steps must end where plain Newton steps end, in
     fewer steps."""
-    import udm.models.logistic as logistic
+    import udm.models.solvers.logistic as logistic
 
     Xtr, _, Y, S = make_problem(N=150, d=60 if space == "primal" else 300, K=10, seed=9)
     chebyshev = fit_logistic_batched(Xtr, Y, S, C=1.0, space=space, tol=1e-10)
@@ -245,7 +245,7 @@ def test_line_search_never_settles_on_a_zero_step():
     """Where f along the step is far from quadratic the 1-D Newton minimizer
     can clamp at t = 0, which passes Armijo trivially; that left concepts stuck
     until max_iter on large data.  A descent direction must get a step t > 0."""
-    from udm.models import newton
+    from udm.models.solvers import newton
 
     ray = dict(
         q0=0.0, q1=0.0, q2=0.01, m=np.zeros(2), dm=np.array([-1.0, 1.0]), y=np.array([1.0, 0.0]), s=np.ones(2), C=1.0
@@ -260,7 +260,7 @@ def test_line_search_never_settles_on_a_zero_step():
 def test_gram_blocks_from_the_rows_equal_those_from_G(monkeypatch):
     """The dual's Gram blocks come from G = X X^T up to MAX_GRAM_ENTRIES, from
     the concept's rows beyond it: both must give the same fit."""
-    from udm.models import logistic
+    from udm.models.solvers import logistic
 
     Xtr, _, Y, S = make_problem(N=120, d=300, K=6, seed=11)
     with_gram = fit_logistic_batched(Xtr, Y, S, C=1.0, space="dual")
@@ -278,14 +278,14 @@ def test_the_one_time_compile_is_announced_only_without_a_cached_build(tmp_path,
     import sys
     from pathlib import Path
 
-    from udm.models import logistic
+    from udm.models.solvers import logistic
 
     scripts = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
     code = f"""
 import logging, sys
 sys.path.insert(0, {str(scripts)!r})
 logging.basicConfig(level=logging.INFO, format="%(name)s: %(message)s")
-from udm.models import logistic
+from udm.models.solvers import logistic
 print(logistic.announce_compile())
 """
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
@@ -296,6 +296,6 @@ print(logistic.announce_compile())
 
     Xtr, _, Y, S = make_problem(N=30, d=5, K=2)
     fit_logistic_batched(Xtr, Y, S, C=1.0)  # compiled (or loaded from the cache) by now
-    with caplog.at_level("INFO", logger="udm.models.logistic"):
+    with caplog.at_level("INFO", logger="udm.models.solvers.logistic"):
         assert logistic.announce_compile() is False
     assert not caplog.records

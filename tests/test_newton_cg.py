@@ -1,4 +1,4 @@
-"""Newton-CG (udm.models.newton_cg) against the direct Newton path and
+"""Newton-CG (udm.models.solvers.newton_cg) against the direct Newton path and
 scikit-learn, and the rule that sends problems to it."""
 
 import warnings
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
 
-from udm.models import logistic
-from udm.models.logistic import (
+from udm.models.solvers import logistic
+from udm.models.solvers.logistic import (
     CG_MIN_COLUMNS,
     CG_MIN_CONCEPTS,
     class_weights,

@@ -1,4 +1,4 @@
-"""The user-wide, content-keyed numba cache (udm.models.solver_cache): a second
+"""The user-wide, content-keyed numba cache (udm.models.solvers.solver_cache): a second
 checkout of the same source loads the first one's build instead of compiling,
 and an edited source compiles anew. A tiny jitted module stands in for the solver."""
 
@@ -13,7 +13,7 @@ from pathlib import Path
 SCRIPTS = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
 
 MODULE = """
-from udm.models.solver_cache import cache_user_wide
+from udm.models.solvers.solver_cache import cache_user_wide
 
 cache_user_wide(__file__)
 from numba import njit

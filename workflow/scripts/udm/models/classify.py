@@ -11,7 +11,7 @@ kept training images and scores every test-fold image. A method
 
 Inputs are standardized with the statistics of the fold's kept training images
 (never the test fold).  All concepts that share an input matrix are fit in one
-call (the paper's methods: one batched solver call, `udm.models.logistic`).  Nothing of the test fold enters training: the test
+call (the paper's methods: one batched solver call, `udm.models.solvers.logistic`).  Nothing of the test fold enters training: the test
 side of the labels is not even read here.
 """
 
@@ -32,10 +32,6 @@ from threadpoolctl import threadpool_limits
 from udm.core.artifacts import SCHEMAS, order_table, run_starts
 from udm.core.errors import InputError
 from udm.models import methods as mth
-
-# loaded with this module, not on first fit: it loads scipy's BLAS, which the
-# job's threadpoolctl limit only covers if loaded before the limit is set
-from udm.models.logistic import fit_logistic_batched  # noqa: F401
 from udm.models.saved import (
     EMBEDDING_INPUT,
     FEATURES_INPUT,
@@ -46,6 +42,10 @@ from udm.models.saved import (
     identity_scaling,
     standardization_frame,
 )
+
+# loaded with this module, not on first fit: it loads scipy's BLAS, which the
+# job's threadpoolctl limit only covers if loaded before the limit is set
+from udm.models.solvers.logistic import fit_logistic_batched  # noqa: F401
 from udm.models.standardize import Standardizer
 
 SOLVERS = ("batched", "sklearn")

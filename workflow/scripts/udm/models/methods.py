@@ -16,7 +16,7 @@ A method is a name in an experiment's `methods` list. It declares
   bytes and ``load(bytes)`` -> model (default: pickle).
 
 The paper's three (`LOGISTIC`) are many-concept L2 logistic regressions on
-the batched Newton solver (`udm.models.logistic`) and are saved as
+the batched Newton solver (`udm.models.solvers.logistic`) and are saved as
 coefficients; `svm` and `mlp` are modules of the library written exactly as a
 plug-in is; a plug-in is any module named in config (`methods.<name>.module`,
 an import path: a module under the working directory or an installed
@@ -156,7 +156,7 @@ def fit_predict(
     `seed` the job's, from which every concept's own seed is derived."""
     if method.logistic:
         coef, intercept = fit_logistic(Xtr, pos, neg, classifier)
-        from udm.models.logistic import predict_proba
+        from udm.models.solvers.logistic import predict_proba
 
         return predict_proba(Xte, coef, intercept), (coef, intercept, None)
     models = fit_models(method, Xtr, pos, neg, rows=rows, fold=fold, seed=seed)
@@ -170,7 +170,7 @@ def fit_predict(
 def fit_logistic(Xtr: np.ndarray, pos: np.ndarray, neg: np.ndarray, classifier: Mapping) -> tuple[np.ndarray, ...]:
     """The paper's classifiers: L2 logistic regressions of K concepts on one
     shared matrix, batched (or scikit-learn's, `classifier.solver`)."""
-    from udm.models.logistic import class_weights, fit_logistic_batched, fit_logistic_sklearn
+    from udm.models.solvers.logistic import class_weights, fit_logistic_batched, fit_logistic_sklearn
 
     included = pos | neg
     Y = pos.astype(np.float64)

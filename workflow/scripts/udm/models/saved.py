@@ -210,7 +210,7 @@ def standardize(X: np.ndarray, mean: np.ndarray, scale: np.ndarray) -> np.ndarra
 
 
 def logistic(X: np.ndarray, coef: np.ndarray, intercept: np.ndarray) -> np.ndarray:
-    """P(y = 1), K x N (the formula of `udm.models.logistic.predict_proba`,
+    """P(y = 1), K x N (the formula of `udm.models.solvers.logistic.predict_proba`,
     without loading the compiled solver)."""
     m = np.asarray(coef, dtype=np.float64) @ np.asarray(X, dtype=np.float64).T
     m += np.asarray(intercept, dtype=np.float64)[:, None]

@@ -172,7 +172,7 @@ def _design(width: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def solver() -> dict[str, str]:
-    from udm.models.logistic import fit_logistic_batched, predict_proba
+    from udm.models.solvers.logistic import fit_logistic_batched, predict_proba
 
     parts = {}
     for name, width, n, extra in (

@@ -1,6 +1,6 @@
 """Rule compile_solver: compile the classifier solver (numba) at the start of a
 run, while the dataset, feature and VAE jobs run, so the first classifier job
-does not wait for it. The build is cached user-wide (udm.models.solver_cache):
+does not wait for it. The build is cached user-wide (udm.models.solvers.solver_cache):
 only a machine's first run of this solver source compiles; later runs, fresh
 clones included, load it in about a second."""
 
@@ -16,13 +16,13 @@ log = logging.getLogger(__name__)
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     start = time.perf_counter()
-    from udm.models.logistic import fit_logistic_batched, solver_is_compiled
-    from udm.models.newton import fit_concepts
+    from udm.models.solvers.logistic import fit_logistic_batched, solver_is_compiled
+    from udm.models.solvers.newton import fit_concepts
 
     cached = solver_is_compiled()
     if cached:
         log.info("loading the compiled classifier solver from %s", fit_concepts.stats.cache_path)
-    # otherwise the first fit below announces the compile (udm.models.logistic)
+    # otherwise the first fit below announces the compile (udm.models.solvers.logistic)
 
     # one call with a dual-sized and a primal-sized concept compiles every path
     g = np.random.default_rng(0)

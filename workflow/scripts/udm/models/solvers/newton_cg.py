@@ -1,8 +1,8 @@
 """Truncated Newton (Newton-CG) for many L2 logistic regressions on one shared X,
-vectorized across the concepts of a call; `udm.models.logistic.fit_logistic_batched`
+vectorized across the concepts of a call; `udm.models.solvers.logistic.fit_logistic_batched`
 is its API, documents the objective and decides which concepts come here.
 
-The direct solver (`udm.models.newton`) forms and factors each concept's exact
+The direct solver (`udm.models.solvers.newton`) forms and factors each concept's exact
 (d+1) x (d+1) Hessian: n d^2 per Newton step, which dominates when there are
 many rows and many columns.  Here each Newton system H_c s_c = g_c is solved by
 preconditioned conjugate gradients (CG), the systems of all concepts advanced
@@ -454,5 +454,5 @@ class _Fit:
 
 def fit_concepts(X, Y, S, C, tol, max_iter):
     """Every concept (row of Y and S, K x N) on the shared X (N x d): coef (K x d),
-    intercepts (K) and converged flags, like `udm.models.newton.fit_concepts`."""
+    intercepts (K) and converged flags, like `udm.models.solvers.newton.fit_concepts`."""
     return _Fit(X, Y, S, C, tol, max_iter).run()

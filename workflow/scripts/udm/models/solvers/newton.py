@@ -1,5 +1,5 @@
 """Compiled (numba) Newton solver of one L2-regularized logistic regression per
-concept, concept after concept; `udm.models.logistic.fit_logistic_batched` is its API
+concept, concept after concept; `udm.models.solvers.logistic.fit_logistic_batched` is its API
 and documents the objective and the method.
 
 Each concept's whole Newton step (its rows' system, the factorization, the
@@ -7,7 +7,7 @@ solves, the products and the line search) runs here without returning to
 Python: on the small systems of this pipeline (n = 20-240) the per-call cost of
 batched array libraries was larger than the arithmetic.  Factorizations and
 triangular solves are LAPACK's (scipy's, bound by symbol name so the compiled
-code is cached on disk, user-wide: `udm.models.solver_cache`), products BLAS's
+code is cached on disk, user-wide: `udm.models.solvers.solver_cache`), products BLAS's
 (numba's np.dot).
 """
 
@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit, types
 from numba.extending import get_cython_function_address
 
-from udm.models.solver_cache import cache_user_wide
+from udm.models.solvers.solver_cache import cache_user_wide
 
 # compiled once per machine, not once per checkout (before any function is decorated)
 cache_user_wide(__file__)

@@ -6,7 +6,7 @@ Every concept c minimizes scikit-learn's L2 objective (intercept not penalized)
 
 where ``s_ci`` is the sample weight of row i for concept c (0 = the row is not in
 the concept's training set).  `fit_logistic_batched` solves all concepts with
-Newton's method, one concept after another in compiled code (`udm.models.newton`),
+Newton's method, one concept after another in compiled code (`udm.models.solvers.newton`),
 each in whichever space is smaller:
 
 * dual (n rows <= d columns): the optimum and every Newton iterate started at
@@ -16,7 +16,7 @@ each in whichever space is smaller:
 * primal (n > d): the exact (d+1) x (d+1) Hessian from the concept's rows.
 
 Problems with many rows and many columns, where the primal Hessian's n d^2
-dominates, go instead to `udm.models.newton_cg`: truncated Newton whose
+dominates, go instead to `udm.models.solvers.newton_cg`: truncated Newton whose
 Newton systems are solved by conjugate gradients for all those concepts at
 once (GEMMs over the shared X, linear in the rows); `newton_paths` says which
 concepts take which path.
@@ -42,8 +42,8 @@ import numpy as np
 
 # imported here, not on first use: it loads scipy's BLAS, which the callers'
 # threadpoolctl limits only cover if it is loaded before they are set
-from udm.models import newton
-from udm.models import newton_cg as truncated_newton
+from udm.models.solvers import newton
+from udm.models.solvers import newton_cg as truncated_newton
 
 log = logging.getLogger(__name__)
 
@@ -213,7 +213,7 @@ def fit_logistic_batched(
     True or False forces or forbids it).  ``tol`` bounds half the Newton
     decrement (an estimate of f - f*) relative to max(1, |f|); a concept below
     it takes one last full (third-order) step, which cubes that error
-    (Newton-CG: a second-order step from a stricter test, `udm.models.newton_cg`).
+    (Newton-CG: a second-order step from a stricter test, `udm.models.solvers.newton_cg`).
     Threads: BLAS's (threadpoolctl in the caller).
     """
     X, Y, S = _check(X, Y, S)
@@ -253,7 +253,7 @@ def fit_logistic_batched(
 
 
 def _fit_direct(X, Y, S, dual, C, tol, max_iter):
-    """The compiled direct Newton (`udm.models.newton`): coef, intercept,
+    """The compiled direct Newton (`udm.models.solvers.newton`): coef, intercept,
     converged and error flags."""
     N = X.shape[0]
     G = X @ X.T if dual.any() and N * N <= MAX_GRAM_ENTRIES else np.empty((0, 0))
