@@ -13,23 +13,34 @@ from pathlib import Path
 SCRIPTS = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
 
 MODULE = """
+import helper
 from udm.models.solvers.solver_cache import cache_user_wide
 
-cache_user_wide(__file__)
+cache_user_wide(__file__, depends_on=(helper.__file__,))
 from numba import njit
 
 
 @njit(cache=True)
 def twice(x):
-    return {factor} * x
+    return {factor} * helper.offset(x)
+"""
+
+# a file whose function the cached one calls and holds in its build (as the skeleton)
+HELPER = """
+from numba.extending import register_jitable
+
+
+@register_jitable
+def offset(x):
+    return x + {offset}
 """
 
 RUN = """
 import json, sys
 sys.path[:0] = [{scripts!r}, {checkout!r}]
 import tiny
-tiny.twice(2.0)
-print(json.dumps({{"hits": sum(tiny.twice.stats.cache_hits.values()), "path": tiny.twice.stats.cache_path}}))
+value = tiny.twice(2.0)
+print(json.dumps({{"hits": sum(tiny.twice.stats.cache_hits.values()), "path": tiny.twice.stats.cache_path, "value": value}}))
 """
 
 
@@ -41,9 +52,10 @@ def run_in(checkout: Path, cache: Path, **env_extra) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def checkout(root: Path, factor: int = 2) -> Path:
+def checkout(root: Path, factor: int = 2, offset: int = 0) -> Path:
     root.mkdir(parents=True)
     (root / "tiny.py").write_text(MODULE.format(factor=factor))
+    (root / "helper.py").write_text(HELPER.format(offset=offset))
     return root
 
 
@@ -63,6 +75,15 @@ def test_an_edited_source_compiles_anew(tmp_path):
     run_in(checkout(tmp_path / "clone1"), cache)
     edited = run_in(checkout(tmp_path / "clone2", factor=3), cache)
     assert edited["hits"] == 0
+
+
+def test_an_edited_dependency_compiles_anew(tmp_path):
+    """numba checks only the cached function's own file; an edit of a file whose
+    function it calls must not load the old build (it would compute the old sum)."""
+    cache = tmp_path / "cache"
+    run_in(checkout(tmp_path / "clone1"), cache)
+    edited = run_in(checkout(tmp_path / "clone2", offset=1), cache)
+    assert edited["hits"] == 0 and edited["value"] == 6.0
 
 
 def test_numba_cache_dir_still_takes_precedence(tmp_path):

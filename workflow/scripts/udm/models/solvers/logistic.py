@@ -42,7 +42,7 @@ import numpy as np
 
 # imported here, not on first use: it loads scipy's BLAS, which the callers'
 # threadpoolctl limits only cover if it is loaded before they are set
-from udm.models.solvers import newton
+from udm.models.solvers import newton, skeleton
 from udm.models.solvers import newton_cg as truncated_newton
 
 log = logging.getLogger(__name__)
@@ -154,11 +154,11 @@ def _check(X: np.ndarray, Y: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.
 def objective(
     X: np.ndarray, Y: np.ndarray, S: np.ndarray, coef: np.ndarray, intercept: np.ndarray, *, C: float
 ) -> np.ndarray:
-    """f_c(w_c, b_c) for every concept (K values), the quantity both solvers minimize."""
+    """f_c(w_c, b_c) for every concept (K values), the quantity both solvers
+    minimize (`skeleton.loss` plus the penalty)."""
     X, Y, S = _check(X, Y, S)
     m = np.asarray(coef, dtype=np.float64) @ X.T + np.asarray(intercept, dtype=np.float64)[:, None]
-    loss = np.logaddexp(0.0, m) - Y * m
-    return 0.5 * (np.asarray(coef, dtype=np.float64) ** 2).sum(axis=1) + C * (S * loss).sum(axis=1)
+    return 0.5 * (np.asarray(coef, dtype=np.float64) ** 2).sum(axis=1) + skeleton.loss(m, Y, S, C)
 
 
 def predict_proba(X: np.ndarray, coef: np.ndarray, intercept: np.ndarray) -> np.ndarray:

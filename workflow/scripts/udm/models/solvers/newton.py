@@ -18,10 +18,21 @@ import numpy as np
 from numba import njit, types
 from numba.extending import get_cython_function_address
 
+from udm.models.solvers import skeleton
+from udm.models.solvers.skeleton import (
+    MAX_HALVINGS,
+    RAY_NEWTON_STEPS,
+    armijo_holds,
+    logloss,
+    ray_newton_update,
+    ray_penalty,
+    start_intercept,
+)
 from udm.models.solvers.solver_cache import cache_user_wide
 
-# compiled once per machine, not once per checkout (before any function is decorated)
-cache_user_wide(__file__)
+# compiled once per machine, not once per checkout (before any function is
+# decorated); the build holds the skeleton's functions too
+cache_user_wide(__file__, depends_on=(skeleton.__file__,))
 
 for _module, _names in (
     ("scipy.linalg.cython_lapack", ("spotrf", "dpotrf", "spotrs", "dpotrs")),
@@ -42,9 +53,6 @@ _dsyrk = types.ExternalFunction("udm_dsyrk", types.void(_char, _char, _int, _int
 # a float32-factored Newton step must solve its system to this relative
 # residual; worse, and the concept is refactored (and continues) in float64
 MAX_RESIDUAL = 1e-3
-ARMIJO = 1e-4
-MAX_HALVINGS = 50
-MAX_STEP = 16.0  # the 1-D minimizer's range for the step size: [0, MAX_STEP]
 
 _jit = njit(cache=True, nogil=True)
 
@@ -186,12 +194,6 @@ def _times(R: np.ndarray, A: np.ndarray) -> np.ndarray:
 
 
 @_jit
-def softplus(x: float) -> float:
-    """log(1 + e^x) without overflow."""
-    return max(x, 0.0) + np.log1p(np.exp(-abs(x)))
-
-
-@_jit
 def sigmoid(x: float) -> float:
     if x >= 0:
         return 1.0 / (1.0 + np.exp(-x))
@@ -203,16 +205,15 @@ def sigmoid(x: float) -> float:
 def ray_value(t, q0, q1, q2, m, dm, y, s, C) -> float:
     """f at the iterate minus t times the step: the penalty is a quadratic in t
     (0.5 (q0 - 2 t q1 + t^2 q2)), the margins move linearly (m - t dm)."""
-    f = 0.5 * (q0 - 2.0 * t * q1 + t * t * q2)
+    f = ray_penalty(t, q0, q1, q2)
     for i in range(m.shape[0]):
-        mi = m[i] - t * dm[i]
-        f += C * s[i] * (softplus(mi) - y[i] * mi)
+        f += C * s[i] * logloss(m[i] - t * dm[i], y[i])
     return f
 
 
 @_jit
 def ray_minimizer(t, steps, q1, q2, m, dm, y, s, C) -> float:
-    """A few 1-D Newton steps on the convex f(t) from t, kept within [0, MAX_STEP]."""
+    """`steps` 1-D Newton steps on the convex f(t) from t (`skeleton.ray_newton_update`)."""
     offset = q1
     for i in range(m.shape[0]):
         offset -= C * s[i] * dm[i] * y[i]
@@ -224,7 +225,7 @@ def ray_minimizer(t, steps, q1, q2, m, dm, y, s, C) -> float:
             p = sigmoid(m[i] - t * dm[i])
             slope -= w * p
             curvature += w * dm[i] * p * (1.0 - p)
-        t = min(max(t - slope / max(curvature, 1e-300), 0.0), MAX_STEP)
+        t = ray_newton_update(t, slope, curvature)
     return t
 
 
@@ -236,11 +237,11 @@ def line_search(t_first, f0, slope, q0, q1, q2, m, dm, y, s, C) -> float:
     `t_first` (from ray_minimizer) is kept if it is > 0 (t = 0 passes Armijo
     trivially) and satisfies Armijo; otherwise Armijo backtracking from 1.
     Returns 0 where no t in 1, 1/2, ... decreases f enough (round-off level)."""
-    if t_first > 0 and ray_value(t_first, q0, q1, q2, m, dm, y, s, C) <= f0 - ARMIJO * t_first * slope:
+    if t_first > 0 and armijo_holds(ray_value(t_first, q0, q1, q2, m, dm, y, s, C), f0, t_first, slope):
         return t_first
     t = 1.0
     for _ in range(MAX_HALVINGS):
-        if ray_value(t, q0, q1, q2, m, dm, y, s, C) <= f0 - ARMIJO * t * slope:
+        if armijo_holds(ray_value(t, q0, q1, q2, m, dm, y, s, C), f0, t, slope):
             return t
         t *= 0.5
     return 0.0
@@ -250,26 +251,26 @@ def line_search(t_first, f0, slope, q0, q1, q2, m, dm, y, s, C) -> float:
 def _loss(m, y, s, C) -> float:
     f = 0.0
     for i in range(m.shape[0]):
-        f += C * s[i] * (softplus(m[i]) - y[i] * m[i])
+        f += C * s[i] * logloss(m[i], y[i])
     return f
 
 
 @_jit
 def _start(y, s) -> float:
-    """The intercept that fits the weighted class balance (w = 0)."""
+    """`skeleton.start_intercept` of the concept's rows."""
     pos = 0.0
     neg = 0.0
     for i in range(y.shape[0]):
         pos += s[i] * y[i]
         neg += s[i] * (1.0 - y[i])
-    return np.log(pos / neg)
+    return start_intercept(pos, neg)
 
 
 @_jit
 def _step_size(finishing, f, slope, q0, q1, q2, m, dm, y, s, C) -> float:
     if finishing:
         return 1.0  # converged: the full step once more squares (cubes) the error
-    t_first = ray_minimizer(1.0, 2, q1, q2, m, dm, y, s, C)
+    t_first = ray_minimizer(1.0, RAY_NEWTON_STEPS, q1, q2, m, dm, y, s, C)
     return line_search(t_first, f, slope, q0, q1, q2, m, dm, y, s, C)
 
 

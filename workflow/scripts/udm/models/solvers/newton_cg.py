@@ -39,9 +39,9 @@ measurements (perf/large_primal.py, the 16x-scaled synthetic data).  A
 concept's answer depends on the others in its call within that tolerance (they
 share the basis), not beyond it.
 
-Step sizes: a few 1-D Newton steps on f along the step, guarded by Armijo
-backtracking (margins move linearly, m - t dm: O(N) per concept and trial), for
-a batch of concepts at once.  Concepts need different numbers of CG iterations,
+Step sizes: the skeleton's line search (`skeleton`: a few 1-D Newton steps on
+f along the step, guarded by Armijo backtracking; margins move linearly, m - t
+dm: O(N) per concept and trial), for a batch of concepts at once.  Concepts need different numbers of CG iterations,
 so they are not kept in lockstep: a round of CG iterations ends when
 ROUND_SHARE of the systems in flight are solved; those concepts take their
 steps and start their next systems, which join the unsolved ones (`_Fit.run`).
@@ -54,6 +54,16 @@ from scipy.linalg import eigh
 from scipy.linalg.blas import ssyrk, strsm
 from scipy.linalg.lapack import spotrf
 from scipy.special import expit
+
+from udm.models.solvers.skeleton import (
+    MAX_HALVINGS,
+    RAY_NEWTON_STEPS,
+    armijo_holds,
+    loss,
+    ray_newton_update,
+    ray_penalty,
+    start_intercept,
+)
 
 # relative preconditioned residual |r|_P^-1 / |g|_P^-1 at which a concept's CG stops:
 # loose for an ordinary step (inexact Newton), tight once the step may be the last
@@ -75,27 +85,11 @@ COMPACT_BELOW = 0.85
 # the shared basis is refreshed after BASIS_FIRST, then BASIS_GROWTH times as many, Newton steps per concept
 BASIS_FIRST = 2.0
 BASIS_GROWTH = 2.0
-ARMIJO = 1e-4
-MAX_HALVINGS = 50
-MAX_STEP = 16.0  # the 1-D minimizer's range for the step size: [0, MAX_STEP]
-RAY_NEWTON_STEPS = 2
-
-
-def _softplus(m: np.ndarray) -> np.ndarray:
-    """log(1 + e^m) without overflow."""
-    return np.maximum(m, 0.0) + np.log1p(np.exp(-np.abs(m)))
-
-
-def _loss(M: np.ndarray, Y: np.ndarray, S: np.ndarray, C: float) -> np.ndarray:
-    """C sum_i s_i logloss(y_i, m_i) per concept (row)."""
-    return C * (S * (_softplus(M) - Y * M)).sum(axis=1)
 
 
 def _start(Y: np.ndarray, S: np.ndarray) -> np.ndarray:
-    """The intercepts that fit the weighted class balance (w = 0)."""
-    pos = (S * Y).sum(axis=1)
-    neg = (S * (1.0 - Y)).sum(axis=1)
-    return np.log(pos / neg)
+    """`skeleton.start_intercept` of every concept (row)."""
+    return start_intercept((S * Y).sum(axis=1), (S * (1.0 - Y)).sum(axis=1))
 
 
 class _Design:
@@ -324,11 +318,11 @@ def _ray_value(t, f_parts, M, dM, Y, S, C):
     """f at theta - t d: the penalty is a quadratic in t, the margins move linearly."""
     q0, q1, q2 = f_parts
     Mt = M - t[:, None] * dM
-    return 0.5 * (q0 - 2.0 * t * q1 + t * t * q2) + _loss(Mt, Y, S, C)
+    return ray_penalty(t, q0, q1, q2) + loss(Mt, Y, S, C)
 
 
 def _ray_minimizer(f_parts, M, dM, Y, S, C):
-    """A few 1-D Newton steps on the convex f(t) from t = 1, within [0, MAX_STEP]."""
+    """RAY_NEWTON_STEPS 1-D Newton steps on the convex f(t) from t = 1 (`skeleton.ray_newton_update`)."""
     _, q1, q2 = f_parts
     t = np.ones(M.shape[0])
     CdM = C * S * dM
@@ -337,7 +331,7 @@ def _ray_minimizer(f_parts, M, dM, Y, S, C):
         p = expit(M - t[:, None] * dM)
         slope = t * q2 - offset - (CdM * p).sum(axis=1)
         curvature = q2 + (CdM * dM * p * (1.0 - p)).sum(axis=1)
-        t = np.clip(t - slope / np.maximum(curvature, 1e-300), 0.0, MAX_STEP)
+        t = ray_newton_update(t, slope, curvature)
     return t
 
 
@@ -362,7 +356,7 @@ def _step_sizes(finishing, near, f, slope, f_parts, M, dM, Y, S, C):
             break
         parts = tuple(q[pending] for q in f_parts)
         f_trial = _ray_value(trial[pending], parts, M[pending], dM[pending], Y[pending], S[pending], C)
-        ok = finishing[pending] | (f_trial <= f[pending] - ARMIJO * trial[pending] * slope[pending])
+        ok = finishing[pending] | armijo_holds(f_trial, f[pending], trial[pending], slope[pending])
         t[pending[ok]] = trial[pending[ok]]
         f_new[pending[ok]] = f_trial[ok]
         pending = pending[~ok]
@@ -382,7 +376,7 @@ class _Fit:
         self.Theta = np.zeros((K, d + 1))
         self.Theta[:, d] = _start(Y, S)
         self.M = np.repeat(self.Theta[:, d : d + 1], X.shape[0], axis=1)
-        self.f = _loss(self.M, Y, S, C)
+        self.f = loss(self.M, Y, S, C)
         self.G = np.zeros_like(self.Theta)  # the gradients where the current steps started
         self.finish_at = np.zeros(K)  # the decrement tests of the current steps
         self.steps = np.zeros(K, np.int64)
