@@ -3,6 +3,8 @@
     python perf/run.py                  # everything below
     python perf/run.py --skip-scaling   # only the default run and the solvers
     python perf/run.py --solvers-only . # only the solvers, on this checkout's results
+    python perf/run.py --solvers-only DIR --configfile .test/config/config.yaml --dataset tiny \
+        --solver-threads 1 --solver-repeats 1   # the smallest case: a finished run of the test config
     python perf/run.py --real-shape-only # only the UW-300-shaped case (6.)
     python perf/run.py --skip-scaling --repeat 3  # cold, no-op and real-shape runs 3 times each
 
@@ -128,17 +130,26 @@ def print_stages(jobs: pd.DataFrame, wall: float) -> None:
     )
 
 
-def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> None:
-    """Both solvers on fold 0 of the default run, in this process, with the same
-    threads, on two workloads: table1 alone (full data, pvdm negatives, lr,
-    predefined, UDM-12/50/100), and everything the kernel classifier job trains
-    for that fold (every training fraction and negative strategy as well).
+def classifier_figures(
+    workdir: Path,
+    threads: int = 1,
+    repeats: int = 3,
+    configfiles: tuple[Path, ...] = (),
+    dataset: str = "synthetic",
+) -> None:
+    """Both solvers on fold 0 of a finished run in `workdir` (of config/config.yaml
+    with `configfiles` merged over it, as Snakemake merges them), in this process,
+    with the same threads, on two workloads: table1 alone (full data, pvdm
+    negatives, lr, predefined, UDM-12/50/100; the default config's `synthetic`
+    dataset only), and everything the kernel classifier job trains for that fold
+    (every training fraction and negative strategy as well).
 
     The machine's timing noise is +-15 %, so each solver runs `repeats` times
     (alternating) and the fastest run counts.  "fits" is the time inside the
     solver calls alone (same inputs for both); "stage" adds the data
     preparation and prediction that train_and_predict does around them."""
     import udm.models.classify as classify
+    import udm.models.solvers.logistic as solver_api
     from udm.core.artifacts import embedding_file, frame_of, read_feature_tables, read_table
     from udm.core.config import validated
     from udm.core.plan import ALL_TRAINING, Plan
@@ -146,14 +157,17 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     from udm.data.subsets import at_fraction, training_images
     from udm.features.combine import combine_feature_tables
 
-    d = workdir / "results" / "synthetic"
+    d = workdir / "results" / dataset
     features, groups = combine_feature_tables(read_feature_tables([d / "features" / "kernel.parquet"]))
     images = read_table(d / "dataset" / "images.parquet", "images")
     folds = read_table(d / "dataset" / "folds.parquet", "folds")
     categories = read_table(d / "dataset" / "concept_categories.parquet", "concept_categories")
     all_labels = read_table(d / "labels" / "en.parquet", "labels")
     all_negatives = read_table(d / "negatives" / "en.parquet", "negatives")
-    config = validated(yaml.safe_load((REPO / "config" / "config.yaml").read_text()))
+    config = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    for extra in configfiles:  # Snakemake's --configfile: nested keys merged over the default
+        config = merged(config, yaml.safe_load(Path(extra).read_text()))
+    config = validated(config)
     table1 = [
         {
             "pct": "p100",
@@ -170,8 +184,13 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     ]
     job = [
         {**r, "settings": [s for s in r["settings"] if s["language"] == "en"]}
-        for r in Plan(config).classifier_runs("synthetic", "kernel")
+        for r in Plan(config).classifier_runs(dataset, "kernel")
     ]
+    workloads = (
+        (("table1", table1), ("kernel job", job))
+        if dataset == "synthetic" and not configfiles
+        else (("kernel job", job),)
+    )
     params = {**config["classifier"], "C": 1.0, "class_weight": "balanced"}
 
     seconds = {"fits": 0.0}  # accumulated by the timed solver calls
@@ -221,11 +240,12 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
         ]
         return pd.concat(outputs, ignore_index=True)
 
-    # instrument the two solver entry points train_and_predict calls (timing only)
-    originals = classify.fit_logistic_batched, classify.fit_logistic_sklearn
-    classify.fit_logistic_batched, classify.fit_logistic_sklearn = (timed(f) for f in originals)
+    # instrument the solvers' two entry points (timing only); the methods look
+    # them up in their module when they fit, so the patch is what they call
+    originals = solver_api.fit_logistic_batched, solver_api.fit_logistic_sklearn
+    solver_api.fit_logistic_batched, solver_api.fit_logistic_sklearn = (timed(f) for f in originals)
     try:
-        for name, runs in (("table1", table1), ("kernel job", job)):
+        for name, runs in workloads:
             inputs = inputs_of(runs)
             best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
             outputs = {}
@@ -235,6 +255,11 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
                     start = time.perf_counter()
                     outputs[solver] = train(inputs, solver)
                     best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
+                    if seconds["fits"] == 0.0:
+                        raise RuntimeError(
+                            f"the {solver} solver's fits were not timed: train_and_predict no longer reaches "
+                            f"{solver_api.__name__}.fit_logistic_* through the module (fix the patch above)"
+                        )
                     best[solver]["fits"] = min(best[solver]["fits"], seconds["fits"])
             keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
             n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
@@ -251,7 +276,14 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
             if name == "table1" and threads == 1:
                 reference_tolerances(inputs, train, seconds, a, keys)
     finally:
-        classify.fit_logistic_batched, classify.fit_logistic_sklearn = originals
+        solver_api.fit_logistic_batched, solver_api.fit_logistic_sklearn = originals
+
+
+def merged(base: dict, extra: dict) -> dict:
+    out = dict(base)
+    for key, value in extra.items():
+        out[key] = merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
 
 
 def reference_tolerances(inputs, train, seconds, batched, keys, tolerances=(1e-4, 1e-6, 1e-7, 1e-8)) -> None:
@@ -468,6 +500,16 @@ def main() -> None:
         help="only the solver comparison, on the artifacts of a finished default run in WORKDIR",
     )
     ap.add_argument(
+        "--configfile",
+        nargs="+",
+        type=Path,
+        default=[],
+        help="with --solvers-only: the config files the run in WORKDIR was made with (over config/config.yaml)",
+    )
+    ap.add_argument("--dataset", default="synthetic", help="with --solvers-only: the dataset whose fold 0 is timed")
+    ap.add_argument("--solver-threads", type=int, nargs="+", default=[1, 2], help="BLAS threads of the comparison")
+    ap.add_argument("--solver-repeats", type=int, default=3, help="runs of each solver; the fastest counts")
+    ap.add_argument(
         "--skip-solver-comparison",
         action="store_true",
         help="leave out the batched-solver against scikit-learn timings (several minutes)",
@@ -483,8 +525,8 @@ def main() -> None:
     if args.set_threads:
         SNAKEMAKE_EXTRA.extend(["--set-threads", *args.set_threads])
     if args.solvers_only:
-        for threads in (1, 2):
-            classifier_figures(args.solvers_only, threads)
+        for threads in args.solver_threads:
+            classifier_figures(args.solvers_only, threads, args.solver_repeats, tuple(args.configfile), args.dataset)
         return
     base = Path(tempfile.mkdtemp(prefix="udm-bench-"))
     if args.real_shape_only:
@@ -496,8 +538,8 @@ def main() -> None:
         cold = cold_runs(base, args.repeat, args.fresh_solver_cache)
         if not args.skip_solver_comparison:
             print("\n== classifiers: batched solver vs scikit-learn, same process ==")
-            for threads in (1, 2):
-                classifier_figures(cold, threads)
+            for threads in args.solver_threads:
+                classifier_figures(cold, threads, args.solver_repeats)
         print("\n== VAE ==")
         vae_figures(job_records(cold), cold)
     if not args.scaling_only and not args.skip_real_shape:

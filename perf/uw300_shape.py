@@ -12,6 +12,7 @@ class, like the public CNN class scores), 6-34 English descriptions per instance
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -59,5 +60,7 @@ def write_uw300_shape(root: Path, seed: int = 0) -> Path:
 
 
 if __name__ == "__main__":
-    target = write_uw300_shape(Path(sys.argv[1]))
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("directory", type=Path, help="writes <directory>/data/uw300/...")
+    target = write_uw300_shape(parser.parse_args().directory)
     print(f"wrote {target}")
