@@ -77,6 +77,21 @@ def test_imports_go_down_the_layers():
             assert not any(d.startswith("udm.stages") for d in deps), (name, deps)
 
 
+def test_the_solvers_are_a_leaf_package():
+    """udm.models.solvers (the logistic API, the skeleton and its two Newton
+    paths) imports nothing of udm outside itself, and what is outside reaches
+    it through the API module or the compile stage's solver, not the paths."""
+    graph = import_graph()
+    solvers = {name for name in graph if name.startswith("udm.models.solvers")}
+    assert {"udm.models.solvers.logistic", "udm.models.solvers.skeleton"} <= solvers
+    for name in solvers:
+        assert all(d.startswith("udm.models.solvers") for d in graph[name]), (name, graph[name])
+    entry_points = {"udm.models.solvers.logistic", "udm.models.solvers.newton"}
+    for name, deps in graph.items():
+        if name not in solvers:
+            assert deps & solvers <= entry_points, (name, deps & solvers)
+
+
 def test_parsing_the_workflow_imports_nothing_heavy():
     """What common.smk imports at parse time (the plan and the name lists) pulls
     in no numerical or image package."""

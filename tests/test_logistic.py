@@ -272,7 +272,7 @@ def test_gram_blocks_from_the_rows_equal_those_from_G(monkeypatch):
 
 def test_the_one_time_compile_is_announced_only_without_a_cached_build(tmp_path, caplog):
     """A cold cache (a fresh checkout: here an empty NUMBA_CACHE_DIR) logs that the
-    solver compiles, about 25 s, once; a process that has it logs nothing."""
+    solver compiles, once; a process that has it logs nothing."""
     import os
     import subprocess
     import sys
@@ -291,7 +291,7 @@ print(logistic.announce_compile())
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     cold = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert cold.stdout.strip() == "True"
-    assert "compiling the classifier solver (numba), about 25 s, once per machine" in cold.stderr
+    assert "compiling the classifier solver (numba), once per machine" in cold.stderr
     assert str(tmp_path) in cold.stderr  # where the build is cached
 
     Xtr, _, Y, S = make_problem(N=30, d=5, K=2)

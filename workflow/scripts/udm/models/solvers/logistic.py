@@ -55,11 +55,10 @@ MAX_GRAM_ENTRIES = 2**25
 # Newton-CG takes the primal concepts of a call with at least CG_MIN_COLUMNS
 # columns and at least CG_MIN_ROW_SHARE of X's rows (its products cover all of
 # them), if there are at least CG_MIN_CONCEPTS such concepts (they share the
-# products).  Measured on one busy core (perf/large_primal.py, 3865 rows, half per
-# concept, 260 concepts): it is 1.4x faster at 202-256 columns, 2.4x at 384, 2.6x
-# at 703; at 703 columns 1.3x with 16 concepts, 3x with 32; 1.6x at a quarter of
-# the rows.  256, not ~200: the default pipeline's primal problems (<= 201
-# columns) keep the direct path's results bit for bit.
+# products): where it is faster than the direct path (docs/performance.md,
+# "Classifiers", perf/large_primal.py measures it).  256, not ~200: the default
+# pipeline's primal problems (<= 201 columns) keep the direct path's results bit
+# for bit.
 CG_MIN_COLUMNS = 256
 CG_MIN_CONCEPTS = 32
 CG_MIN_ROW_SHARE = 0.25
@@ -79,13 +78,13 @@ def solver_is_compiled() -> bool:
 
 
 def announce_compile() -> bool:
-    """Log, before the first solver call of a process, that it compiles (about
-    25 s, once per machine and solver version) when there is no cached build;
-    returns whether it will."""
+    """Log, before the first solver call of a process, that it compiles (once
+    per machine and solver version) when there is no cached build; returns
+    whether it will."""
     if solver_is_compiled():
         return False
     log.info(
-        "compiling the classifier solver (numba), about 25 s, once per machine and solver version: "
+        "compiling the classifier solver (numba), once per machine and solver version: "
         "it is cached in %s for every later job and run",
         newton.fit_concepts.stats.cache_path,
     )

@@ -1,6 +1,6 @@
 """Where numba caches the compiled classifier solver: a user-wide directory
 keyed by the source's content, so a fresh clone (or a second working copy) on
-the same machine loads the build instead of compiling it again (about 25 s).
+the same machine loads the build instead of compiling it again.
 
 numba's own default caches in `__pycache__` beside the source, which a fresh
 clone does not have, and its user-wide locators key the cache by the source's
