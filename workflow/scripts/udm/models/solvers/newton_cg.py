@@ -41,10 +41,11 @@ share the basis), not beyond it.
 
 Step sizes: the skeleton's line search (`skeleton`: a few 1-D Newton steps on
 f along the step, guarded by Armijo backtracking; margins move linearly, m - t
-dm: O(N) per concept and trial), for a batch of concepts at once.  Concepts need different numbers of CG iterations,
-so they are not kept in lockstep: a round of CG iterations ends when
-ROUND_SHARE of the systems in flight are solved; those concepts take their
-steps and start their next systems, which join the unsolved ones (`_Fit.run`).
+dm: O(N) per concept and trial), for a batch of concepts at once.  Concepts
+need different numbers of CG iterations, so they are not kept in lockstep: a
+round of CG iterations ends when ROUND_SHARE of the systems in flight are
+solved; those concepts take their steps and start their next systems, which
+join the unsolved ones (`_Fit.run`).
 """
 
 from __future__ import annotations
