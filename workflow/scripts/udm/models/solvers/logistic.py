@@ -6,7 +6,7 @@ Every concept c minimizes scikit-learn's L2 objective (intercept not penalized)
 
 where ``s_ci`` is the sample weight of row i for concept c (0 = the row is not in
 the concept's training set).  `fit_logistic_batched` solves all concepts with
-Newton's method, one concept after another in compiled code (`udm.models.newton`),
+Newton's method, one concept after another in compiled code (`udm.models.solvers.newton`),
 each in whichever space is smaller:
 
 * dual (n rows <= d columns): the optimum and every Newton iterate started at
@@ -16,7 +16,7 @@ each in whichever space is smaller:
 * primal (n > d): the exact (d+1) x (d+1) Hessian from the concept's rows.
 
 Problems with many rows and many columns, where the primal Hessian's n d^2
-dominates, go instead to `udm.models.newton_cg`: truncated Newton whose
+dominates, go instead to `udm.models.solvers.newton_cg`: truncated Newton whose
 Newton systems are solved by conjugate gradients for all those concepts at
 once (GEMMs over the shared X, linear in the rows); `newton_paths` says which
 concepts take which path.
@@ -42,8 +42,8 @@ import numpy as np
 
 # imported here, not on first use: it loads scipy's BLAS, which the callers'
 # threadpoolctl limits only cover if it is loaded before they are set
-from udm.models import newton
-from udm.models import newton_cg as truncated_newton
+from udm.models.solvers import newton, skeleton
+from udm.models.solvers import newton_cg as truncated_newton
 
 log = logging.getLogger(__name__)
 
@@ -55,11 +55,10 @@ MAX_GRAM_ENTRIES = 2**25
 # Newton-CG takes the primal concepts of a call with at least CG_MIN_COLUMNS
 # columns and at least CG_MIN_ROW_SHARE of X's rows (its products cover all of
 # them), if there are at least CG_MIN_CONCEPTS such concepts (they share the
-# products).  Measured on one busy core (perf/large_primal.py, 3865 rows, half per
-# concept, 260 concepts): it is 1.4x faster at 202-256 columns, 2.4x at 384, 2.6x
-# at 703; at 703 columns 1.3x with 16 concepts, 3x with 32; 1.6x at a quarter of
-# the rows.  256, not ~200: the default pipeline's primal problems (<= 201
-# columns) keep the direct path's results bit for bit.
+# products): where it is faster than the direct path (docs/performance.md,
+# "Classifiers", perf/large_primal.py measures it).  256, not ~200: the default
+# pipeline's primal problems (<= 201 columns) keep the direct path's results bit
+# for bit.
 CG_MIN_COLUMNS = 256
 CG_MIN_CONCEPTS = 32
 CG_MIN_ROW_SHARE = 0.25
@@ -79,13 +78,13 @@ def solver_is_compiled() -> bool:
 
 
 def announce_compile() -> bool:
-    """Log, before the first solver call of a process, that it compiles (about
-    25 s, once per machine and solver version) when there is no cached build;
-    returns whether it will."""
+    """Log, before the first solver call of a process, that it compiles (once
+    per machine and solver version) when there is no cached build; returns
+    whether it will."""
     if solver_is_compiled():
         return False
     log.info(
-        "compiling the classifier solver (numba), about 25 s, once per machine and solver version: "
+        "compiling the classifier solver (numba), once per machine and solver version: "
         "it is cached in %s for every later job and run",
         newton.fit_concepts.stats.cache_path,
     )
@@ -154,11 +153,11 @@ def _check(X: np.ndarray, Y: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.
 def objective(
     X: np.ndarray, Y: np.ndarray, S: np.ndarray, coef: np.ndarray, intercept: np.ndarray, *, C: float
 ) -> np.ndarray:
-    """f_c(w_c, b_c) for every concept (K values), the quantity both solvers minimize."""
+    """f_c(w_c, b_c) for every concept (K values), the quantity both solvers
+    minimize (`skeleton.loss` plus the penalty)."""
     X, Y, S = _check(X, Y, S)
     m = np.asarray(coef, dtype=np.float64) @ X.T + np.asarray(intercept, dtype=np.float64)[:, None]
-    loss = np.logaddexp(0.0, m) - Y * m
-    return 0.5 * (np.asarray(coef, dtype=np.float64) ** 2).sum(axis=1) + C * (S * loss).sum(axis=1)
+    return 0.5 * (np.asarray(coef, dtype=np.float64) ** 2).sum(axis=1) + skeleton.loss(m, Y, S, C)
 
 
 def predict_proba(X: np.ndarray, coef: np.ndarray, intercept: np.ndarray) -> np.ndarray:
@@ -213,7 +212,7 @@ def fit_logistic_batched(
     True or False forces or forbids it).  ``tol`` bounds half the Newton
     decrement (an estimate of f - f*) relative to max(1, |f|); a concept below
     it takes one last full (third-order) step, which cubes that error
-    (Newton-CG: a second-order step from a stricter test, `udm.models.newton_cg`).
+    (Newton-CG: a second-order step from a stricter test, `udm.models.solvers.newton_cg`).
     Threads: BLAS's (threadpoolctl in the caller).
     """
     X, Y, S = _check(X, Y, S)
@@ -253,7 +252,7 @@ def fit_logistic_batched(
 
 
 def _fit_direct(X, Y, S, dual, C, tol, max_iter):
-    """The compiled direct Newton (`udm.models.newton`): coef, intercept,
+    """The compiled direct Newton (`udm.models.solvers.newton`): coef, intercept,
     converged and error flags."""
     N = X.shape[0]
     G = X @ X.T if dual.any() and N * N <= MAX_GRAM_ENTRIES else np.empty((0, 0))
