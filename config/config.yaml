@@ -72,7 +72,7 @@ experiments:
     negatives: [pvdm]
     fractions: [1.0]
     latent_dims: [12, 50, 100]
-    # svm and mlp: methods beyond the paper (udm.models.svm / mlp; config key `methods`)
+    # svm and mlp: methods beyond the paper (udm.models.methods.svm / mlp; config key `methods`)
     methods: [predefined, lr, udm, svm, mlp]
     figures: [f1_vs_labelled_examples, f1_by_category, probability_matrix, vae_loss]
   low_resource:

@@ -2,7 +2,7 @@
 paper's batched LR, on one fold's realistic workload (perf/logistic_speed.py's:
 instance-structured features, ~240 kept training images of 54 instances at
 100% data, concepts of a few classes each), through the methods interface
-(`udm.models.methods.fit_predict`, as the classifier job calls it), one thread.
+(`udm.models.methods.interface.fit_predict`, as the classifier job calls it), one thread.
 
 A "fold job" here is one (setting, fold) of a classifier job: every concept of
 the fold fitted on one input and scored on the test images. Prints the CPU,
@@ -28,8 +28,8 @@ sys.path.insert(0, str(HERE))
 from logistic_speed import workload  # noqa: E402
 
 from udm.core.config import defaults  # noqa: E402
-from udm.models import methods as mth  # noqa: E402
-from udm.models.classify import check_params  # noqa: E402
+from udm.models.methods import interface as mth  # noqa: E402
+from udm.models.training.checks import check_params  # noqa: E402
 
 
 def cpu_name() -> str:

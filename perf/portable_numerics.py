@@ -78,7 +78,7 @@ def probe(out_dir: Path, epochs: int, n_images: int) -> dict[str, float]:
     """Run every stage in this process; save its outputs; return its seconds."""
     import torch
 
-    from udm.models.vae import embed, fit_vae
+    from udm.models.embedding.vae import embed, fit_vae
 
     torch.set_num_threads(1)
     seconds = {}

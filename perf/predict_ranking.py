@@ -53,7 +53,7 @@ VALUES = {
 
 def quality_table(probabilities: pd.DataFrame, summary: pd.DataFrame, truth: pd.DataFrame, leave_out=None):
     from udm.evaluation.ranking import ranking_quality
-    from udm.models.word_ranking import RANKINGS
+    from udm.models.deploy.word_ranking import RANKINGS
 
     rows = [
         r for rank_by in RANKINGS for r in ranking_quality(probabilities, summary, truth, rank_by, leave_out=leave_out)
@@ -63,7 +63,7 @@ def quality_table(probabilities: pd.DataFrame, summary: pd.DataFrame, truth: pd.
 
 def described_table(probabilities, summary, mentions, min_mentions, leave_out=None) -> pd.DataFrame:
     from udm.evaluation.ranking import described_precision
-    from udm.models.word_ranking import RANKINGS
+    from udm.models.deploy.word_ranking import RANKINGS
 
     rows = [
         r

@@ -136,15 +136,17 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
 
     The machine's timing noise is +-15 %, so each solver runs `repeats` times
     (alternating) and the fastest run counts.  "fits" is the time inside the
-    solver calls alone (same inputs for both); "stage" adds the data
-    preparation and prediction that train_and_predict does around them."""
-    import udm.models.classify as classify
+    solver calls alone (same inputs for both, as the fold driver times them);
+    "stage" adds the data preparation and prediction the driver does around them."""
     from udm.core.artifacts import embedding_file, frame_of, read_feature_tables, read_table
     from udm.core.config import validated
     from udm.core.plan import ALL_TRAINING, Plan
     from udm.core.vocab import label_fraction
     from udm.data.subsets import at_fraction, training_images
     from udm.features.combine import combine_feature_tables
+    from udm.models.training.driver import TrainingRequest
+    from udm.models.training.driver import train as train_folds
+    from udm.models.training.folds import cross_validation_folds
 
     d = workdir / "results" / "synthetic"
     features, groups = combine_feature_tables(read_feature_tables([d / "features" / "kernel.parquet"]))
@@ -174,20 +176,10 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     ]
     params = {**config["classifier"], "C": 1.0, "class_weight": "balanced"}
 
-    seconds = {"fits": 0.0}  # accumulated by the timed solver calls
-
-    def timed(function):
-        def run(*args, **kwargs):
-            start = time.perf_counter()
-            try:
-                return function(*args, **kwargs)
-            finally:
-                seconds["fits"] += time.perf_counter() - start
-
-        return run
+    seconds = {"fits": 0.0}  # the solver calls' time, as the fold driver returns it
 
     def inputs_of(runs):
-        """train_and_predict's arguments per run, read once (outside the timing)."""
+        """The fold driver's request per run but its classifier settings, read once (outside the timing)."""
         out = []
         for run in runs:
             fraction = label_fraction(run["pct"])
@@ -197,7 +189,6 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
                     features=features,
                     groups=groups,
                     images=images,
-                    folds=folds,
                     categories=categories,
                     embeddings={
                         L: read_table(embedding_file(d / "embeddings" / "kernel", run["vae_subset"], L), "embeddings")
@@ -205,7 +196,9 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
                     },
                     labels={"en": at_fraction(all_labels, fraction)},
                     negatives={"en": at_fraction(all_negatives, fraction)},
-                    train_image_ids={0: training_images(images, folds, 0, fraction, config["seed"])},
+                    folds=cross_validation_folds(
+                        images, folds, {0: training_images(images, folds, 0, fraction, config["seed"])}
+                    ),
                     settings=run["settings"],
                     feature_set="kernel",
                     fraction=fraction,
@@ -215,43 +208,38 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
         return out
 
     def train(inputs, solver, **settings):
-        outputs = [
-            frame_of(classify.train_and_predict(**kw, params={**params, "solver": solver, **settings})[0])
-            for kw in inputs
-        ]
+        outputs = []
+        for kw in inputs:
+            result = train_folds(TrainingRequest(**kw, params={**params, "solver": solver, **settings}))
+            seconds["fits"] += result.solver_seconds
+            outputs.append(frame_of(result.predictions))
         return pd.concat(outputs, ignore_index=True)
 
-    # instrument the two solver entry points train_and_predict calls (timing only)
-    originals = classify.fit_logistic_batched, classify.fit_logistic_sklearn
-    classify.fit_logistic_batched, classify.fit_logistic_sklearn = (timed(f) for f in originals)
-    try:
-        for name, runs in (("table1", table1), ("kernel job", job)):
-            inputs = inputs_of(runs)
-            best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
-            outputs = {}
-            for _ in range(repeats):
-                for solver in ("batched", "sklearn"):
-                    seconds["fits"] = 0.0
-                    start = time.perf_counter()
-                    outputs[solver] = train(inputs, solver)
-                    best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
-                    best[solver]["fits"] = min(best[solver]["fits"], seconds["fits"])
-            keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
-            n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
-            a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
-            b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
-            print(
-                f"fold 0, {name} ({len(runs)} training fraction(s)): {n_models} classifiers, {len(a)} test "
-                f"probabilities; fastest of {repeats} runs, {threads} thread(s)"
-            )
-            for part in ("fits", "stage"):
-                bt, st = best["batched"][part], best["sklearn"][part]
-                print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
-            print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
-            if name == "table1" and threads == 1:
-                reference_tolerances(inputs, train, seconds, a, keys)
-    finally:
-        classify.fit_logistic_batched, classify.fit_logistic_sklearn = originals
+    for name, runs in (("table1", table1), ("kernel job", job)):
+        inputs = inputs_of(runs)
+        best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
+        outputs = {}
+        for _ in range(repeats):
+            for solver in ("batched", "sklearn"):
+                seconds["fits"] = 0.0
+                start = time.perf_counter()
+                outputs[solver] = train(inputs, solver)
+                best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
+                best[solver]["fits"] = min(best[solver]["fits"], seconds["fits"])
+        keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
+        n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
+        a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
+        b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
+        print(
+            f"fold 0, {name} ({len(runs)} training fraction(s)): {n_models} classifiers, {len(a)} test "
+            f"probabilities; fastest of {repeats} runs, {threads} thread(s)"
+        )
+        for part in ("fits", "stage"):
+            bt, st = best["batched"][part], best["sklearn"][part]
+            print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
+        print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
+        if name == "table1" and threads == 1:
+            reference_tolerances(inputs, train, seconds, a, keys)
 
 
 def reference_tolerances(inputs, train, seconds, batched, keys, tolerances=(1e-4, 1e-6, 1e-7, 1e-8)) -> None:

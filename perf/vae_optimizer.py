@@ -25,7 +25,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow" / "scripts"))
 
-from udm.models.vae import FusedAdam, init_vae, set_torch_determinism, train_epoch  # noqa: E402
+from udm.models.embedding.vae import FusedAdam, init_vae, set_torch_determinism, train_epoch  # noqa: E402
 
 SHAPES = {"UW-300 (51 features)": (1125, 51), "kernel (703)": (540, 703), "large CNN (1,280)": (1125, 1280)}
 OPTIMIZERS = {

@@ -2,7 +2,7 @@
 
 Compares, for the realistic workload (about 243 training rows; 703 / 1280 / 1983
 features; 500 hidden units; latent 50), wall time of
-  sequential - `udm.models.vae.fit_vae` once per fold, one after another;
+  sequential - `udm.models.embedding.vae.fit_vae` once per fold, one after another;
   bmm        - the 4 models' weights stacked, every layer one `torch.baddbmm`,
                one backward and one fused Adam step for all four;
   vmap       - `torch.func.stack_module_state` + `vmap(grad(functional_call))`.
@@ -13,7 +13,7 @@ machine.  Run from the repo root:  python perf/vae_stacking.py
 
 `--convergence` instead prints training / held-out loss per epoch and CPU time per
 VAE for a few batch sizes and learning rates: the figures behind the defaults in
-`udm.models.pretraining.DEFAULT_PARAMS`.
+`udm.models.embedding.pretraining.DEFAULT_PARAMS`.
 """
 
 from __future__ import annotations
@@ -28,7 +28,15 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow" / "scripts"))
 
-from udm.models.vae import VAE, fit_vae, init_vae, per_example_loss, set_torch_determinism, train_epoch, vae_loss  # noqa: E402
+from udm.models.embedding.vae import (  # noqa: E402
+    VAE,
+    fit_vae,
+    init_vae,
+    per_example_loss,
+    set_torch_determinism,
+    train_epoch,
+    vae_loss,
+)
 
 LAYERS = ("fc1", "fc_mu", "fc_logvar", "fc3", "fc4")
 

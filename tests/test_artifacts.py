@@ -216,7 +216,7 @@ def test_reading_some_rows_is_selecting_them_after_reading_all(tmp_path):
     floats that YAML and Parquet spell differently (0.1 + 0.2 against 0.3)."""
     import numpy as np
 
-    from udm.report.tables import select
+    from udm.evaluation.scores import select
 
     rng = np.random.default_rng(3)
     n = 400

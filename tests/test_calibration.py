@@ -1,6 +1,6 @@
 """Calibration of the final models from out-of-fold probabilities, and the
 word rankings of `predict` (udm.models.calibration, udm.evaluation.calibration,
-udm.models.word_ranking)."""
+udm.models.deploy.word_ranking)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from udm.models.calibration import (
     logit,
     smoothed_targets,
 )
-from udm.models.word_ranking import category_tops, rank_words, ranking_score
+from udm.models.deploy.word_ranking import category_tops, rank_words, ranking_score
 
 
 def test_platt_fits_every_group_at_once_as_a_one_group_optimizer_does():

@@ -8,8 +8,9 @@ from threadpoolctl import threadpool_limits
 from udm.core.artifacts import frame_of
 from udm.core.config import defaults
 from udm.core.errors import InputError
-from udm.models.classify import train_and_predict
-from udm.models.saved import FEATURES_INPUT
+from udm.models.training.driver import TrainingRequest, train
+from udm.models.training.folds import cross_validation_folds
+from udm.models.training.saved import FEATURES_INPUT
 
 GROUPS = {"color": 3, "shape": 4, "object": 5}
 CLASSES = ["apple", "banana", "cube", "lime"]
@@ -18,6 +19,16 @@ CONCEPTS = {"red": ["apple", "cube"], "round": ["apple", "lime"], "banana": ["ba
 CATEGORIES = {"red": "colour", "round": "shape", "banana": "object"}  # "thing": none
 LATENT = [2, 3]
 CLASSIFIER = defaults("classifier")  # batched solver, C=1, balanced
+
+
+def train_and_predict(*, images, folds, train_image_ids, sources=None, return_models=False, **request):
+    """One cross-validation run through the fold driver, as the train_classifiers
+    stage makes it: (predictions, summary), with return_models also
+    (classifiers, standardization)."""
+    fold_images = cross_validation_folds(images, folds, train_image_ids, sources)
+    result = train(TrainingRequest(images=images, folds=fold_images, sources=sources, **request))
+    out = (result.predictions, result.summary)
+    return (*out, result.classifiers, result.standardization) if return_models else out
 
 
 @pytest.fixture(autouse=True)
@@ -316,7 +327,7 @@ def test_the_jobs_thread_limit_covers_the_solvers_blas():
 
     script = (
         "import numpy as np\n"
-        "from udm.models import classify\n"
+        "from udm.models.training import driver as classify\n"
         "from threadpoolctl import threadpool_info, threadpool_limits\n"
         "with threadpool_limits(1):\n"  # as train_and_predict does, then a fit
         "    classify.fit_logistic_batched(np.eye(4), np.array([[1.0, 0, 1, 0]]), np.ones((1, 4)), C=1.0)\n"
@@ -338,7 +349,7 @@ def test_predictions_are_in_the_artifacts_row_order(baseline):
 
 def test_concat_predictions_orders_runs_of_several_fractions():
     from udm.core.artifacts import order_table
-    from udm.models.classify import concat_predictions
+    from udm.models.training.layout import concat_predictions
 
     args = make_inputs()
     parts = []
@@ -373,7 +384,7 @@ def test_two_threads_fit_exactly_what_one_thread_fits(baseline):
 def test_classifier_rows_of_fits_whose_column_lists_have_one_length():
     """Every fit's `columns` list as one cell per classifier, even when numpy
     could read the lists as a 2-D array (all of one length)."""
-    from udm.models.saved import Fit, classifier_frame
+    from udm.models.training.saved import Fit, classifier_frame
 
     def fit(concepts, group, fold, columns):
         k = len(concepts)
@@ -405,7 +416,7 @@ def test_unscaled_features_reach_the_solver_unscaled(baseline, monkeypatch):
     """`classifier.standardize_features: false` gives LR and the predefined
     baseline the features as extracted (the research code's LR); UDM's input
     is untouched, so its probabilities stay bit for bit."""
-    import udm.models.methods as mth
+    import udm.models.methods.interface as mth
 
     seen = []
     fit = mth.fit_logistic

@@ -57,8 +57,8 @@ def test_the_stages_depend_on_the_modules_of_their_method():
     def closure(script):
         return {p.relative_to(SCRIPTS).as_posix() for p in lib.closure(SCRIPTS / f"{script}.py")}
 
-    assert "udm/models/vae.py" in closure("pretrain_vae")
-    assert "udm/models/vae.py" not in closure("extract_features")
+    assert "udm/models/embedding/vae.py" in closure("pretrain_vae")
+    assert "udm/models/embedding/vae.py" not in closure("extract_features")
     assert "udm/text/tokenize.py" in closure("tokenize_descriptions")
     assert "udm/features/kernel.py" in closure("extract_features")
 

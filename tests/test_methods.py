@@ -1,4 +1,4 @@
-"""Methods behind one interface (udm.models.methods): the built-ins and plug-ins
+"""Methods behind one interface (udm.models.methods.interface): the built-ins and plug-ins
 on the classifier driver's small hand-built frames, the saved models, seeded
 reproducibility, and the errors of bad declarations and bad plug-ins."""
 
@@ -17,8 +17,8 @@ from threadpoolctl import threadpool_limits
 from udm.core.config import validated
 from udm.core.errors import InputError
 from udm.core.plan import Plan
-from udm.models import methods as mth
-from udm.models.saved import FEATURES_INPUT, score
+from udm.models.methods import interface as mth
+from udm.models.training.saved import FEATURES_INPUT, score
 
 REPO = Path(__file__).resolve().parents[1]
 PLUGIN = "examples.plugins.nearest_centroid"
@@ -207,10 +207,10 @@ def test_svm_and_mlp_give_confident_right_probabilities_on_separable_concepts(na
 
 
 def test_the_mlp_trained_in_the_rows_span_is_a_stationary_point_on_all_columns():
-    """mlp trains on the coordinates of its rows' span (udm/models/mlp.py): its
+    """mlp trains on the coordinates of its rows' span (udm/models/methods/mlp.py): its
     first-layer weights lie in that span, and the objective's gradient over all
     d columns vanishes there, as on the span (L-BFGS's tolerance)."""
-    from udm.models import mlp
+    from udm.models.methods import mlp
 
     Xtr, _, pos, neg, _ = blobs(60, 0, 250, 1, seed=2)
     keep = pos[0] | neg[0]
@@ -371,7 +371,7 @@ def test_a_plugins_digest_covers_the_users_modules_it_imports_and_nothing_else(t
     def digest() -> str:
         return mth.resolve({"mine": {"module": "mypkg.method"}}, ["mine"])["mine"].source
 
-    from udm.models.plugin_source import local_sources
+    from udm.models.methods.plugin_source import local_sources
 
     module = mth.resolve({"mine": {"module": "mypkg.method"}}, ["mine"])["mine"].module
     # numpy (installed), json (standard library), udm (the rules' code digests) do not count

@@ -22,8 +22,8 @@ from udm.core.errors import InputError
 from udm.core.plan import Plan
 from udm.core.studies import study_rows
 from udm.core.vocab import BUILTIN_INPUTS
-from udm.models.methods import job_params, resolve
-from udm.models.study_params import check_study_params, with_params
+from udm.models.methods.interface import job_params, resolve
+from udm.models.methods.study_params import check_study_params, with_params
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIGS = REPO / ".test" / "config"

@@ -167,7 +167,7 @@ def test_the_embedding_example_plans_every_figure_and_reruns_when_the_module_it_
         assert f"results/tiny/figures/{figure}.png" in dry.stdout, dry.stdout[-3000:]
     # the digest as the workflow computes it at parse time, in a fresh interpreter in the working directory
     script = (
-        "import yaml, sys; from udm.models.methods import resolve; "
+        "import yaml, sys; from udm.models.methods.interface import resolve; "
         f"m = resolve(yaml.safe_load(open({str(EMBEDDING_CONFIG)!r}))['methods'], ['centroid_z'])['centroid_z']; "
         "print(m.input, m.source)"
     )

@@ -23,8 +23,8 @@ from udm.core.plan import Plan
 from udm.data.new_objects import check_columns, read_new_images, require_depth
 from udm.data.synthetic.generate import generate_synthetic
 from udm.evaluation.ranking import top_k_rates
-from udm.models.apply import embed_with
-from udm.models.saved import EMBEDDING_INPUT, FEATURES_INPUT, score
+from udm.models.deploy.apply import embed_with
+from udm.models.training.saved import EMBEDDING_INPUT, FEATURES_INPUT, score
 
 REPO = Path(__file__).resolve().parents[1]
 TINY_CONFIG = REPO / ".test" / "config" / "config.yaml"

@@ -125,7 +125,7 @@ def test_study_table_pairs_udm_and_lr_over_shared_concepts():
 
 def test_predefined_runs_remap_every_category_and_cut_the_colour_group():
     from udm.core.studies import predefined_runs
-    from udm.models.classify import group_view
+    from udm.models.training.views import group_view
 
     runs = predefined_runs(tiny_study_config(), "tiny_study")
     groups = {entry["group"]: entry["overrides"]["classifier"]["category_groups"] for entry in runs.values()}

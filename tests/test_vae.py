@@ -13,9 +13,9 @@ from udm.core.artifacts import read_table, write_table
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
 from udm.core.workers import unit_map
-from udm.models.pretraining import load_fold_vae, pretrain_fold_vaes, save_vae_states
+from udm.models.embedding.pretraining import load_fold_vae, pretrain_fold_vaes, save_vae_states
+from udm.models.embedding.vae import VAE, FusedAdam, batch_order, embed, fit_vae, init_vae, train_epoch, vae_loss
 from udm.models.standardize import Standardizer
-from udm.models.vae import VAE, FusedAdam, batch_order, embed, fit_vae, init_vae, train_epoch, vae_loss
 
 FAST = dict(hidden_units=32, epochs=8, batch_size=16, learning_rate=3e-3, weight_decay=0.0)
 
@@ -305,7 +305,7 @@ def test_training_reports_the_loss_every_few_epochs(caplog):
     and its loss at the first and last epoch and every few in between."""
     table = feature_table()
     folds = two_folds(table)
-    with caplog.at_level("INFO", logger="udm.models.vae"):
+    with caplog.at_level("INFO", logger="udm.models.embedding.vae"):
         pretrain_fold_vaes(table, folds, latent_dims=[2], params={**FAST, "epochs": 10}, seed=3)
     lines = [r.getMessage() for r in caplog.records]
     first = [m for m in lines if m.startswith("VAE 1 of 2 (fold 0, latent 2, seed 0, ")]

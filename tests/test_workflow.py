@@ -347,11 +347,12 @@ def test_slurm_profile_dry_run_plans_the_same_jobs():
 def test_batched_solver_agrees_with_scikit_learn_on_pipeline_data(tiny_run):
     """The batched Newton solver and scikit-learn, on the tiny run's real
     artifacts (features, embeddings, labels, negatives) for every method."""
+    from test_classify import train_and_predict
+
     from udm.core.artifacts import embedding_file, frame_of, read_feature_tables, read_table
     from udm.core.config import defaults
     from udm.data.subsets import at_fraction, training_images
     from udm.features.combine import combine_feature_tables
-    from udm.models.classify import train_and_predict
     from udm.text.tokenize import normalize_categories
 
     workdir, _ = tiny_run

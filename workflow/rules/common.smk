@@ -35,8 +35,8 @@ from udm.data.ingest.manifest import (  # noqa: E402
 )
 from udm.data.synthetic.params import check_synthetic_datasets  # noqa: E402
 from udm.data.table_header import check_predict_table  # noqa: E402
-from udm.models.methods import job_params, resolve  # noqa: E402
-from udm.models.study_params import check_study_params, with_params  # noqa: E402
+from udm.models.methods.interface import job_params, resolve  # noqa: E402
+from udm.models.methods.study_params import check_study_params, with_params  # noqa: E402
 from udm.report.claim_sources import claim_inputs, claim_sources  # noqa: E402
 
 # every method the config can name: built-ins and plug-ins (imported and checked here)

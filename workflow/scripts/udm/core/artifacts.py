@@ -182,7 +182,7 @@ SCHEMAS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
             "concept",
         ),
     ),
-    # saved word classifiers (udm.models.saved): one row per fitted classifier;
+    # saved word classifiers (udm.models.training.saved): one row per fitted classifier;
     # final models (all instances, no held-out fold) have fold -1
     "classifiers": (
         (
@@ -260,7 +260,7 @@ SCHEMAS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     ),
     # predict: every new image's probability for every concept of the final models
     # (predict_words adds what its ranks order by: calibrated, base_rate, score,
-    # rank_by, common, left_out; udm.models.word_ranking)
+    # rank_by, common, left_out; udm.models.deploy.word_ranking)
     "word_probabilities": (
         (
             "language",

@@ -52,7 +52,7 @@ def _fail(key: str, problem: str) -> None:
 def load_experiments(config: dict, inputs: dict[str, str] | None = None) -> dict[str, Experiment]:
     """The experiments named in `run_experiments`, checked against the datasets
     and the methods: `inputs` maps every method the config can name to its
-    input (`udm.models.methods.method_inputs`; default: the built-ins)."""
+    input (`udm.models.methods.interface.method_inputs`; default: the built-ins)."""
     datasets = config["datasets"]
     inputs = dict(BUILTIN_INPUTS) if inputs is None else inputs
     selected = {}
@@ -238,7 +238,7 @@ class Plan:
 
     def __init__(self, config: dict, inputs: dict[str, str] | None = None):
         """`inputs`: every method the config can name and its input
-        (`udm.models.methods.method_inputs`, which imports and checks the
+        (`udm.models.methods.interface.method_inputs`, which imports and checks the
         plug-ins); default: the built-in methods only."""
         self.config = config
         self.inputs = dict(BUILTIN_INPUTS) if inputs is None else dict(inputs)
@@ -347,7 +347,7 @@ class Plan:
 
     def classifier_methods(self, dataset: str, feature_set: str) -> list[str]:
         """The methods one classifier job trains (their declarations are its
-        parameters: `udm.models.methods.job_params`)."""
+        parameters: `udm.models.methods.interface.job_params`)."""
         return sorted(
             {m for run in self.classifier_runs(dataset, feature_set) for s in run["settings"] for m in s["methods"]}
         )

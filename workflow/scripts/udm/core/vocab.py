@@ -18,9 +18,9 @@ _SCHEMA = yaml.load(SCHEMA_PATH.read_text(encoding="utf-8"), Loader=_LOADER)
 _EXPERIMENT = _SCHEMA["$defs"]["experiment"]["properties"]
 
 # the built-in methods, in the order tables list them: the paper's three, then
-# two beyond it (udm.models.methods); a plug-in's name is any other (config `methods`)
+# two beyond it (udm.models.methods.interface); a plug-in's name is any other (config `methods`)
 METHODS: tuple[str, ...] = ("predefined", "lr", "udm", "svm", "mlp")
-# the input each built-in method reads (udm.models.methods.INPUTS; a plug-in
+# the input each built-in method reads (udm.models.methods.interface.INPUTS; a plug-in
 # declares its own): the experiment plan needs it without importing models
 BUILTIN_INPUTS: dict[str, str] = {
     "predefined": "group",

@@ -343,7 +343,7 @@ def _check_predictions(coded: CodedPredictions) -> None:
         i = int(np.flatnonzero(bad)[0])
         raise InputError("predictions", f"probability {prob[i]!r} is not in [0, 1]", where=f"row {i}")
     groups = coded.groups
-    # a method's name is any config can declare (udm.models.methods); the
+    # a method's name is any config can declare (udm.models.methods.interface); the
     # embedding's classifiers (udm, plug-ins reading it) have both a latent size
     # and a VAE seed, every other classifier neither
     latent, seed = groups["latent_dim"].notna().to_numpy(), groups["vae_seed"].notna().to_numpy()

@@ -55,7 +55,7 @@ def ranking_quality(
     retrieval_k: int = 10,
     leave_out: set[str] | None = None,
 ) -> list[dict]:
-    """How well one ranking (`udm.models.word_ranking`) names new objects, per
+    """How well one ranking (`udm.models.deploy.word_ranking`) names new objects, per
     method and true-word category (colour, shape, object), on new objects only:
     top-k rate of the true word among all words (``top_k``) and within its
     category (``top_k_within``), its mean rank among all words and within its
@@ -71,7 +71,7 @@ def ranking_quality(
     classifier_summary of that language; `truth`: instance_id -> colour,
     shape, object. `leave_out`: words left out of the word ranking (not of
     retrieval)."""
-    from udm.models.word_ranking import ranking_score
+    from udm.models.deploy.word_ranking import ranking_score
 
     leave_out = leave_out or set()
     by_frequency = summary.sort_values(["n_pos_instances", "concept"], ascending=[False, True], kind="mergesort")
@@ -153,7 +153,7 @@ def described_precision(
 
     `mentions`: instance_id, token, n_descriptions (the new objects' mention
     counts, `udm.text.tokenize.mention_counts`)."""
-    from udm.models.word_ranking import ranking_score
+    from udm.models.deploy.word_ranking import ranking_score
 
     leave_out = leave_out or set()
     said = mentions.loc[mentions["n_descriptions"] >= min_mentions, ["instance_id", "token"]]

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from udm.core.seeds import rng
-from udm.report.tables import concept_scores, method_label, select
+from udm.evaluation.scores import concept_scores, method_label, select
 
 Method = tuple[str, "int | None"]
 

@@ -144,7 +144,7 @@ KERNEL_PARAMS = {
 def vae() -> dict[str, str]:
     import torch
 
-    from udm.models.vae import embed, fit_vae, set_torch_determinism
+    from udm.models.embedding.vae import embed, fit_vae, set_torch_determinism
 
     set_torch_determinism(1)
     g = torch.Generator().manual_seed(SEED)
@@ -212,13 +212,13 @@ def _method_parts(module) -> dict[str, str]:
 
 
 def svm() -> dict[str, str]:
-    from udm.models import svm as module
+    from udm.models.methods import svm as module
 
     return _method_parts(module)
 
 
 def mlp() -> dict[str, str]:
-    from udm.models import mlp as module
+    from udm.models.methods import mlp as module
 
     return _method_parts(module)
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pandas as pd
 
 from udm.core.vocab import ordered_methods, reference_latent
+from udm.evaluation.scores import select
 from udm.report import figures
 from udm.report.experiment_tables import experiment_slice, like_with_like
-from udm.report.tables import select
 
 
 def experiment_figure(

@@ -26,7 +26,7 @@ from udm.core.artifacts import atomic_write  # noqa: E402
 from udm.core.errors import InputError  # noqa: E402
 from udm.core.seeds import rng  # noqa: E402
 from udm.core.vocab import BASELINES, CATEGORIES, fraction_column  # noqa: E402
-from udm.report.tables import concept_scores, select  # noqa: E402
+from udm.evaluation.scores import concept_scores, select  # noqa: E402
 
 STYLE = {
     "svg.hashsalt": "udm",

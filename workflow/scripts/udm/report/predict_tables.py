@@ -1,6 +1,6 @@
 """Tables of a prediction run: the top words of every new image (with its best
 word of each category), and the new images ranked for chosen words (from the
-``word_probabilities`` artifact, ranked by `udm.models.word_ranking`)."""
+``word_probabilities`` artifact, ranked by `udm.models.deploy.word_ranking`)."""
 
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def top_words(probabilities: pd.DataFrame, k: int) -> pd.DataFrame:
     are not left out, and on every row the image's best word of each category
     (``top_colour``, ... where concepts have categories)."""
     from udm.core.vocab import CATEGORIES
-    from udm.models.word_ranking import category_tops
+    from udm.models.deploy.word_ranking import category_tops
 
     # left-out words rank after every kept one: ranks 1..k are the kept words'
     top = probabilities[(probabilities["rank"] <= k) & ~probabilities["left_out"]]

@@ -56,7 +56,7 @@ def new_features(spec: dict, inputs: dict, params: dict, standardization: pd.Dat
 def ranked_words(probabilities: pd.DataFrame, calibration: pd.DataFrame, spec: dict, inputs) -> pd.DataFrame:
     """The probabilities calibrated and ranked as config `predict` says
     (rank_by, common_base_rate, leave_out, leave_out_common)."""
-    from udm.models.word_ranking import rank_words, with_calibration
+    from udm.models.deploy.word_ranking import rank_words, with_calibration
 
     out = with_calibration(probabilities, calibration, source=inputs["calibration"])
     unknown = sorted(set(spec["leave_out"]) - set(out["concept"]))
@@ -79,8 +79,8 @@ def ranked_words(probabilities: pd.DataFrame, calibration: pd.DataFrame, spec: d
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     import torch
 
-    from udm.models.apply import word_probabilities
-    from udm.models.methods import from_job_params
+    from udm.models.deploy.apply import word_probabilities
+    from udm.models.methods.interface import from_job_params
     from udm.report.predict_tables import default_words, retrieval, top_words
 
     spec = params["predict"]

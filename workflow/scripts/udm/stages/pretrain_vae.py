@@ -20,7 +20,7 @@ log = logging.getLogger(__name__)
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.core.workers import unit_map
     from udm.features.combine import combine_feature_tables
-    from udm.models.pretraining import pretrain_fold_vaes, save_vae_states
+    from udm.models.embedding.pretraining import pretrain_fold_vaes, save_vae_states
 
     paths = as_paths(inputs["features"])
     features, _ = combine_feature_tables(read_feature_tables(paths), names=paths)

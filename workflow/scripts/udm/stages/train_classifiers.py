@@ -1,7 +1,7 @@
 """Rule train_classifiers: every classifier of one feature set (per training
 fraction, setting, fold and concept; UDM's per latent size and VAE seed) on the
 fraction's labelled training images, and its probabilities on the test images;
-the classifiers themselves and their inputs' standardization (udm.models.saved)."""
+the classifiers themselves and their inputs' standardization (udm.models.training.saved)."""
 
 from __future__ import annotations
 
@@ -17,16 +17,17 @@ from udm.data.subsets import by_fraction, fold_training_images
 
 log = logging.getLogger(__name__)
 
-
-# the job's last line, read by perf/run.py
 SOLVER_SHARE_LINE = "solver %.2f s, reading, preparing, predicting and writing around it %.2f s (%.0f%% of the job)"
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     job_start = time.perf_counter()
     from udm.features.combine import combine_feature_tables
-    from udm.models.classify import SOLVER_CLOCK, EmbeddingParts, concat_predictions, train_and_predict
-    from udm.models.methods import from_job_params
+    from udm.models.methods.interface import from_job_params
+    from udm.models.training.driver import TrainingRequest, train
+    from udm.models.training.folds import cross_validation_folds
+    from udm.models.training.layout import concat_predictions
+    from udm.models.training.views import EmbeddingParts
     from udm.text.tokenize import normalize_categories
 
     paths = as_paths(inputs["features"])
@@ -45,6 +46,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     unsaved = [name for name, m in methods.items() if not m.save_fold_models]  # their fold models are not kept
     embeddings = {}  # read and split once: the training fractions share their VAEs' files
     predictions, summaries, classifiers, standardization = [], [], [], []
+    solver_seconds = 0.0
     for i, run in enumerate(params["runs"], start=1):
         pct, settings = run["pct"], run["settings"]
         step, start = f"{pct} ({i} of {len(params['runs'])} training fractions)", time.perf_counter()
@@ -57,26 +59,30 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
             f: embeddings[f] if f in embeddings else EmbeddingParts(read_table(f, "embeddings"), L)
             for L, f in files.items()
         }
-        pred, summary, models, scaling = train_and_predict(
-            features=features,
-            groups=groups,
-            embeddings={L: embeddings[f] for L, f in files.items()},
-            images=images,
-            folds=folds,
-            labels={lang: labels_at[lang](fraction) for lang in languages},
-            negatives={lang: negatives_at[lang](fraction) for lang in languages},
-            categories=categories,
-            train_image_ids=fold_training_images(with_features, folds, fraction, params["seed"]),
-            settings=settings,
-            params=params["classifier"],
-            feature_set=wildcards["fs"],
-            fraction=fraction,
-            threads=threads,
-            return_models=True,
-            vae_subset=run["vae_subset"] if latents else None,
-            methods=methods,
-            seed=params["seed"],
+        result = train(
+            TrainingRequest(
+                features=features,
+                groups=groups,
+                embeddings={L: embeddings[f] for L, f in files.items()},
+                images=images,
+                labels={lang: labels_at[lang](fraction) for lang in languages},
+                negatives={lang: negatives_at[lang](fraction) for lang in languages},
+                categories=categories,
+                folds=cross_validation_folds(
+                    images, folds, fold_training_images(with_features, folds, fraction, params["seed"])
+                ),
+                settings=settings,
+                params=params["classifier"],
+                feature_set=wildcards["fs"],
+                fraction=fraction,
+                threads=threads,
+                vae_subset=run["vae_subset"] if latents else None,
+                methods=methods,
+                seed=params["seed"],
+            )
         )
+        pred, summary, models = result.predictions, result.summary, result.classifiers
+        solver_seconds += result.solver_seconds
         log.info(
             "%s: %d predictions, %d (setting, fold, concept) rows in %.1f s",
             step,
@@ -87,13 +93,13 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         predictions.append(pred)
         summaries.append(summary)
         classifiers.append(models[~models["method"].isin(unsaved)] if unsaved else models)
-        standardization.append(scaling)
+        standardization.append(result.standardization)
     # in the artifact's order already: write_table's sort then moves no row
     write_table(concat_predictions(predictions), outputs["predictions"], "predictions")
     write_table(pd.concat(summaries, ignore_index=True), outputs["summary"], "classifier_summary")
     write_table(pd.concat(classifiers, ignore_index=True), outputs["classifiers"], "classifiers")
     write_table(pd.concat(standardization, ignore_index=True), outputs["standardization"], "standardization")
-    total, fits = time.perf_counter() - job_start, SOLVER_CLOCK.seconds
+    total, fits = time.perf_counter() - job_start, solver_seconds
     log.info(SOLVER_SHARE_LINE, fits, total - fits, 100 * (total - fits) / total)
 
 

@@ -16,9 +16,9 @@ log = logging.getLogger(__name__)
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.core.workers import unit_map
     from udm.features.combine import combine_feature_tables
-    from udm.models.final import train_final_classifiers
-    from udm.models.methods import from_job_params
-    from udm.models.pretraining import pretrain_fold_vaes, save_vae_states
+    from udm.models.deploy.final import train_final_classifiers
+    from udm.models.embedding.pretraining import pretrain_fold_vaes, save_vae_states
+    from udm.models.methods.interface import from_job_params
     from udm.text.tokenize import normalize_categories
 
     fs, settings = wildcards["fs"], params["settings"]

@@ -21,8 +21,8 @@ from udm.core.artifacts import atomic_write
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
 from udm.core.workers import UnitMap, in_process
+from udm.models.embedding.vae import VAE, check_vae_params, embed, fit_vae
 from udm.models.standardize import Standardizer
-from udm.models.vae import VAE, check_vae_params, embed, fit_vae
 
 ID_COLUMNS = ("image_id", "instance_id")
 

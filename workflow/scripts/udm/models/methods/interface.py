@@ -50,7 +50,7 @@ INPUTS = (FEATURES, GROUP, EMBEDDING)
 # the paper's methods: batched logistic regression on the compiled solver
 LOGISTIC: dict[str, str] = {"predefined": GROUP, "lr": FEATURES, "udm": EMBEDDING}
 # methods beyond the paper, modules of the library written as plug-ins are
-BUILTIN_MODULES: dict[str, str] = {"svm": "udm.models.svm", "mlp": "udm.models.mlp"}
+BUILTIN_MODULES: dict[str, str] = {"svm": "udm.models.methods.svm", "mlp": "udm.models.methods.mlp"}
 assert set(METHODS) == {*LOGISTIC, *BUILTIN_MODULES}, "udm.core.vocab.METHODS lists the built-in methods"
 
 
@@ -308,16 +308,16 @@ def _check_params(name: str, module: ModuleType, fit: Callable, params: dict, ke
 
 
 def _file_digest(module: ModuleType) -> str:
-    from udm.models.plugin_source import file_sha256
+    from udm.models.methods.plugin_source import file_sha256
 
     return file_sha256(Path(module.__file__))
 
 
 def _digest(module: ModuleType) -> str:
     """sha256 of the plug-in's file and of the user's modules it imports
-    (udm.models.plugin_source): a job parameter, so editing the plug-in or
+    (udm.models.methods.plugin_source): a job parameter, so editing the plug-in or
     a helper of it reruns its jobs."""
-    from udm.models.plugin_source import source_digest
+    from udm.models.methods.plugin_source import source_digest
 
     return source_digest(module)
 

@@ -2,7 +2,7 @@
 `studies.<name>.factors`: `methods.<method>.params.<name>`, see
 `udm.core.studies`).
 
-Kept apart from `udm.models.methods`, which the classifier jobs import: a
+Kept apart from `udm.models.methods.interface`, which the classifier jobs import: a
 variant run's parameters reach its jobs through their `methods` param (module,
 parameters, source), and the jobs resolve them as any method's.
 """
@@ -14,7 +14,7 @@ from collections.abc import Mapping
 
 from udm.core.errors import InputError
 from udm.core.studies import split_method_param
-from udm.models.methods import Method, _check_params
+from udm.models.methods.interface import Method, _check_params
 
 
 def with_params(method: Method, changes: Mapping, key: str) -> Method:

@@ -21,7 +21,7 @@ float32 (as `udm.models.standardize.Standardizer` does), then the logistic
 function of coef . x + intercept in float64.
 
 A method that is no logistic regression (svm, mlp, a plug-in: see
-`udm.models.methods`) has an empty ``coef`` and a NaN ``intercept``; its model
+`udm.models.methods.interface`) has an empty ``coef`` and a NaN ``intercept``; its model
 is the bytes of its ``save`` in an extra column ``state`` (present only when
 such a classifier is), and `score` loads it with the method's ``load``.
 """
@@ -55,7 +55,7 @@ class Fit:
     n_pos: np.ndarray  # K
     n_neg: np.ndarray  # K
     columns: Sequence[str] | None = None  # predefined: the input columns it reads
-    input: str = ""  # the method's input (udm.models.methods.INPUTS); "" - from the paper's method name
+    input: str = ""  # the method's input (udm.models.methods.interface.INPUTS); "" - from the paper's method name
     states: Sequence[bytes] | None = None  # K saved models of a method that is no logistic regression
 
     @property
@@ -232,7 +232,7 @@ def score(
     """Probabilities (len(classifiers) x N) of every classifier row on N rows.
 
     A row with a saved ``state`` is scored by its method's model: `methods`
-    maps the method's name to its `udm.models.methods.Method`.
+    maps the method's name to its `udm.models.methods.interface.Method`.
 
     `inputs` maps (input, latent_dim, vae_seed) - (``"features"``, None, None)
     or (``"embedding"``, L, k) - to (column names, N x n_columns matrix) of the
@@ -255,7 +255,7 @@ def score(
             "vae_seed": [_key(v) for v in classifiers["vae_seed"]],
             # predefined: the subset of the input's columns it reads
             "columns": ["" if c is None else "\x1f".join(map(str, c)) for c in classifiers["columns"]],
-            # saved as a model, not as coefficients (udm.models.methods)
+            # saved as a model, not as coefficients (udm.models.methods.interface)
             "saved": classifiers["state"].notna().to_numpy() if "state" in classifiers else False,
         }
     )

@@ -17,16 +17,16 @@ import pandas as pd
 
 from udm.core.artifacts import order_table
 from udm.core.errors import InputError
-from udm.models.saved import EMBEDDING_INPUT, FEATURES_INPUT, score
+from udm.models.training.saved import EMBEDDING_INPUT, FEATURES_INPUT, score
 
 ID_COLUMNS = ("image_id", "instance_id")
 
 
 def embed_with(state: Mapping, features: pd.DataFrame, source: str) -> np.ndarray:
     """[mu, sigma] of every row of `features` under one saved VAE state
-    (`udm.models.pretraining` states: model, mean, scale, feature_columns)."""
-    from udm.models.pretraining import load_fold_vae
-    from udm.models.vae import embed
+    (`udm.models.embedding.pretraining` states: model, mean, scale, feature_columns)."""
+    from udm.models.embedding.pretraining import load_fold_vae
+    from udm.models.embedding.vae import embed
 
     columns = list(state["feature_columns"])
     missing = [c for c in columns if c not in features.columns]
@@ -49,7 +49,7 @@ def word_probabilities(
     latent_dim, image, concept) of the final `classifiers`, with the image's
     rank of the concept (1 = its most probable word) and the concept's rank of
     the image (1 = the concept's most probable image). `methods`: the
-    `udm.models.methods.Method` of every classifier saved as a model."""
+    `udm.models.methods.interface.Method` of every classifier saved as a model."""
     if features.empty:
         raise InputError(source, "no new images to predict")
     names = [c for c in features.columns if c not in ID_COLUMNS]

@@ -1,0 +1,1 @@
+"""The learned embedding: the VAE and its pretraining per fold."""
