@@ -77,6 +77,51 @@ def test_imports_go_down_the_layers():
             assert not any(d.startswith("udm.stages") for d in deps), (name, deps)
 
 
+# models/'s packages, lowest first; its root modules (solvers, standardize,
+# calibration) are shared and stand below all of them
+MODELS_LAYERS = ["embedding", "methods", "training", "deploy"]
+
+
+def test_evaluation_never_imports_report():
+    """The score arithmetic lives in evaluation; report renders it."""
+    for name, deps in import_graph().items():
+        if name.startswith("udm.evaluation"):
+            assert not any(d.startswith("udm.report") for d in deps), (name, deps)
+
+
+def test_models_packages_import_down():
+    """embedding <- methods <- training <- deploy: a package imports none above
+    it, and the shared root modules import no package."""
+    for name, deps in import_graph().items():
+        parts = name.split(".")
+        if parts[:2] != ["udm", "models"] or len(parts) < 3:
+            continue
+        here = MODELS_LAYERS.index(parts[2]) if parts[2] in MODELS_LAYERS else -1
+        for dep in deps:
+            d = dep.split(".")
+            if d[:2] == ["udm", "models"] and len(d) > 2 and d[2] in MODELS_LAYERS:
+                if d[2] == parts[2]:
+                    continue
+                assert MODELS_LAYERS.index(d[2]) < here, (name, dep)
+
+
+def test_no_module_imports_another_modules_private_names():
+    """`from udm.x import _name` would tie a module to another's insides."""
+    found = []
+    for path in LIB.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("udm"):
+                found += [(str(path.relative_to(LIB)), a.name) for a in node.names if a.name.startswith("_")]
+    assert found == []
+
+
+def test_the_layer_checks_see_the_models_packages():
+    graph = import_graph()
+    for package in MODELS_LAYERS:
+        assert any(n.startswith(f"udm.models.{package}.") for n in graph), package
+    assert "udm.models.training.driver" in graph["udm.models.deploy.final"]
+
+
 def test_parsing_the_workflow_imports_nothing_heavy():
     """What common.smk imports at parse time (the plan and the name lists) pulls
     in no numerical or image package."""

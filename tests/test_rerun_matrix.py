@@ -242,11 +242,11 @@ ROWS = [
     Row(
         "module_embeddings",
         "tiny",
-        module("models/vae.py"),
+        module("models/embedding/vae.py"),
         S("pretrain_vae", SCORED, FINAL, "record_platform"),
         own_checkout=True,
     ),
-    Row("module_predictions", "tiny", module("models/classify.py"), S(SCORED, FINAL), own_checkout=True),
+    Row("module_predictions", "tiny", module("models/training/driver.py"), S(SCORED, FINAL), own_checkout=True),
     Row(
         "module_metrics",
         "tiny",
@@ -266,7 +266,7 @@ ROWS = [
     Row(
         "module_final_models",
         "tiny",
-        module("models/final.py"),
+        module("models/deploy/final.py"),
         S("train_final_models", "predict_words", "plot_predictions"),
         own_checkout=True,
     ),

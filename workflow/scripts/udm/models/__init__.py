@@ -1,2 +1,3 @@
-"""What is learned: the standardizer, the VAE and its per-fold pretraining, the
-logistic-regression solvers and the per-concept classifiers."""
+"""What is learned: the classifier methods, their training by the one fold
+driver, the deployable final models and the VAE embedding; at the root the
+shared numerics (standardizer, calibration, the logistic solvers)."""

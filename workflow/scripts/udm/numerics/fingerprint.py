@@ -51,10 +51,10 @@ def _rng(*parts) -> np.random.Generator:
 
 def _rendered_view() -> tuple[np.ndarray, np.ndarray]:
     """One synthetic view (BGR uint8, depth uint16) from the dataset's renderer."""
-    from udm.data.synthetic.generate import _instance_model
+    from udm.data.synthetic.generate import instance_model
     from udm.data.synthetic.render import render_view, sample_view
 
-    solids, radius, noise, albedo = _instance_model("tomato", "red", SEED, "tomato_1")
+    solids, radius, noise, albedo = instance_model("tomato", "red", SEED, "tomato_1")
     g = _rng("view")
     view = sample_view(g, (700.0, 900.0), (1100.0, 1400.0), 3.0, 0.05, 0.01)
     return render_view(solids, radius, albedo, noise, view, g, 128)

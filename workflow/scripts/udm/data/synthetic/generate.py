@@ -96,7 +96,7 @@ def _write_png(path: Path, image: np.ndarray) -> None:
     write_bytes_atomic(buf.tobytes(), path)
 
 
-def _instance_model(cls: str, colour: str, seed: int, iid: str):
+def instance_model(cls: str, colour: str, seed: int, iid: str):
     """Geometry, texture noise and albedo of one instance (one seeded stream,
     so the description stage can see the same albedo the renderer uses)."""
     g = rng(seed, "instance", iid)
@@ -108,7 +108,7 @@ def _instance_model(cls: str, colour: str, seed: int, iid: str):
 def instance_albedos(instances: pd.DataFrame, colours: dict[str, str], seed: int) -> dict[str, np.ndarray]:
     """The rendered base albedo (RGB 0..1) of every instance."""
     return {
-        iid: _instance_model(cls, colours[iid], seed, iid)[3]
+        iid: instance_model(cls, colours[iid], seed, iid)[3]
         for iid, cls in zip(instances.instance_id, instances["class"])
     }
 
@@ -121,7 +121,7 @@ def render_instances(
     counts = view_counts(instances, p["views"], seed)
     rows = []
     for iid, cls in zip(instances.instance_id, instances["class"]):
-        solids, radius, noise, albedo = _instance_model(cls, colours[iid], seed, iid)
+        solids, radius, noise, albedo = instance_model(cls, colours[iid], seed, iid)
         folder = image_dir / cls / iid
         folder.mkdir(parents=True, exist_ok=True)
         for view in range(1, counts[iid] + 1):

@@ -276,7 +276,7 @@ def _from_module(name: str, module_path: str, params: Mapping, key: str) -> Meth
         if hasattr(module, hook) and not callable(getattr(module, hook)):
             _fail(f"{key}.module", f"method '{name}': '{module_path}.{hook}' is not a function")
     params = dict(params or {})
-    _check_params(name, module, fit, params, f"{key}.params")
+    check_method_params(name, module, fit, params, f"{key}.params")
     builtin = module_path in BUILTIN_MODULES.values()
     if builtin and inp != BUILTIN_INPUTS[name]:
         raise AssertionError(f"udm.core.vocab.BUILTIN_INPUTS[{name!r}] must be {inp!r}, the module's INPUT")
@@ -285,7 +285,7 @@ def _from_module(name: str, module_path: str, params: Mapping, key: str) -> Meth
     return Method(name, inp, params, module, source)
 
 
-def _check_params(name: str, module: ModuleType, fit: Callable, params: dict, key: str) -> None:
+def check_method_params(name: str, module: ModuleType, fit: Callable, params: dict, key: str) -> None:
     """The parameters bind to fit's keyword arguments, and pass the module's
     own `check_params` if it has one."""
     many = fit.__name__ == "fit_many"

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 
 from udm.core.errors import InputError
 from udm.core.studies import split_method_param
-from udm.models.methods.interface import Method, _check_params
+from udm.models.methods.interface import Method, check_method_params
 
 
 def with_params(method: Method, changes: Mapping, key: str) -> Method:
@@ -27,7 +27,7 @@ def with_params(method: Method, changes: Mapping, key: str) -> Method:
         raise InputError(None, f"config key '{key}': method '{method.name}' has no parameters of its own")
     params = {**method.params, **changes}
     fit = getattr(method.module, "fit_many", None) or method.module.fit
-    _check_params(method.name, method.module, fit, params, key)
+    check_method_params(method.name, method.module, fit, params, key)
     return dataclasses.replace(method, params=params)
 
 
