@@ -208,3 +208,19 @@ def test_every_figure_has_a_title_for_the_report():
     from udm.core.vocab import FIGURE_TITLES, FIGURES
 
     assert sorted(FIGURE_TITLES) == sorted(FIGURES)
+
+
+def test_the_schema_lists_the_figure_kinds_of_the_registry():
+    """The schema is YAML and cannot read udm.core.figure_kinds: its enum must
+    repeat the registry's names, in order, and every kind has a plot."""
+    import yaml
+
+    from udm.core.figure_kinds import FIGURE_KINDS, INPUTS
+    from udm.core.vocab import SCHEMA_PATH
+    from udm.report.experiment_figures import PLOTS
+
+    schema = yaml.safe_load(SCHEMA_PATH.read_text())
+    enum = schema["$defs"]["experiment"]["properties"]["figures"]["items"]["enum"]
+    assert enum == list(FIGURE_KINDS)
+    assert sorted(PLOTS) == sorted(FIGURE_KINDS)
+    assert all(kind.reads and set(kind.reads) <= set(INPUTS) for kind in FIGURE_KINDS.values())

@@ -24,6 +24,7 @@ from udm.core.studies import (  # noqa: E402
     predefined_runs,
     study_method,
 )
+from udm.core.figure_kinds import FIGURE_KINDS  # noqa: E402
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
 from udm.data.ingest.manifest import (  # noqa: E402
     check_image_folder,
@@ -242,22 +243,24 @@ def figure_params(wc):
     """What plot_figure reads of an experiment."""
     exp = PLAN.experiments[wc.experiment].__dict__
     params = {k: v for k, v in exp.items() if k not in ("figures", "name", "dataset")}
-    if wc.figure == "vae_loss":  # the folders of the VAEs behind the experiment's fractions
+    if "losses" in FIGURE_KINDS[wc.figure].reads:  # the folders of the VAEs behind the experiment's fractions
         params["vae_subsets"] = sorted({PLAN.vae_subset(wc.dataset, fraction_label(f)) for f in exp["fractions"]})
     return params
 
 
 def figure_inputs(wc):
+    """What a figure job reads: the inputs its kind names (udm.core.figure_kinds)."""
     d = wc.dataset
     exp = PLAN.experiments[wc.experiment]
-    if wc.figure == "vae_loss":  # the losses only: drawn once the VAEs are trained, not after the evaluation
-        return {
-            "losses": expand(
-                rules.pretrain_vae.output.embeddings, dataset=d, fs=exp.features if exp.udm_latents else []
-            )
-        }
-    inputs = {"scores": expand(rules.evaluate_predictions.output.scores, dataset=d)[0]}
-    if wc.figure == "probability_matrix":
+    reads = FIGURE_KINDS[wc.figure].reads
+    inputs = {}
+    if "losses" in reads:  # the losses alone: drawn once the VAEs are trained, not after the evaluation
+        inputs["losses"] = expand(
+            rules.pretrain_vae.output.embeddings, dataset=d, fs=exp.features if exp.udm_latents else []
+        )
+    if "scores" in reads:
+        inputs["scores"] = expand(rules.evaluate_predictions.output.scores, dataset=d)[0]
+    if "predictions" in reads:
         inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=exp.features)
         inputs["labels"] = per_language(rules.select_negatives.output.labels, d, exp.languages)
         inputs["images"] = dataset_file(d, "images")

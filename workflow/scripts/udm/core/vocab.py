@@ -1,7 +1,8 @@
 """Every name list that more than one part of the pipeline needs, in one place.
 
 The lists the config can name (methods, negative strategies, base feature sets,
-figures, concept categories) are read from the config schema, so the schema's
+concept categories) are read from the config schema (the figure kinds from
+`udm.core.figure_kinds`, which a test holds against the schema's enum), so the schema's
 enums and the code cannot drift apart; the rest are written here once.
 """
 
@@ -10,6 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import yaml
+
+from udm.core.figure_kinds import FIGURE_KINDS
 
 SCHEMA_PATH = Path(__file__).resolve().parents[3] / "schemas" / "config.schema.yaml"
 # libyaml's loader where installed: 8x faster, and every Snakemake start reads this
@@ -46,16 +49,10 @@ def baselines_of(names) -> list[str]:
 
 # feature sets are these names joined by "+" ("kernel+cnn")
 BASE_FEATURE_SETS: tuple[str, ...] = tuple(_SCHEMA["$defs"]["base_feature_set"]["enum"])
-FIGURES: tuple[str, ...] = tuple(_EXPERIMENT["figures"]["items"]["enum"])
-# what each figure is, for the HTML report's labels
-FIGURE_TITLES: dict[str, str] = {
-    "f1_vs_labelled_examples": "F1 per concept vs labelled training examples",
-    "f1_by_category": "F1 per concept by category",
-    "probability_matrix": "classifier probabilities on held-out objects",
-    "vae_loss": "VAE training loss per epoch",
-    "low_resource_curves": "learning curves: mean F1 vs training fraction",
-    "f1_vs_annotation_frequency": "F1 per concept vs annotation frequency",
-}
+# the figure kinds (udm.core.figure_kinds, which the schema's enum repeats) and
+# what each is, for the HTML report's labels
+FIGURES: tuple[str, ...] = tuple(FIGURE_KINDS)
+FIGURE_TITLES: dict[str, str] = {name: kind.title for name, kind in FIGURE_KINDS.items()}
 # concept categories, in reporting order
 CATEGORIES: tuple[str, ...] = tuple(_SCHEMA["properties"]["classifier"]["properties"]["category_groups"]["properties"])
 

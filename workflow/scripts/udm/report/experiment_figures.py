@@ -2,12 +2,30 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import pandas as pd
 
+from udm.core.figure_kinds import FIGURE_KINDS
 from udm.core.vocab import ordered_methods, reference_latent
 from udm.evaluation.scores import select
 from udm.report import figures
 from udm.report.experiment_tables import experiment_slice, like_with_like
+
+# the plot of each figure kind (udm.core.figure_kinds), registered by `plots`
+PLOTS: dict[str, Callable[..., None]] = {}
+
+
+def plots(name: str) -> Callable:
+    """Register the decorated function as the plot of figure kind `name`."""
+    if name not in FIGURE_KINDS:
+        raise ValueError(f"{name!r} is no figure kind of udm.core.figure_kinds")
+
+    def register(plot: Callable[..., None]) -> Callable[..., None]:
+        PLOTS[name] = plot
+        return plot
+
+    return register
 
 
 def experiment_figure(
@@ -26,60 +44,87 @@ def experiment_figure(
     """Draw `figure` for `experiment`; the probability matrix also needs the
     predictions, test labels and images (and the instances, to group the
     objects by class), the VAE loss figure the losses."""
-    first = first_setting(experiment)
-    latent = reference_latent(experiment["latent_dims"])
-    at_reference = drawn_methods(experiment, [latent])
-    if figure == "f1_vs_labelled_examples":
-        figures.plot_f1_vs_labelled_examples(
-            scores, png, pdf, **first, fraction=experiment["fractions"][0], methods=at_reference
-        )
-    elif figure == "f1_by_category":
-        figures.plot_f1_by_category(
-            scores,
-            png,
-            pdf,
-            **first,
-            fraction=experiment["fractions"][0],
-            methods=drawn_methods(experiment, experiment["latent_dims"]),
-        )
-    elif figure == "low_resource_curves":
-        # the same concepts at every fraction, as in the experiment's main table
-        sliced, _ = like_with_like(experiment_slice(scores, experiment), experiment)
-        # UDM first: its lines make the legend's first column, as in the paper's figure
-        udm_first = sorted(at_reference, key=lambda md: md[0] != "udm")
-        figures.plot_low_resource_curves(sliced, png, pdf, languages=list(experiment["languages"]), methods=udm_first)
-    elif figure == "f1_vs_annotation_frequency":
-        fractions = [f for f in (0.1, 0.2) if any(abs(f - g) < 1e-9 for g in experiment["fractions"])]
-        features = "cnn" if "cnn" in experiment["features"] else experiment["features"][0]
-        figures.plot_f1_vs_annotation_frequency(
-            scores,
-            png,
-            pdf,
-            language=first["language"],
-            negatives=first["negatives"],
-            fractions=fractions or experiment["fractions"][:2],
-            features=features,
-            methods=at_reference,
-        )
-    elif figure == "probability_matrix":
-        categories = (
-            scores.dropna(subset=["category"]).drop_duplicates("concept").set_index("concept")["category"].to_dict()
-        )
-        shown = probability_matrix_setting(experiment)
-        figures.plot_probability_matrix(
-            seed_mean_predictions(select(predictions, **shown)),
-            images,
-            test_labels,
-            png,
-            pdf,
-            **shown,
-            categories=categories,
-            instances=instances,
-        )
-    elif figure == "vae_loss":
-        figures.plot_vae_loss(losses, png, pdf)
-    else:
+    if figure not in PLOTS:
         raise ValueError(f"unknown figure {figure!r}")
+    inputs = {
+        "predictions": predictions,
+        "test_labels": test_labels,
+        "images": images,
+        "losses": losses,
+        "instances": instances,
+    }
+    PLOTS[figure](scores, experiment, png, pdf, **inputs)
+
+
+@plots("f1_vs_labelled_examples")
+def _f1_vs_labelled_examples(scores, experiment, png, pdf, **_) -> None:
+    at_reference = drawn_methods(experiment, [reference_latent(experiment["latent_dims"])])
+    figures.plot_f1_vs_labelled_examples(
+        scores, png, pdf, **first_setting(experiment), fraction=experiment["fractions"][0], methods=at_reference
+    )
+
+
+@plots("f1_by_category")
+def _f1_by_category(scores, experiment, png, pdf, **_) -> None:
+    figures.plot_f1_by_category(
+        scores,
+        png,
+        pdf,
+        **first_setting(experiment),
+        fraction=experiment["fractions"][0],
+        methods=drawn_methods(experiment, experiment["latent_dims"]),
+    )
+
+
+@plots("low_resource_curves")
+def _low_resource_curves(scores, experiment, png, pdf, **_) -> None:
+    at_reference = drawn_methods(experiment, [reference_latent(experiment["latent_dims"])])
+    # the same concepts at every fraction, as in the experiment's main table
+    sliced, _ = like_with_like(experiment_slice(scores, experiment), experiment)
+    # UDM first: its lines make the legend's first column, as in the paper's figure
+    udm_first = sorted(at_reference, key=lambda md: md[0] != "udm")
+    figures.plot_low_resource_curves(sliced, png, pdf, languages=list(experiment["languages"]), methods=udm_first)
+
+
+@plots("f1_vs_annotation_frequency")
+def _f1_vs_annotation_frequency(scores, experiment, png, pdf, **_) -> None:
+    at_reference = drawn_methods(experiment, [reference_latent(experiment["latent_dims"])])
+    first = first_setting(experiment)
+    fractions = [f for f in (0.1, 0.2) if any(abs(f - g) < 1e-9 for g in experiment["fractions"])]
+    features = "cnn" if "cnn" in experiment["features"] else experiment["features"][0]
+    figures.plot_f1_vs_annotation_frequency(
+        scores,
+        png,
+        pdf,
+        language=first["language"],
+        negatives=first["negatives"],
+        fractions=fractions or experiment["fractions"][:2],
+        features=features,
+        methods=at_reference,
+    )
+
+
+@plots("probability_matrix")
+def _probability_matrix(scores, experiment, png, pdf, *, predictions, images, test_labels, instances, **_) -> None:
+    categories = (
+        scores.dropna(subset=["category"]).drop_duplicates("concept").set_index("concept")["category"].to_dict()
+    )
+    shown = probability_matrix_setting(experiment)
+    figures.plot_probability_matrix(
+        seed_mean_predictions(select(predictions, **shown)),
+        images,
+        test_labels,
+        png,
+        pdf,
+        **shown,
+        categories=categories,
+        instances=instances,
+    )
+
+
+@plots("vae_loss")
+def _vae_loss(scores, experiment, png, pdf, *, losses, **_) -> None:
+    figures.plot_vae_loss(losses, png, pdf)
 
 
 def drawn_methods(experiment: dict, latent_dims) -> list[tuple[str, int | None]]:
