@@ -15,7 +15,7 @@ prints min / median / max. The solver's compile is cached user-wide
    working directory: wall time, the time of each stage summed over its jobs
    (Snakemake `benchmark:` records), and how much of it is orchestration (job
    start-up and imports, DAG building) rather than the library's work (the
-   "done in" line every job logs).
+   work_seconds of the timings record every job writes beside its log).
 2. The no-op rerun's wall time.
 3. Classifiers on one fold's real workload (from the cold run's artifacts): the
    batched Newton solver against scikit-learn, in the same process.
@@ -33,6 +33,7 @@ prints min / median / max. The solver's compile is cached user-wide
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import subprocess
@@ -48,6 +49,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "workflow" / "scripts"))
 sys.path.insert(0, str(REPO / "perf"))
 
+from udm.core.rulelog import timings_path  # noqa: E402
 
 # Arguments every measured run passes on to Snakemake, e.g. --set-threads.
 SNAKEMAKE_EXTRA: list[str] = []
@@ -77,7 +79,7 @@ def run_snakemake(workdir: Path, *args: str, env: dict[str, str] | None = None) 
 
 def job_records(workdir: Path) -> pd.DataFrame:
     """One row per job: rule, wall seconds and peak RSS (benchmark file), and the
-    seconds the library worked (its log's 'done in' line)."""
+    seconds the library worked (its timings record, `<log>.timings.json`)."""
     rows = []
     # records: logs/<dataset>/benchmarks/<rule>[/<job>].tsv; logs: logs/<dataset>/<rule>[/<job>].log
     for tsv in sorted((workdir / "logs").glob("*/benchmarks/**/*.tsv")):
@@ -85,11 +87,8 @@ def job_records(workdir: Path) -> pd.DataFrame:
         dataset, job = rel.parts[0], Path(*rel.parts[2:])
         rule = job.parts[0].removesuffix(".tsv")
         bench = pd.read_csv(tsv, sep="\t")
-        log = workdir / "logs" / dataset / job.with_suffix(".log")
-        work = None
-        if log.exists():
-            m = re.search(r"done in ([0-9.]+) s", log.read_text())
-            work = float(m.group(1)) if m else None
+        record = timings(workdir / "logs" / dataset / job.with_suffix(".log"))
+        work = record.get("work_seconds")
         rows.append(
             {
                 "rule": rule,
@@ -141,7 +140,7 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
     from udm.core.artifacts import embedding_file, frame_of, read_feature_tables, read_table
     from udm.core.config import validated
     from udm.core.plan import ALL_TRAINING, Plan
-    from udm.core.vocab import label_fraction
+    from udm.core.vocab import TrainingFraction
     from udm.data.subsets import at_fraction, training_images
     from udm.features.combine import combine_feature_tables
     from udm.models.training.driver import TrainingRequest
@@ -182,7 +181,7 @@ def classifier_figures(workdir: Path, threads: int = 1, repeats: int = 3) -> Non
         """The fold driver's request per run but its classifier settings, read once (outside the timing)."""
         out = []
         for run in runs:
-            fraction = label_fraction(run["pct"])
+            fraction = TrainingFraction.parse(run["pct"]).value
             latents = sorted({L for s in run["settings"] for L in s["latent_dims"]})
             out.append(
                 dict(
@@ -377,15 +376,20 @@ def compile_note(workdir: Path) -> str:
     return f"solver {'compiled' if compiled else 'loaded from the cache'} in {took} (compile_solver job)"
 
 
+def timings(log: Path) -> dict:
+    """A job's timings record (udm.core.rulelog.write_timings), or {} where it has none."""
+    path = timings_path(log)
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
 def solver_shares(workdir: Path) -> pd.DataFrame:
-    """Each train_classifiers job's last log line: seconds in the solver calls and
-    around them (reading, training sets, prediction frames, writing)."""
-    pattern = re.compile(r"solver ([0-9.]+) s, reading, preparing, predicting and writing around it ([0-9.]+) s")
+    """Each train_classifiers job's timings record: seconds in the solver calls
+    and around them (reading, training sets, prediction frames, writing)."""
     rows = []
     for log in sorted((workdir / "logs").glob("*/train_classifiers/*.log")):
-        m = pattern.search(log.read_text())
-        if m:
-            solver, around = float(m.group(1)), float(m.group(2))
+        record = timings(log)
+        if "solver_seconds" in record:
+            solver, around = record["solver_seconds"], record["around_solver_seconds"]
             job = f"{log.parent.parent.name}/{log.stem}"
             rows.append(
                 {"job": job, "solver s": solver, "around s": around, "around share": around / (solver + around)}

@@ -131,16 +131,16 @@ def test_two_fractions_with_one_label_are_rejected():
 
 
 def test_fraction_labels_round_trip_exactly():
-    from udm.core.vocab import fraction_column, fraction_label, label_fraction
+    from udm.core.vocab import TrainingFraction
 
     for pct in range(1, 101):
-        assert label_fraction(fraction_label(pct / 100)) == pct / 100
-        assert fraction_column(np.float32(pct / 100)) == f"{pct}%"  # as stored in the artifacts
+        assert TrainingFraction.parse(TrainingFraction.of(pct / 100).path).value == pct / 100
+        assert TrainingFraction.of(np.float32(pct / 100)).column == f"{pct}%"  # as stored in the artifacts
     for bad in (0.625, 0.504, 0.004, 1.5):
         with pytest.raises(ValueError, match="not a whole percent"):
-            fraction_label(bad)
+            TrainingFraction.of(bad)
     with pytest.raises(ValueError):
-        label_fraction("p62.5")
+        TrainingFraction.parse("p62.5")
 
 
 def test_plan_fractions_are_exact_whole_percents():

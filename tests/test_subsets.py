@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from udm.core.seeds import rng
-from udm.core.vocab import fraction_label
+from udm.core.vocab import TrainingFraction
 from udm.data.subsets import fold_training_images, training_images
 
 
@@ -39,7 +39,7 @@ def test_each_class_keeps_its_seeded_share_of_the_training_images(seed, fraction
         for cls in sorted(train["class"].unique()):
             class_ids = np.sort(train.loc[train["class"] == cls, "image_id"].to_numpy())
             n_keep = min(len(class_ids), max(1, round(fraction * len(class_ids))))
-            pick = rng(11, "subset-images", fold, fraction_label(fraction), cls).choice(
+            pick = rng(11, "subset-images", fold, TrainingFraction.of(fraction).path, cls).choice(
                 len(class_ids), size=n_keep, replace=False
             )
             expected += list(class_ids[np.sort(pick)])

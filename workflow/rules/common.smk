@@ -25,7 +25,7 @@ from udm.core.studies import (  # noqa: E402
     study_method,
 )
 from udm.core.figure_kinds import FIGURE_KINDS  # noqa: E402
-from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, feature_set_bases, fraction_label  # noqa: E402
+from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, TrainingFraction, feature_set_bases  # noqa: E402
 from udm.data.ingest.manifest import (  # noqa: E402
     check_image_folder,
     image_manifest_digest,
@@ -244,7 +244,7 @@ def figure_params(wc):
     exp = PLAN.experiments[wc.experiment].__dict__
     params = {k: v for k, v in exp.items() if k not in ("figures", "name", "dataset")}
     if "losses" in FIGURE_KINDS[wc.figure].reads:  # the folders of the VAEs behind the experiment's fractions
-        params["vae_subsets"] = sorted({PLAN.vae_subset(wc.dataset, fraction_label(f)) for f in exp["fractions"]})
+        params["vae_subsets"] = sorted({PLAN.vae_subset(wc.dataset, TrainingFraction.of(f).path) for f in exp["fractions"]})
     return params
 
 

@@ -24,8 +24,8 @@ rule pretrain_vae:
         "logs/{dataset}/benchmarks/pretrain_vae/{fs}.tsv"
     # threads > 1: worker processes, each training one VAE at a time on one
     # thread, with the same VAEs. One thread here: on 2 cores the default run
-    # packs better with single-thread jobs (325 s against 403 s cold, perf/run.py
-    # --set-threads); the SLURM profile gives 2
+    # packs better with single-thread jobs (docs/performance.md, "Threads: one
+    # per job on a workstation"); the SLURM profile gives 2
     threads: 1
     resources:
         mem_mb=3000,

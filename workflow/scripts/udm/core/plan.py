@@ -15,14 +15,7 @@ from dataclasses import dataclass, field, replace
 from udm.core.errors import InputError
 from udm.core.run_names import ALL_TRAINING, VARIANTS
 from udm.core.studies import base_dataset, group_base, predefined_runs, study_method, study_rows
-from udm.core.vocab import (
-    BASE_FEATURE_SETS,
-    BUILTIN_INPUTS,
-    FEATURE_GROUPS,
-    feature_set_bases,
-    fraction_label,
-    fraction_percent,
-)
+from udm.core.vocab import BASE_FEATURE_SETS, BUILTIN_INPUTS, FEATURE_GROUPS, TrainingFraction, feature_set_bases
 
 
 @dataclass(frozen=True)
@@ -137,7 +130,7 @@ def _whole_percents(values, key: str) -> tuple[float, ...]:
     out: dict[int, float] = {}
     for value in values:
         try:
-            pct = fraction_percent(value)
+            pct = TrainingFraction.of(value).percent
         except ValueError:
             _fail(
                 key,
@@ -305,7 +298,9 @@ class Plan:
 
     def classifier_jobs(self, dataset: str) -> list[tuple[str, str]]:
         """(feature set, fraction label) pairs, one classifier job each."""
-        return sorted({(fs, fraction_label(f)) for e in self._of(dataset) for fs in e.features for f in e.fractions})
+        return sorted(
+            {(fs, TrainingFraction.of(f).path) for e in self._of(dataset) for fs in e.features for f in e.fractions}
+        )
 
     def vae_subset(self, dataset: str, pct: str) -> str:
         """The images a VAE is pretrained on, as the label of its embeddings'
@@ -319,7 +314,7 @@ class Plan:
         and seed) each. With the paper's protocol one serves every fraction."""
         return sorted(
             {
-                (fs, self.vae_subset(dataset, fraction_label(f)), L)
+                (fs, self.vae_subset(dataset, TrainingFraction.of(f).path), L)
                 for e in self._of(dataset)
                 for fs in e.features
                 for f in e.fractions
@@ -362,7 +357,7 @@ class Plan:
         """What one classifier job trains: per (language, negatives), the methods and latent sizes."""
         merged: dict[tuple[str, str], dict] = {}
         for e in self._of(dataset):
-            if feature_set not in e.features or pct not in {fraction_label(f) for f in e.fractions}:
+            if feature_set not in e.features or pct not in {TrainingFraction.of(f).path for f in e.fractions}:
                 continue
             for lang in e.languages:
                 for neg in e.negatives:

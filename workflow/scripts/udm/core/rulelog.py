@@ -3,11 +3,13 @@ file, threads, and errors that say what is wrong."""
 
 from __future__ import annotations
 
+import json
 import logging
 import sys
 import time
 import traceback
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from udm.core.arrow_memory import use_retaining_pool
@@ -54,8 +56,26 @@ def run(smk: Any, main: Callable[..., Any], **kwargs: Any) -> Any:
     except Exception:
         logger.error("failed:\n%s", traceback.format_exc())
         raise
-    logger.info("done in %.2f s", time.perf_counter() - start)
+    seconds = time.perf_counter() - start
+    logger.info("done in %.2f s", seconds)
+    if log:
+        write_timings(log, smk.rule, seconds, result)
     return result
+
+
+def timings_path(log_path: str | Path) -> Path:
+    """The job's timings record, beside its log: `<log>.timings.json`."""
+    return Path(f"{log_path}.timings.json")
+
+
+def write_timings(log_path: str | Path, rule: str, seconds: float, parts: Any = None) -> None:
+    """The job's timings as a record perf/ reads (no log line to parse):
+    the rule, the seconds the library worked, and the named parts of them a
+    stage returns (a mapping of seconds; e.g. train_classifiers' solver time)."""
+    record = {"rule": rule, "work_seconds": round(seconds, 6)}
+    if isinstance(parts, dict):
+        record.update({str(k): round(float(v), 6) for k, v in parts.items()})
+    timings_path(log_path).write_text(json.dumps(record, indent=1, sort_keys=True) + "\n", encoding="utf-8")
 
 
 def run_stage(smk: Any, stage: Callable[..., Any]) -> Any:

@@ -8,6 +8,7 @@ enums and the code cannot drift apart; the rest are written here once.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -94,31 +95,42 @@ def feature_set_bases(feature_set: str) -> list[str]:
 PERCENT_TOLERANCE = 1e-4
 
 
-def fraction_percent(fraction: float) -> int:
-    """A training fraction as a whole percent: 0.1 -> 10. Anything else (0.625,
-    0.504, 0.004) is a ValueError, never rounded to a neighbouring percent."""
-    pct = float(fraction) * 100.0
-    whole = round(pct)
-    if not abs(pct - whole) <= PERCENT_TOLERANCE or not 1 <= whole <= 100:
-        raise ValueError(
-            f"training fraction {fraction!r} is not a whole percent between 1% and 100% (e.g. 0.1, 0.25, 1.0)"
-        )
-    return int(whole)
+@dataclass(frozen=True)
+class TrainingFraction:
+    """A training fraction, a whole percent from 1 to 100, and its spellings:
+    `value` 0.1 (exactly the config's 0.1), `path` 'p10' (folders, file names,
+    run names), `column` '10%' (table columns, figure labels)."""
 
+    percent: int
 
-def fraction_label(fraction: float) -> str:
-    """Path label of a fraction: 1.0 -> 'p100', 0.1 -> 'p10'."""
-    return f"p{fraction_percent(fraction)}"
+    @classmethod
+    def of(cls, fraction: float) -> TrainingFraction:
+        """0.1 -> 10%. Anything else (0.625, 0.504, 0.004) is a ValueError,
+        never rounded to a neighbouring percent."""
+        pct = float(fraction) * 100.0
+        whole = round(pct)
+        if not abs(pct - whole) <= PERCENT_TOLERANCE or not 1 <= whole <= 100:
+            raise ValueError(
+                f"training fraction {fraction!r} is not a whole percent between 1% and 100% (e.g. 0.1, 0.25, 1.0)"
+            )
+        return cls(int(whole))
 
+    @classmethod
+    def parse(cls, path: str) -> TrainingFraction:
+        """'p10' -> 10%, the inverse of `path`."""
+        digits = path[1:]
+        if not (path.startswith("p") and digits.isdigit() and 1 <= int(digits) <= 100):
+            raise ValueError(f"not a training-fraction label: {path!r} (expected 'p1' .. 'p100')")
+        return cls(int(digits))
 
-def fraction_column(fraction: float) -> str:
-    """Table column / figure label of a fraction: 0.1 -> '10%'."""
-    return f"{fraction_percent(fraction)}%"
+    @property
+    def value(self) -> float:
+        return self.percent / 100.0
 
+    @property
+    def path(self) -> str:
+        return f"p{self.percent}"
 
-def label_fraction(label: str) -> float:
-    """Inverse of `fraction_label`: 'p10' -> 0.1 (exactly the config's 0.1)."""
-    digits = label[1:]
-    if not (label.startswith("p") and digits.isdigit() and 1 <= int(digits) <= 100):
-        raise ValueError(f"not a training-fraction label: {label!r} (expected 'p1' .. 'p100')")
-    return int(digits) / 100.0
+    @property
+    def column(self) -> str:
+        return f"{self.percent}%"

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from udm.core.seeds import rng
-from udm.core.vocab import fraction_label
+from udm.core.vocab import TrainingFraction
 
 
 def _stratified_keep(items: pd.DataFrame, id_column: str, fraction: float, *seed_parts: object) -> np.ndarray:
@@ -44,7 +44,9 @@ def _with_folds(images: pd.DataFrame, folds: pd.DataFrame) -> pd.DataFrame:
 
 def _training_images(merged: pd.DataFrame, fold: int, fraction: float, seed: int) -> np.ndarray:
     train = merged[merged["fold"] != fold]
-    return _stratified_keep(train, "image_id", fraction, seed, "subset-images", fold, fraction_label(fraction))
+    return _stratified_keep(
+        train, "image_id", fraction, seed, "subset-images", fold, TrainingFraction.of(fraction).path
+    )
 
 
 def training_descriptions(
@@ -55,7 +57,14 @@ def training_descriptions(
     train = train[train["fold"] != fold]
     language = str(train["language"].iloc[0]) if "language" in train and len(train) else ""
     return _stratified_keep(
-        train, "description_id", fraction, seed, "subset-descriptions", language, fold, fraction_label(fraction)
+        train,
+        "description_id",
+        fraction,
+        seed,
+        "subset-descriptions",
+        language,
+        fold,
+        TrainingFraction.of(fraction).path,
     )
 
 

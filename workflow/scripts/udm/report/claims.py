@@ -13,7 +13,7 @@ import math
 
 import pandas as pd
 
-from udm.core.vocab import fraction_column, reference_latent
+from udm.core.vocab import TrainingFraction, reference_latent
 from udm.evaluation import verdicts as v
 
 COLUMNS = [
@@ -255,7 +255,7 @@ def _table1_row(tables, source, claim_id, section, stat, claim, paper, a, b) -> 
     spec = source["spec"]
     prefer = dict(language="en", features="kernel", negatives="pvdm")  # the paper's Table 1 slice
     table, chosen = _prefer(_normalized(tables["table1"], spec), **prefer)
-    data = ", ".join(fraction_column(f) for f in spec.get("fractions", []))
+    data = ", ".join(TrainingFraction.of(f).column for f in spec.get("fractions", []))
     base = _settings(source, **chosen, data=data)
     labels = set(table["method"].astype(str))
     if a not in labels or b not in labels:
@@ -298,7 +298,7 @@ def cnn_minimum_claims(tables: dict, source: dict) -> list[dict]:
         return [_absent(claim_id, "cnn", claim, CNN_MINIMUM, reason, source)]
     table, chosen = _prefer(table, features="cnn" if "cnn" in cnn else cnn[0], negatives="pvdm", language="en")
     ref = f"udm-{reference_latent(source['spec']['latent_dims'])}"
-    fraction = fraction_column(source["spec"]["fractions"][0])
+    fraction = TrainingFraction.of(source["spec"]["fractions"][0]).column
     settings = _settings(source, **chosen, data=fraction)
     return [
         _from_points(
@@ -328,7 +328,7 @@ def low_resource_claims(tables: dict, source: dict) -> list[dict]:
         return rows
     spec = source["spec"]
     main = _normalized(tables["low_resource"], spec)
-    column = fraction_column(0.1)
+    column = TrainingFraction.of(0.1).column
     udm = main[main["method"].astype(str).str.startswith("udm")]
     if column not in main.columns or udm.empty:
         rows.append(
@@ -354,7 +354,7 @@ def low_resource_claims(tables: dict, source: dict) -> list[dict]:
     paired = _normalized(tables["low_resource_paired"], spec)
     ref = f"udm-{reference_latent(spec['latent_dims'])}"
     for fraction in (0.1, 0.2):
-        pct = fraction_column(fraction)
+        pct = TrainingFraction.of(fraction).column
         claim = f"at {pct} training data, UDM above category-free LR"
         part = _at(paired, fraction)
         part = part[(part["reference"] == ref) & (part["baseline"] == "lr")] if len(part) else part
@@ -389,7 +389,7 @@ def multilingual_claims(tables: dict, source: dict) -> list[dict]:
     ref = f"udm-{reference_latent(source['spec']['latent_dims'])}" if ready else "udm-50"
     for language, figures in MULTILINGUAL.items():
         for i, fraction in enumerate(MULTILINGUAL_FRACTIONS):
-            pct = fraction_column(fraction)
+            pct = TrainingFraction.of(fraction).column
             claim_id = f"multilingual.{language}.udm_above_lr_{pct[:-1]}"
             claim = f"{language}, {pct} training data: UDM above category-free LR"
             paper = f"udm {_f(figures['udm'][i])} vs lr {_f(figures['lr'][i])}"
@@ -446,7 +446,7 @@ def hidden_size_claims(tables: dict, source: dict) -> list[dict]:
         a, b = float(best.iloc[0]["udm_f1"]), float(top["udm_f1"])
         # separate VAE runs: a difference within their seed noise is level
         noise = v.SEED_NOISE * max(float(best.iloc[0]["udm_seed_sd"]), float(top["udm_seed_sd"]))
-        pct = fraction_column(fraction)
+        pct = TrainingFraction.of(fraction).column
         rows.append(
             _row(
                 f"hidden.500_best.{features}.{pct[:-1]}",

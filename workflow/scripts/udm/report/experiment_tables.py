@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from udm.core.vocab import baselines_of, fraction_column, reference_latent
+from udm.core.vocab import TrainingFraction, baselines_of, reference_latent
 from udm.evaluation import statistics as stats
 from udm.report import tables
 
@@ -190,7 +190,7 @@ def experiment_tables(scores: pd.DataFrame, experiment: dict, outputs: dict[str,
 
 
 def describe(experiment: dict) -> str:
-    fr = ", ".join(fraction_column(f) for f in experiment["fractions"])
+    fr = ", ".join(TrainingFraction.of(f).column for f in experiment["fractions"])
     return (
         f"dataset {experiment['dataset']}; languages {', '.join(experiment['languages'])}; "
         f"features {', '.join(experiment['features'])}; negatives {', '.join(experiment['negatives'])}; "

@@ -25,7 +25,7 @@ from matplotlib.patches import Patch, Rectangle  # noqa: E402
 from udm.core.artifacts import atomic_write  # noqa: E402
 from udm.core.errors import InputError  # noqa: E402
 from udm.core.seeds import rng  # noqa: E402
-from udm.core.vocab import BASELINES, CATEGORIES, fraction_column  # noqa: E402
+from udm.core.vocab import BASELINES, CATEGORIES, TrainingFraction  # noqa: E402
 from udm.evaluation.scores import concept_scores, select  # noqa: E402
 
 STYLE = {
@@ -254,7 +254,7 @@ def plot_f1_vs_labelled_examples(
         )
     fig.suptitle(
         f"F1 vs labelled examples - {language}, {features} features, {negatives} negatives, "
-        f"{fraction_column(fraction)} data"
+        f"{TrainingFraction.of(fraction).column} data"
     )
     save(fig, png_path, pdf_path)
 
@@ -387,7 +387,7 @@ def plot_f1_vs_annotation_frequency(
             )
         if _use_log(np.concatenate(all_x)):
             ax.set_xscale("log")
-        ax.set_title(f"{fraction_column(fraction)} training data (n = {n} concepts)")
+        ax.set_title(f"{TrainingFraction.of(fraction).column} training data (n = {n} concepts)")
         ax.set_xlabel("annotation frequency: training descriptions using the word")
         ax.set_ylim(-0.05, 1.05)
         ax.legend(fontsize=7, loc="lower right")

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from udm.core.artifacts import write_text_atomic
-from udm.core.vocab import BASELINES, CATEGORIES, METHODS, fraction_column
+from udm.core.vocab import BASELINES, CATEGORIES, METHODS, TrainingFraction
 from udm.evaluation.protocol import micro_f1
 from udm.evaluation.scores import concept_scores, method_label, select
 
@@ -155,11 +155,6 @@ def per_category_table(
     return out
 
 
-def fraction_label_pct(fraction: float) -> str:
-    """The column of a fraction: "10%" (a fraction that is no whole percent is an error)."""
-    return fraction_column(fraction)
-
-
 def fraction_table(
     scores: pd.DataFrame,
     *,
@@ -198,7 +193,7 @@ def fraction_table(
         row = dict(zip(keys, key))
         by_fraction = dict(zip(g["fraction"], g["f1"]))
         for f in levels:
-            row[fraction_label_pct(f)] = by_fraction.get(f, np.nan)
+            row[TrainingFraction.of(f).column] = by_fraction.get(f, np.nan)
         row["n_concepts_min"], row["n_concepts_max"] = int(g["n"].min()), int(g["n"].max())
         row["seed_sd_max"] = spread.get(tuple(key), np.nan)
         out_rows.append(row)
@@ -211,7 +206,7 @@ def fraction_table(
         out["method"] = [method_label(m, d) for m, d in zip(out["method"], dims.loc[out.index])]
     out = out[
         [c for c in rows]
-        + [fraction_label_pct(f) for f in levels]
+        + [TrainingFraction.of(f).column for f in levels]
         + ["n_concepts_min", "n_concepts_max", "seed_sd_max"]
     ]
     if "latent_dim" in out.columns:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
 from udm.core.run_names import ALL_TRAINING
-from udm.core.vocab import label_fraction
+from udm.core.vocab import TrainingFraction
 from udm.data.subsets import fold_training_images
 
 log = logging.getLogger(__name__)
@@ -34,7 +34,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         for run in params["runs"]:
             subset, latents = run["subset"], run["latent_dims"]
             # "all": every training-fold image (the paper); else the labelled fraction's images
-            fraction = 1.0 if subset == ALL_TRAINING else label_fraction(subset)
+            fraction = 1.0 if subset == ALL_TRAINING else TrainingFraction.parse(subset).value
             train_ids = fold_training_images(images, folds, fraction, params["seed"])
             embeddings, losses, states = pretrain_fold_vaes(
                 features,

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from udm.core.artifacts import read_table, write_table
-from udm.core.vocab import fraction_label
+from udm.core.vocab import TrainingFraction
 
 log = logging.getLogger(__name__)
 
@@ -43,7 +43,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
             for frame in (labels, negatives, vectors):
                 frame.insert(0, "fraction", np.float32(fraction))
             n_concepts = labels.groupby("fold")["concept"].nunique().to_dict()
-            log.info("%s %s: concepts per fold %s", language, fraction_label(fraction), n_concepts)
+            log.info("%s %s: concepts per fold %s", language, TrainingFraction.of(fraction).path, n_concepts)
             all_labels.append(labels)
             all_negatives.append(negatives)
             all_vectors.append(vectors)

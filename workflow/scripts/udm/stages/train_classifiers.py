@@ -12,15 +12,14 @@ from pathlib import Path
 import pandas as pd
 
 from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
-from udm.core.vocab import label_fraction
+from udm.core.vocab import TrainingFraction
 from udm.data.subsets import by_fraction, fold_training_images
 
 log = logging.getLogger(__name__)
 
-SOLVER_SHARE_LINE = "solver %.2f s, reading, preparing, predicting and writing around it %.2f s (%.0f%% of the job)"
 
-
-def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
+def main(*, inputs, outputs, params, wildcards, threads=1) -> dict[str, float]:
+    """Returns the job's time in the solver calls and around them (the job's timings record)."""
     job_start = time.perf_counter()
     from udm.features.combine import combine_feature_tables
     from udm.models.methods.interface import from_job_params
@@ -51,7 +50,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         pct, settings = run["pct"], run["settings"]
         step, start = f"{pct} ({i} of {len(params['runs'])} training fractions)", time.perf_counter()
         log.info("%s: %s", step, "; ".join(describe_setting(s) for s in settings))
-        fraction = label_fraction(pct)
+        fraction = TrainingFraction.parse(pct).value
         languages = sorted({s["language"] for s in settings})
         latents = sorted({L for s in settings for L in s["latent_dims"]})
         files = {L: embedding_file(inputs["embeddings"], run["vae_subset"], L) for L in latents}
@@ -100,7 +99,13 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     write_table(pd.concat(classifiers, ignore_index=True), outputs["classifiers"], "classifiers")
     write_table(pd.concat(standardization, ignore_index=True), outputs["standardization"], "standardization")
     total, fits = time.perf_counter() - job_start, solver_seconds
-    log.info(SOLVER_SHARE_LINE, fits, total - fits, 100 * (total - fits) / total)
+    log.info(
+        "solver %.2f s, reading, preparing, predicting and writing around it %.2f s (%.0f%% of the job)",
+        fits,
+        total - fits,
+        100 * (total - fits) / total,
+    )
+    return {"solver_seconds": fits, "around_solver_seconds": total - fits}
 
 
 def describe_setting(setting: dict) -> str:

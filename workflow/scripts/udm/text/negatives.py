@@ -26,7 +26,7 @@ import pandas as pd
 
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
-from udm.core.vocab import fraction_column, fraction_label
+from udm.core.vocab import TrainingFraction
 from udm.core.workers import UnitMap, in_process
 from udm.data.subsets import training_descriptions
 from udm.text.labels import (
@@ -155,7 +155,7 @@ def labels_and_negatives(
     `descriptions` are the same language's rows of the "descriptions" artifact
     (needed to draw the fraction's kept training descriptions).  PV-DM is trained
     per fold on the kept training documents only, with seed
-    ``derive_seed(seed, "pvdm", language, fold, fraction_label(fraction))``, and
+    ``derive_seed(seed, "pvdm", language, fold, TrainingFraction.of(fraction).path)``, and
     skipped when "pvdm" is not among `strategies`.  The folds are independent:
     they go through `map_units` (`udm.core.workers.unit_map`: in this process, or
     over worker processes with the same results).
@@ -225,14 +225,14 @@ def labels_and_negatives_by_fraction(
                 for fold in fold_ids
             }
             raise InputError(
-                None, no_concept_message(language, fraction_column(fraction), train_by_fold, **label_params)
+                None, no_concept_message(language, TrainingFraction.of(fraction).column, train_by_fold, **label_params)
             )
         if testable_concepts(labels).empty:  # the evaluation would have nothing to score: stop before training
             raise InputError(
                 None,
                 no_testable_concept_message(
                     language,
-                    fraction_column(fraction),
+                    TrainingFraction.of(fraction).column,
                     labels,
                     folds,
                     min_positive_instances=label_params["min_positive_instances"],
@@ -271,7 +271,7 @@ def fold_labels_and_negatives(
         vectors = train_paragraph_vectors(
             train_tokens,
             sorted(train_tokens["instance_id"].astype(str).unique()),
-            seed=derive_seed(seed, "pvdm", language, fold, fraction_label(fraction)),
+            seed=derive_seed(seed, "pvdm", language, fold, TrainingFraction.of(fraction).path),
             **pvdm_params,
         )
         vectors.insert(0, "fold", np.int16(fold))

@@ -44,9 +44,9 @@ def check_params(params: Mapping) -> dict:
     if out["embedding"] not in ("mu_sigma", "mu"):
         raise InputError(None, f"classifier.embedding must be mu_sigma or mu, got {out['embedding']!r}")
     if out["solver"] not in SOLVERS:
-        raise InputError(None, f"classifiers.solver must be one of {SOLVERS}, got {out['solver']!r}")
+        raise InputError(None, f"classifier.solver must be one of {SOLVERS}, got {out['solver']!r}")
     if not isinstance(out["C"], (int, float)) or not out["C"] > 0:
-        raise InputError(None, f"classifiers.C must be a number > 0, got {out['C']!r}")
+        raise InputError(None, f"classifier.C must be a number > 0, got {out['C']!r}")
     if out["class_weight"] not in CLASS_WEIGHTS:
         raise InputError(
             None, f"classifier.class_weight must be 'balanced', 'tile' or null, got {out['class_weight']!r}"
@@ -56,9 +56,12 @@ def check_params(params: Mapping) -> dict:
             None, f"classifier.standardize_features must be true or false, got {out['standardize_features']!r}"
         )
     if out["max_iter"] is not None and (not isinstance(out["max_iter"], int) or out["max_iter"] < 1):
-        raise InputError(None, f"classifiers.max_iter must be a positive integer or null, got {out['max_iter']!r}")
+        raise InputError(None, f"classifier.max_iter must be a positive integer or null, got {out['max_iter']!r}")
     if out["tol"] is not None and (not isinstance(out["tol"], (int, float)) or not out["tol"] > 0):
-        raise InputError(None, f"classifiers.tol must be a number > 0 or null, got {out['tol']!r}")
+        raise InputError(
+            None,
+            f"the classifier settings' tol (no config key: the solver benchmark's) must be a number > 0 or null, got {out['tol']!r}",
+        )
     return out
 
 
