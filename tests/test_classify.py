@@ -391,7 +391,8 @@ def test_classifier_rows_of_fits_whose_column_lists_have_one_length():
         return Fit(
             rows=[("en", "pvdm", c) for c in concepts],
             method="predefined",
-            view=group,
+            group=group,
+            latent_dim=None,
             vae_seed=None,
             fold=fold,
             coef=np.ones((k, 2)),

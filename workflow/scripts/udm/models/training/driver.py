@@ -117,9 +117,10 @@ class _Task:
 
     rows: list[tuple]
     method: mth.Method
-    view: object
+    group: str | None  # the group method's feature group spec
+    latent_dim: int | None  # an embedding method's latent size
     vae_seed: int | None
-    own: list[str] | None  # the group view's columns
+    own: list[str] | None  # the group method's columns
     Xtr: np.ndarray
     Xte: np.ndarray
     pos: np.ndarray
@@ -200,52 +201,60 @@ def train(request: TrainingRequest) -> TrainingResult:
             Xtr_all, Xte_all, scaling = feature_view(Xall[tr], Xall[te], fold, all_columns, params)
             scalings.append(scaling)
             tasks: list[_Task] = []  # the fold's solver calls, fitted together below
-            for name, view in sorted(batches, key=lambda k: (k[0], str(k[1]))):
-                batch, method = batches[(name, view)], methods[name]
+            # a batch's key: (method, what of the data it reads: None for all
+            # feature columns, a group spec for the group method, a latent size for
+            # the embedding's), in the order of that second part's text
+            for name, part in sorted(batches, key=lambda k: (k[0], str(k[1]))):
+                batch, method = batches[(name, part)], methods[name]
                 pos, neg = batch.masks()
+                group = part if method.input == mth.GROUP else None
+                latent_dim = part if method.input == mth.EMBEDDING else None
                 own = None  # the group method's columns
                 if method.input == mth.FEATURES:
                     matrices = {None: (Xtr_all, Xte_all)}
                 elif method.input == mth.GROUP:
-                    idx = [col_pos[c] for c in group_view(columns, view)]
+                    idx = [col_pos[c] for c in group_view(columns, group)]
                     matrices = {None: (Xtr_all[:, idx], Xte_all[:, idx])}
                     own = [all_columns[i] for i in idx]
                 else:
-                    if view not in r.embeddings:
-                        raise InputError(None, f"no embeddings given for latent_dim {view}")
-                    if view not in embedding_parts:
-                        given = r.embeddings[view]
-                        embedding_parts[view] = (
-                            given if isinstance(given, EmbeddingParts) else EmbeddingParts(given, view)
+                    if latent_dim not in r.embeddings:
+                        raise InputError(None, f"no embeddings given for latent_dim {latent_dim}")
+                    if latent_dim not in embedding_parts:
+                        given = r.embeddings[latent_dim]
+                        embedding_parts[latent_dim] = (
+                            given if isinstance(given, EmbeddingParts) else EmbeddingParts(given, latent_dim)
                         )
-                    parts, where = embedding_parts[view], source_name(r.sources, f"embeddings[{view}]")
+                    parts = embedding_parts[latent_dim]
+                    where = source_name(r.sources, f"embeddings[{latent_dim}]")
                     # one UDM classifier per VAE seed, each scored on the same test images
                     matrices = {}
                     for k in parts.seeds:
-                        Xtr, Xte, scaling = embedding_view(parts, fold, view, k, train_ids, test_ids, where, params)
+                        Xtr, Xte, scaling = embedding_view(
+                            parts, fold, latent_dim, k, train_ids, test_ids, where, params
+                        )
                         matrices[k] = (Xtr, Xte)
                         scalings.append(scaling)
                 for vae_seed, (Xtr, Xte) in matrices.items():
-                    tasks.append(_Task(batch.rows, method, view, vae_seed, own, Xtr, Xte, pos, neg, fold))
+                    tasks.append(_Task(batch.rows, method, group, latent_dim, vae_seed, own, Xtr, Xte, pos, neg, fold))
             start = time.perf_counter()
             results = _fit_tasks(tasks, params, r.threads, r.seed)
             solver_seconds += time.perf_counter() - start
             for task, (probs, (coef, intercept, states)) in zip(tasks, results):
                 name = task.method.name
-                scores.append(Scores(task.rows, name, task.view, task.vae_seed, fold, test_ids, probs))
-                n_pos, n_neg = task.pos.sum(axis=1), task.neg.sum(axis=1)
+                scores.append(Scores(task.rows, name, task.latent_dim, task.vae_seed, fold, test_ids, probs))
                 fits.append(
                     Fit(
-                        task.rows,
-                        name,
-                        task.view,
-                        task.vae_seed,
-                        fold,
-                        coef,
-                        intercept,
-                        n_pos,
-                        n_neg,
-                        task.own,
+                        rows=task.rows,
+                        method=name,
+                        group=task.group,
+                        latent_dim=task.latent_dim,
+                        vae_seed=task.vae_seed,
+                        fold=fold,
+                        coef=coef,
+                        intercept=intercept,
+                        n_pos=task.pos.sum(axis=1),
+                        n_neg=task.neg.sum(axis=1),
+                        columns=task.own,
                         input=task.method.input,
                         states=states,
                     )

@@ -26,7 +26,7 @@ class Scores:
 
     rows: list[tuple]  # (language, negatives, concept)
     method: str
-    view: object  # None (lr), the feature group (predefined) or the latent size (udm)
+    latent_dim: int | None  # an embedding method's latent size
     vae_seed: int | None
     fold: int
     test_ids: np.ndarray  # sorted
@@ -92,7 +92,7 @@ def _classifier_rows(scores: list[Scores]) -> pd.DataFrame:
             "concept": rows[:, 2],
             "method": each(lambda s: s.method),
             # the embedding's methods: one classifier per latent size and VAE seed
-            "latent_dim": each(lambda s: s.view if s.vae_seed is not None else None),
+            "latent_dim": each(lambda s: s.latent_dim if s.vae_seed is not None else None),
             "vae_seed": each(lambda s: s.vae_seed),
         }
     )

@@ -47,7 +47,8 @@ class Fit:
 
     rows: Sequence[tuple[str, str, str]]  # (language, negatives, concept)
     method: str
-    view: object  # None (lr), the feature group (predefined) or the latent size (udm)
+    group: str | None  # the group method's (predefined) feature group spec, e.g. "color" or "color[0:3]"
+    latent_dim: int | None  # an embedding method's (udm) latent size
     vae_seed: int | None
     fold: int
     coef: np.ndarray  # K x d
@@ -153,10 +154,10 @@ def _fit_columns(fits: Sequence[Fit], categories: Mapping[tuple[str, str], str],
             "fold": np.repeat([fit.fold for fit in fits], K),
             "concept": rows[:, 2],
             "method": per_fit(lambda fit: fit.method),
-            "latent_dim": per_fit(lambda fit: fit.view if fit.embedded else None),
+            "latent_dim": per_fit(lambda fit: fit.latent_dim if fit.embedded else None),
             "vae_seed": per_fit(lambda fit: fit.vae_seed if fit.embedded else None),
             "category": [categories.get((str(r[0]), str(r[2]))) for r in rows],
-            "group": per_fit(lambda fit: fit.view if fit.columns is not None else None),
+            "group": per_fit(lambda fit: fit.group if fit.columns is not None else None),
             "columns": per_fit(lambda fit: list(fit.columns) if fit.columns is not None else None),
             "vae_subset": np.where(udm, vae_subset, None),
             "n_train_pos": np.concatenate([np.asarray(fit.n_pos) for fit in fits]),
