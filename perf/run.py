@@ -17,7 +17,7 @@ prints min / median / max. The solver's compile is cached user-wide
    working directory: wall time, the time of each stage summed over its jobs
    (Snakemake `benchmark:` records), and how much of it is orchestration (job
    start-up and imports, DAG building) rather than the library's work (the
-   "done in" line every job logs).
+   work_seconds of the timings record every job writes beside its log).
 2. The no-op rerun's wall time.
 3. Classifiers on one fold's real workload (from the cold run's artifacts): the
    batched Newton solver against scikit-learn, in the same process.
@@ -35,6 +35,7 @@ prints min / median / max. The solver's compile is cached user-wide
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import subprocess
@@ -50,6 +51,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "workflow" / "scripts"))
 sys.path.insert(0, str(REPO / "perf"))
 
+from udm.core.rulelog import timings_path  # noqa: E402
 
 # Arguments every measured run passes on to Snakemake, e.g. --set-threads.
 SNAKEMAKE_EXTRA: list[str] = []
@@ -79,7 +81,7 @@ def run_snakemake(workdir: Path, *args: str, env: dict[str, str] | None = None) 
 
 def job_records(workdir: Path) -> pd.DataFrame:
     """One row per job: rule, wall seconds and peak RSS (benchmark file), and the
-    seconds the library worked (its log's 'done in' line)."""
+    seconds the library worked (its timings record, `<log>.timings.json`)."""
     rows = []
     # records: logs/<dataset>/benchmarks/<rule>[/<job>].tsv; logs: logs/<dataset>/<rule>[/<job>].log
     for tsv in sorted((workdir / "logs").glob("*/benchmarks/**/*.tsv")):
@@ -87,11 +89,8 @@ def job_records(workdir: Path) -> pd.DataFrame:
         dataset, job = rel.parts[0], Path(*rel.parts[2:])
         rule = job.parts[0].removesuffix(".tsv")
         bench = pd.read_csv(tsv, sep="\t")
-        log = workdir / "logs" / dataset / job.with_suffix(".log")
-        work = None
-        if log.exists():
-            m = re.search(r"done in ([0-9.]+) s", log.read_text())
-            work = float(m.group(1)) if m else None
+        record = timings(workdir / "logs" / dataset / job.with_suffix(".log"))
+        work = record.get("work_seconds")
         rows.append(
             {
                 "rule": rule,
@@ -146,16 +145,17 @@ def classifier_figures(
 
     The machine's timing noise is +-15 %, so each solver runs `repeats` times
     (alternating) and the fastest run counts.  "fits" is the time inside the
-    solver calls alone (same inputs for both); "stage" adds the data
-    preparation and prediction that train_and_predict does around them."""
-    import udm.models.classify as classify
-    import udm.models.solvers.logistic as solver_api
+    solver calls alone (same inputs for both, as the fold driver times them);
+    "stage" adds the data preparation and prediction the driver does around them."""
     from udm.core.artifacts import embedding_file, frame_of, read_feature_tables, read_table
     from udm.core.config import validated
     from udm.core.plan import ALL_TRAINING, Plan
-    from udm.core.vocab import label_fraction
+    from udm.core.vocab import TrainingFraction
     from udm.data.subsets import at_fraction, training_images
     from udm.features.combine import combine_feature_tables
+    from udm.models.training.driver import TrainingRequest
+    from udm.models.training.driver import train as train_folds
+    from udm.models.training.folds import cross_validation_folds
 
     d = workdir / "results" / dataset
     features, groups = combine_feature_tables(read_feature_tables([d / "features" / "kernel.parquet"]))
@@ -193,30 +193,19 @@ def classifier_figures(
     )
     params = {**config["classifier"], "C": 1.0, "class_weight": "balanced"}
 
-    seconds = {"fits": 0.0}  # accumulated by the timed solver calls
-
-    def timed(function):
-        def run(*args, **kwargs):
-            start = time.perf_counter()
-            try:
-                return function(*args, **kwargs)
-            finally:
-                seconds["fits"] += time.perf_counter() - start
-
-        return run
+    seconds = {"fits": 0.0}  # the solver calls' time, as the fold driver returns it
 
     def inputs_of(runs):
-        """train_and_predict's arguments per run, read once (outside the timing)."""
+        """The fold driver's request per run but its classifier settings, read once (outside the timing)."""
         out = []
         for run in runs:
-            fraction = label_fraction(run["pct"])
+            fraction = TrainingFraction.parse(run["pct"]).value
             latents = sorted({L for s in run["settings"] for L in s["latent_dims"]})
             out.append(
                 dict(
                     features=features,
                     groups=groups,
                     images=images,
-                    folds=folds,
                     categories=categories,
                     embeddings={
                         L: read_table(embedding_file(d / "embeddings" / "kernel", run["vae_subset"], L), "embeddings")
@@ -224,7 +213,9 @@ def classifier_figures(
                     },
                     labels={"en": at_fraction(all_labels, fraction)},
                     negatives={"en": at_fraction(all_negatives, fraction)},
-                    train_image_ids={0: training_images(images, folds, 0, fraction, config["seed"])},
+                    folds=cross_validation_folds(
+                        images, folds, {0: training_images(images, folds, 0, fraction, config["seed"])}
+                    ),
                     settings=run["settings"],
                     feature_set="kernel",
                     fraction=fraction,
@@ -234,49 +225,42 @@ def classifier_figures(
         return out
 
     def train(inputs, solver, **settings):
-        outputs = [
-            frame_of(classify.train_and_predict(**kw, params={**params, "solver": solver, **settings})[0])
-            for kw in inputs
-        ]
+        outputs = []
+        for kw in inputs:
+            result = train_folds(TrainingRequest(**kw, params={**params, "solver": solver, **settings}))
+            seconds["fits"] += result.solver_seconds
+            outputs.append(frame_of(result.predictions))
         return pd.concat(outputs, ignore_index=True)
 
-    # instrument the solvers' two entry points (timing only); the methods look
-    # them up in their module when they fit, so the patch is what they call
-    originals = solver_api.fit_logistic_batched, solver_api.fit_logistic_sklearn
-    solver_api.fit_logistic_batched, solver_api.fit_logistic_sklearn = (timed(f) for f in originals)
-    try:
-        for name, runs in workloads:
-            inputs = inputs_of(runs)
-            best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
-            outputs = {}
-            for _ in range(repeats):
-                for solver in ("batched", "sklearn"):
-                    seconds["fits"] = 0.0
-                    start = time.perf_counter()
-                    outputs[solver] = train(inputs, solver)
-                    best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
-                    if seconds["fits"] == 0.0:
-                        raise RuntimeError(
-                            f"the {solver} solver's fits were not timed: train_and_predict no longer reaches "
-                            f"{solver_api.__name__}.fit_logistic_* through the module (fix the patch above)"
-                        )
-                    best[solver]["fits"] = min(best[solver]["fits"], seconds["fits"])
-            keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
-            n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
-            a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
-            b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
-            print(
-                f"fold 0, {name} ({len(runs)} training fraction(s)): {n_models} classifiers, {len(a)} test "
-                f"probabilities; fastest of {repeats} runs, {threads} thread(s)"
-            )
-            for part in ("fits", "stage"):
-                bt, st = best["batched"][part], best["sklearn"][part]
-                print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
-            print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
-            if name == "table1" and threads == 1:
-                reference_tolerances(inputs, train, seconds, a, keys)
-    finally:
-        solver_api.fit_logistic_batched, solver_api.fit_logistic_sklearn = originals
+    for name, runs in workloads:
+        inputs = inputs_of(runs)
+        best = {s: {"stage": float("inf"), "fits": float("inf")} for s in ("batched", "sklearn")}
+        outputs = {}
+        for _ in range(repeats):
+            for solver in ("batched", "sklearn"):
+                seconds["fits"] = 0.0
+                start = time.perf_counter()
+                outputs[solver] = train(inputs, solver)
+                best[solver]["stage"] = min(best[solver]["stage"], time.perf_counter() - start)
+                if seconds["fits"] == 0.0:
+                    raise RuntimeError(
+                        f"the {solver} solver's fits were not timed: the fold driver returned no solver time"
+                    )
+                best[solver]["fits"] = min(best[solver]["fits"], seconds["fits"])
+        keys = ["fraction", "language", "negatives", "concept", "method", "latent_dim", "image_id"]
+        n_models = outputs["batched"][keys[:-1]].drop_duplicates().shape[0]
+        a = outputs["batched"].sort_values(keys)["probability"].to_numpy(float)
+        b = outputs["sklearn"].sort_values(keys)["probability"].to_numpy(float)
+        print(
+            f"fold 0, {name} ({len(runs)} training fraction(s)): {n_models} classifiers, {len(a)} test "
+            f"probabilities; fastest of {repeats} runs, {threads} thread(s)"
+        )
+        for part in ("fits", "stage"):
+            bt, st = best["batched"][part], best["sklearn"][part]
+            print(f"  {part:5s}: batched Newton {bt:.2f} s, scikit-learn {st:.2f} s: {st / bt:.1f}x")
+        print(f"  max |p_batched - p_sklearn| = {abs(a - b).max():.2e}")
+        if name == "table1" and threads == 1:
+            reference_tolerances(inputs, train, seconds, a, keys)
 
 
 def merged(base: dict, extra: dict) -> dict:
@@ -421,15 +405,20 @@ def compile_note(workdir: Path) -> str:
     return f"solver {'compiled' if compiled else 'loaded from the cache'} in {took} (compile_solver job)"
 
 
+def timings(log: Path) -> dict:
+    """A job's timings record (udm.core.rulelog.write_timings), or {} where it has none."""
+    path = timings_path(log)
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
 def solver_shares(workdir: Path) -> pd.DataFrame:
-    """Each train_classifiers job's last log line: seconds in the solver calls and
-    around them (reading, training sets, prediction frames, writing)."""
-    pattern = re.compile(r"solver ([0-9.]+) s, reading, preparing, predicting and writing around it ([0-9.]+) s")
+    """Each train_classifiers job's timings record: seconds in the solver calls
+    and around them (reading, training sets, prediction frames, writing)."""
     rows = []
     for log in sorted((workdir / "logs").glob("*/train_classifiers/*.log")):
-        m = pattern.search(log.read_text())
-        if m:
-            solver, around = float(m.group(1)), float(m.group(2))
+        record = timings(log)
+        if "solver_seconds" in record:
+            solver, around = record["solver_seconds"], record["around_solver_seconds"]
             job = f"{log.parent.parent.name}/{log.stem}"
             rows.append(
                 {"job": job, "solver s": solver, "around s": around, "around share": around / (solver + around)}

@@ -15,14 +15,7 @@ from dataclasses import dataclass, field, replace
 from udm.core.errors import InputError
 from udm.core.run_names import ALL_TRAINING, VARIANTS
 from udm.core.studies import base_dataset, group_base, predefined_runs, study_method, study_rows
-from udm.core.vocab import (
-    BASE_FEATURE_SETS,
-    BUILTIN_INPUTS,
-    FEATURE_GROUPS,
-    feature_set_bases,
-    fraction_label,
-    fraction_percent,
-)
+from udm.core.vocab import BASE_FEATURE_SETS, BUILTIN_INPUTS, FEATURE_GROUPS, TrainingFraction, feature_set_bases
 
 
 @dataclass(frozen=True)
@@ -52,7 +45,7 @@ def _fail(key: str, problem: str) -> None:
 def load_experiments(config: dict, inputs: dict[str, str] | None = None) -> dict[str, Experiment]:
     """The experiments named in `run_experiments`, checked against the datasets
     and the methods: `inputs` maps every method the config can name to its
-    input (`udm.models.methods.method_inputs`; default: the built-ins)."""
+    input (`udm.models.methods.interface.method_inputs`; default: the built-ins)."""
     datasets = config["datasets"]
     inputs = dict(BUILTIN_INPUTS) if inputs is None else inputs
     selected = {}
@@ -137,7 +130,7 @@ def _whole_percents(values, key: str) -> tuple[float, ...]:
     out: dict[int, float] = {}
     for value in values:
         try:
-            pct = fraction_percent(value)
+            pct = TrainingFraction.of(value).percent
         except ValueError:
             _fail(
                 key,
@@ -238,7 +231,7 @@ class Plan:
 
     def __init__(self, config: dict, inputs: dict[str, str] | None = None):
         """`inputs`: every method the config can name and its input
-        (`udm.models.methods.method_inputs`, which imports and checks the
+        (`udm.models.methods.interface.method_inputs`, which imports and checks the
         plug-ins); default: the built-in methods only."""
         self.config = config
         self.inputs = dict(BUILTIN_INPUTS) if inputs is None else dict(inputs)
@@ -305,7 +298,9 @@ class Plan:
 
     def classifier_jobs(self, dataset: str) -> list[tuple[str, str]]:
         """(feature set, fraction label) pairs, one classifier job each."""
-        return sorted({(fs, fraction_label(f)) for e in self._of(dataset) for fs in e.features for f in e.fractions})
+        return sorted(
+            {(fs, TrainingFraction.of(f).path) for e in self._of(dataset) for fs in e.features for f in e.fractions}
+        )
 
     def vae_subset(self, dataset: str, pct: str) -> str:
         """The images a VAE is pretrained on, as the label of its embeddings'
@@ -319,7 +314,7 @@ class Plan:
         and seed) each. With the paper's protocol one serves every fraction."""
         return sorted(
             {
-                (fs, self.vae_subset(dataset, fraction_label(f)), L)
+                (fs, self.vae_subset(dataset, TrainingFraction.of(f).path), L)
                 for e in self._of(dataset)
                 for fs in e.features
                 for f in e.fractions
@@ -347,7 +342,7 @@ class Plan:
 
     def classifier_methods(self, dataset: str, feature_set: str) -> list[str]:
         """The methods one classifier job trains (their declarations are its
-        parameters: `udm.models.methods.job_params`)."""
+        parameters: `udm.models.methods.interface.job_params`)."""
         return sorted(
             {m for run in self.classifier_runs(dataset, feature_set) for s in run["settings"] for m in s["methods"]}
         )
@@ -362,7 +357,7 @@ class Plan:
         """What one classifier job trains: per (language, negatives), the methods and latent sizes."""
         merged: dict[tuple[str, str], dict] = {}
         for e in self._of(dataset):
-            if feature_set not in e.features or pct not in {fraction_label(f) for f in e.fractions}:
+            if feature_set not in e.features or pct not in {TrainingFraction.of(f).path for f in e.fractions}:
                 continue
             for lang in e.languages:
                 for neg in e.negatives:

@@ -1,15 +1,19 @@
 """Every name list that more than one part of the pipeline needs, in one place.
 
 The lists the config can name (methods, negative strategies, base feature sets,
-figures, concept categories) are read from the config schema, so the schema's
+concept categories) are read from the config schema (the figure kinds from
+`udm.core.figure_kinds`, which a test holds against the schema's enum), so the schema's
 enums and the code cannot drift apart; the rest are written here once.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
+
+from udm.core.figure_kinds import FIGURE_KINDS
 
 SCHEMA_PATH = Path(__file__).resolve().parents[3] / "schemas" / "config.schema.yaml"
 # libyaml's loader where installed: 8x faster, and every Snakemake start reads this
@@ -18,9 +22,9 @@ _SCHEMA = yaml.load(SCHEMA_PATH.read_text(encoding="utf-8"), Loader=_LOADER)
 _EXPERIMENT = _SCHEMA["$defs"]["experiment"]["properties"]
 
 # the built-in methods, in the order tables list them: the paper's three, then
-# two beyond it (udm.models.methods); a plug-in's name is any other (config `methods`)
+# two beyond it (udm.models.methods.interface); a plug-in's name is any other (config `methods`)
 METHODS: tuple[str, ...] = ("predefined", "lr", "udm", "svm", "mlp")
-# the input each built-in method reads (udm.models.methods.INPUTS; a plug-in
+# the input each built-in method reads (udm.models.methods.interface.INPUTS; a plug-in
 # declares its own): the experiment plan needs it without importing models
 BUILTIN_INPUTS: dict[str, str] = {
     "predefined": "group",
@@ -46,16 +50,10 @@ def baselines_of(names) -> list[str]:
 
 # feature sets are these names joined by "+" ("kernel+cnn")
 BASE_FEATURE_SETS: tuple[str, ...] = tuple(_SCHEMA["$defs"]["base_feature_set"]["enum"])
-FIGURES: tuple[str, ...] = tuple(_EXPERIMENT["figures"]["items"]["enum"])
-# what each figure is, for the HTML report's labels
-FIGURE_TITLES: dict[str, str] = {
-    "f1_vs_labelled_examples": "F1 per concept vs labelled training examples",
-    "f1_by_category": "F1 per concept by category",
-    "probability_matrix": "classifier probabilities on held-out objects",
-    "vae_loss": "VAE training loss per epoch",
-    "low_resource_curves": "learning curves: mean F1 vs training fraction",
-    "f1_vs_annotation_frequency": "F1 per concept vs annotation frequency",
-}
+# the figure kinds (udm.core.figure_kinds, which the schema's enum repeats) and
+# what each is, for the HTML report's labels
+FIGURES: tuple[str, ...] = tuple(FIGURE_KINDS)
+FIGURE_TITLES: dict[str, str] = {name: kind.title for name, kind in FIGURE_KINDS.items()}
 # concept categories, in reporting order
 CATEGORIES: tuple[str, ...] = tuple(_SCHEMA["properties"]["classifier"]["properties"]["category_groups"]["properties"])
 
@@ -97,31 +95,42 @@ def feature_set_bases(feature_set: str) -> list[str]:
 PERCENT_TOLERANCE = 1e-4
 
 
-def fraction_percent(fraction: float) -> int:
-    """A training fraction as a whole percent: 0.1 -> 10. Anything else (0.625,
-    0.504, 0.004) is a ValueError, never rounded to a neighbouring percent."""
-    pct = float(fraction) * 100.0
-    whole = round(pct)
-    if not abs(pct - whole) <= PERCENT_TOLERANCE or not 1 <= whole <= 100:
-        raise ValueError(
-            f"training fraction {fraction!r} is not a whole percent between 1% and 100% (e.g. 0.1, 0.25, 1.0)"
-        )
-    return int(whole)
+@dataclass(frozen=True)
+class TrainingFraction:
+    """A training fraction, a whole percent from 1 to 100, and its spellings:
+    `value` 0.1 (exactly the config's 0.1), `path` 'p10' (folders, file names,
+    run names), `column` '10%' (table columns, figure labels)."""
 
+    percent: int
 
-def fraction_label(fraction: float) -> str:
-    """Path label of a fraction: 1.0 -> 'p100', 0.1 -> 'p10'."""
-    return f"p{fraction_percent(fraction)}"
+    @classmethod
+    def of(cls, fraction: float) -> TrainingFraction:
+        """0.1 -> 10%. Anything else (0.625, 0.504, 0.004) is a ValueError,
+        never rounded to a neighbouring percent."""
+        pct = float(fraction) * 100.0
+        whole = round(pct)
+        if not abs(pct - whole) <= PERCENT_TOLERANCE or not 1 <= whole <= 100:
+            raise ValueError(
+                f"training fraction {fraction!r} is not a whole percent between 1% and 100% (e.g. 0.1, 0.25, 1.0)"
+            )
+        return cls(int(whole))
 
+    @classmethod
+    def parse(cls, path: str) -> TrainingFraction:
+        """'p10' -> 10%, the inverse of `path`."""
+        digits = path[1:]
+        if not (path.startswith("p") and digits.isdigit() and 1 <= int(digits) <= 100):
+            raise ValueError(f"not a training-fraction label: {path!r} (expected 'p1' .. 'p100')")
+        return cls(int(digits))
 
-def fraction_column(fraction: float) -> str:
-    """Table column / figure label of a fraction: 0.1 -> '10%'."""
-    return f"{fraction_percent(fraction)}%"
+    @property
+    def value(self) -> float:
+        return self.percent / 100.0
 
+    @property
+    def path(self) -> str:
+        return f"p{self.percent}"
 
-def label_fraction(label: str) -> float:
-    """Inverse of `fraction_label`: 'p10' -> 0.1 (exactly the config's 0.1)."""
-    digits = label[1:]
-    if not (label.startswith("p") and digits.isdigit() and 1 <= int(digits) <= 100):
-        raise ValueError(f"not a training-fraction label: {label!r} (expected 'p1' .. 'p100')")
-    return int(digits) / 100.0
+    @property
+    def column(self) -> str:
+        return f"{self.percent}%"

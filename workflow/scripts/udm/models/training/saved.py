@@ -21,7 +21,7 @@ float32 (as `udm.models.standardize.Standardizer` does), then the logistic
 function of coef . x + intercept in float64.
 
 A method that is no logistic regression (svm, mlp, a plug-in: see
-`udm.models.methods`) has an empty ``coef`` and a NaN ``intercept``; its model
+`udm.models.methods.interface`) has an empty ``coef`` and a NaN ``intercept``; its model
 is the bytes of its ``save`` in an extra column ``state`` (present only when
 such a classifier is), and `score` loads it with the method's ``load``.
 """
@@ -47,7 +47,8 @@ class Fit:
 
     rows: Sequence[tuple[str, str, str]]  # (language, negatives, concept)
     method: str
-    view: object  # None (lr), the feature group (predefined) or the latent size (udm)
+    group: str | None  # the group method's (predefined) feature group spec, e.g. "color" or "color[0:3]"
+    latent_dim: int | None  # an embedding method's (udm) latent size
     vae_seed: int | None
     fold: int
     coef: np.ndarray  # K x d
@@ -55,7 +56,7 @@ class Fit:
     n_pos: np.ndarray  # K
     n_neg: np.ndarray  # K
     columns: Sequence[str] | None = None  # predefined: the input columns it reads
-    input: str = ""  # the method's input (udm.models.methods.INPUTS); "" - from the paper's method name
+    input: str = ""  # the method's input (udm.models.methods.interface.INPUTS); "" - from the paper's method name
     states: Sequence[bytes] | None = None  # K saved models of a method that is no logistic regression
 
     @property
@@ -153,10 +154,10 @@ def _fit_columns(fits: Sequence[Fit], categories: Mapping[tuple[str, str], str],
             "fold": np.repeat([fit.fold for fit in fits], K),
             "concept": rows[:, 2],
             "method": per_fit(lambda fit: fit.method),
-            "latent_dim": per_fit(lambda fit: fit.view if fit.embedded else None),
+            "latent_dim": per_fit(lambda fit: fit.latent_dim if fit.embedded else None),
             "vae_seed": per_fit(lambda fit: fit.vae_seed if fit.embedded else None),
             "category": [categories.get((str(r[0]), str(r[2]))) for r in rows],
-            "group": per_fit(lambda fit: fit.view if fit.columns is not None else None),
+            "group": per_fit(lambda fit: fit.group if fit.columns is not None else None),
             "columns": per_fit(lambda fit: list(fit.columns) if fit.columns is not None else None),
             "vae_subset": np.where(udm, vae_subset, None),
             "n_train_pos": np.concatenate([np.asarray(fit.n_pos) for fit in fits]),
@@ -232,7 +233,7 @@ def score(
     """Probabilities (len(classifiers) x N) of every classifier row on N rows.
 
     A row with a saved ``state`` is scored by its method's model: `methods`
-    maps the method's name to its `udm.models.methods.Method`.
+    maps the method's name to its `udm.models.methods.interface.Method`.
 
     `inputs` maps (input, latent_dim, vae_seed) - (``"features"``, None, None)
     or (``"embedding"``, L, k) - to (column names, N x n_columns matrix) of the
@@ -255,7 +256,7 @@ def score(
             "vae_seed": [_key(v) for v in classifiers["vae_seed"]],
             # predefined: the subset of the input's columns it reads
             "columns": ["" if c is None else "\x1f".join(map(str, c)) for c in classifiers["columns"]],
-            # saved as a model, not as coefficients (udm.models.methods)
+            # saved as a model, not as coefficients (udm.models.methods.interface)
             "saved": classifiers["state"].notna().to_numpy() if "state" in classifiers else False,
         }
     )
