@@ -105,6 +105,50 @@ def print_table(table: pd.DataFrame) -> None:
     )
 
 
+GOALS = {"precision_at_5": 0.9, "top_object": 0.95, "top_colour": 0.85, "top_shape": 0.85}
+
+
+def said_table(workdir: Path, probabilities: pd.DataFrame, summary: pd.DataFrame, mentions, truth) -> pd.DataFrame:
+    """`udm.evaluation.predict_quality` of every method and ranking, and of the
+    two references: what the new objects' own descriptions said."""
+    from udm.evaluation.predict_quality import image_scores, reference_rankings, summarise
+    from udm.models.word_ranking import RANKINGS, ranking_score
+    from udm.text.deploy_labels import description_counts
+
+    r = workdir / "results" / "synthetic"
+    categories = probabilities[["concept", "category"]].drop_duplicates("concept")
+    rows = []
+    for method, p in probabilities.groupby("method"):
+        for rank_by in RANKINGS:
+            ranked = p.assign(score=ranking_score(p["probability"], p["calibrated"], p["base_rate"], rank_by))
+            rows.append({"ranking": f"{method} {rank_by}", **summarise(image_scores(ranked, mentions, categories))})
+    classes = pd.read_parquet(r / "dataset" / "instances.parquet")[["instance_id", "class"]].astype(str)
+    train_truth = pd.read_parquet(r / "dataset" / "ground_truth.parquet")
+    train_truth = train_truth[train_truth["language"] == "en"]
+    tokens = pd.read_parquet(r / "tokens" / "en.parquet")
+    references = reference_rankings(
+        probabilities[["image_id", "instance_id"]],
+        summary,
+        pd.read_parquet(r / "tokens" / "en_mentions.parquet"),
+        classes[classes["instance_id"].isin(set(train_truth["instance_id"]))],
+        description_counts(tokens),
+        truth[truth["language"] == "en"][["instance_id", "object"]].rename(columns={"object": "class"}),
+    )
+    for name, ranked in references.items():
+        rows.append({"ranking": name, **summarise(image_scores(ranked, mentions, categories))})
+    return pd.DataFrame(rows).set_index("ranking")
+
+
+def print_said(table: pd.DataFrame) -> None:
+    print(
+        "  what people said of each new object (precision@5: top 5 words its descriptions use; nDCG@10 by their"
+        " counts; top_<category>: the category's best word is the one its descriptions use most):"
+    )
+    with pd.option_context("display.width", 250, "display.float_format", "{:.3f}".format):
+        print(table.to_string())
+    print("  goals: " + ", ".join(f"{m} >= {g}" for m, g in GOALS.items()))
+
+
 def clean_label_table(workdir: Path, fs: str, name: str, truth: pd.DataFrame) -> pd.DataFrame:
     """`udm.evaluation.ranking.clean_label_accuracy` of one feature set: the
     training images' features as the workflow made them, the new views'
@@ -147,6 +191,7 @@ def main() -> None:
     parser.add_argument("--images", type=int, default=100)
     parser.add_argument("--features", nargs="+", default=["kernel"])
     parser.add_argument("--seed", type=int, default=777)
+    parser.add_argument("--said-only", action="store_true", help="print only what the descriptions said")
     parser.add_argument("--keep", type=Path, help="working directory to use and keep")
     parser.add_argument("--forcerun", nargs="*", default=[], help="rules to rerun (e.g. train_classifiers)")
     parser.add_argument(
@@ -188,6 +233,11 @@ def main() -> None:
             f"\n== {fs}: {args.images} new views, {n_words} words, predict {wall:.0f} s wall; default rank_by {default};"
             f" labels.min_mentions {min_mentions}"
         )
+        said = said_table(workdir, probabilities, summary, mentions, truth)
+        print_said(said)
+        if args.said_only:
+            said.assign(features=fs, seed=args.seed).to_csv(workdir / f"said_{name}_{args.seed}.csv")
+            continue
         print_table(quality_table(probabilities, summary, en))
         print_described(described_table(probabilities, summary, mentions, min_mentions))
         common = sorted(set(probabilities.loc[probabilities["common"], "concept"]))

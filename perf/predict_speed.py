@@ -16,6 +16,7 @@ figures: perf/predict_ranking.py.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import shutil
 import subprocess
@@ -33,7 +34,8 @@ DEFAULT = str(REPO / "config" / "config.yaml")
 
 
 def snakemake(workdir: Path, *args: str) -> float:
-    cmd = [sys.executable, "-m", "snakemake", *args, "--cores", "2", "--snakefile", str(REPO / "Snakefile")]
+    cores = os.environ.get("UDM_PERF_CORES", "2")  # a shared machine: UDM_PERF_CORES=1
+    cmd = [sys.executable, "-m", "snakemake", *args, "--cores", cores, "--snakefile", str(REPO / "Snakefile")]
     # the working directory has no config/config.yaml: name it first, the overrides after it
     start = time.perf_counter()
     result = subprocess.run([*cmd, "--directory", str(workdir)], capture_output=True, text=True, cwd=workdir)

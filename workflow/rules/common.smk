@@ -347,6 +347,8 @@ def calibration_inputs(wc):
         cv_languages = [lang for lang in PLAN.classifier_languages(d, fs) if lang in languages]
         inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=fs)
         inputs["labels"] = per_language(rules.select_negatives.output.labels, PLAN.labels_run(d), cv_languages)
+        # the instances' description counts, for a share rule (models.labels)
+        inputs["tokens"] = per_language(rules.tokenize_descriptions.output.tokens, PLAN.labels_run(d), cv_languages)
     return inputs
 
 

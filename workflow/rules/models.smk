@@ -22,6 +22,8 @@ rule select_final_negatives:
         numerics=NUMERICS,
         strategy=config["models"]["negatives"],
         labels=stage_params(config["labels"]),
+        # the final models' own label rule (models.labels; the experiments keep `labels`)
+        deploy_labels=stage_params(config["models"]["labels"]),
         negatives=stage_params(config["negatives"]),
         seed=config["seed"],
         code=code_digest("select_final_negatives"),
@@ -89,6 +91,8 @@ rule calibrate_final_models:
     params:
         settings=stage_params(DEPLOY.settings()),
         calibration=stage_params(config["models"]["calibration"]),
+        # the out-of-fold labels follow the final models' label rule
+        deploy_labels=stage_params(config["models"]["labels"]),
         code=code_digest("calibrate_final_models"),
     script:
         "../scripts/calibrate_final_models.py"

@@ -512,6 +512,20 @@ properties:
         minimum: 1
         maximum: 100
         default: 1
+      labels:
+        description: >
+          the final models' own label rule (the experiments keep `labels`): an object is positive for a word
+          when at least min_share of its descriptions use it, a negative candidate when none does
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          min_share:
+            description: share of an object's descriptions that must use a word (null - the experiments' rule)
+            type: [number, "null"]
+            exclusiveMinimum: 0
+            maximum: 1
+            default: 0.2
       calibration:
         description: >
           how each final classifier's probabilities are calibrated, on the cross-validation's out-of-fold
@@ -570,9 +584,16 @@ properties:
           format: {type: string, enum: [csv, parquet]}
           id_column: {type: string}
       feature_set:
-        description: which final models (null - the first of the dataset's model feature sets the input can give)
+        description: >
+          which final models (null - the first of preferred_features the dataset's final models have and the
+          input can give, else the first of the dataset's model feature sets the input can give)
         type: [string, "null"]
         default: null
+      preferred_features:
+        description: the feature sets feature_set null picks from, best first
+        type: array
+        items: {type: string, pattern: "^[a-z]+(\\+[a-z]+)*$"}
+        default: [cnn, kernel]
       language:
         description: language of the top-words table, the contact sheet and the retrieval figure (null - the first)
         type: [string, "null"]

@@ -126,7 +126,7 @@ class Deploy:
                 usable = [s for s in sets if s == "external"] or sets
             if not usable:
                 _fail("predict.feature_set", f"none of dataset '{d}''s model feature sets {sets} can be computed")
-            fs = "kernel" if "kernel" in usable else usable[0]
+            fs = next((s for s in raw.get("preferred_features", ()) if s in usable), usable[0])
         check_feature_set(datasets[d], d, fs, "predict.feature_set")
         if images and "external" in feature_set_bases(fs):
             _fail("predict.feature_set", f"'{fs}' reads an external feature table; new images give kernel or cnn")

@@ -41,6 +41,18 @@ def final_setting_predictions(path: str, settings: dict) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True)
 
 
+def relabelled(cv_labels: dict, tokens, deploy_labels: dict) -> dict:
+    """The cross-validation's labels under the final models' label rule
+    (`udm.text.deploy_labels`), so each map is fit to what they learn."""
+    from udm.text.deploy_labels import description_counts, share_labels
+
+    share = deploy_labels.get("min_share")
+    if share is None:
+        return cv_labels
+    counts = {Path(p).stem: description_counts(read_table(p, "tokens")) for p in as_paths(tokens)}
+    return {language: share_labels(lab, counts[language], share) for language, lab in cv_labels.items()}
+
+
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.evaluation.calibration import base_rates, bins, fold_priors, held_out, out_of_fold, scores
     from udm.models.calibration import fit_maps
@@ -55,6 +67,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         predictions = final_setting_predictions(paths[0], settings)
         predictions = predictions[predictions["language"].isin(list(final_labels))]
         cv_labels = {Path(p).stem: read_table(p, "labels") for p in as_paths(inputs["labels"])}
+        cv_labels = relabelled(cv_labels, inputs.get("tokens"), params.get("deploy_labels") or {})
         labels = {language: test_labels(lab) for language, lab in cv_labels.items()}
         oof = out_of_fold(predictions, labels, read_table(inputs["images"], "images"), settings)
         priors = fold_priors(cv_labels, oof)

@@ -22,13 +22,15 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         pvdm_params=params["negatives"]["pvdm"],
         keep_fraction=params["negatives"]["keep_fraction"],
         strategy=params["strategy"],
+        deploy_labels=params.get("deploy_labels"),
     )
     log.info(
-        "%s: %d concepts on %d instances (%s negatives)",
+        "%s: %d concepts on %d instances (%s negatives; label rule %s)",
         language,
         labels["concept"].nunique(),
         labels["instance_id"].nunique(),
         params["strategy"],
+        params.get("deploy_labels"),
     )
     write_table(labels, outputs["labels"], "labels")
     write_table(negatives, outputs["negatives"], "negatives")
