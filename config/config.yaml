@@ -104,6 +104,14 @@ experiments:
     methods: [lr, udm]
     figures: [f1_vs_labelled_examples, f1_by_category, probability_matrix, vae_loss]
 
+# the deployed (final) models' own label rule; the experiments above keep the
+# paper's (labels.min_mentions). A word is positive for an object when at least
+# min_share of its descriptions use it: the words people would say of it
+# (docs/predict.md, measured on new objects' own descriptions)
+models:
+  labels:
+    min_share: 0.2
+
 run_experiments: [table1, low_resource, multilingual, larger]
 
 # every job's numeric libraries on their AVX2 code path, so another x86-64 CPU

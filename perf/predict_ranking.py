@@ -184,6 +184,45 @@ def new_object_mentions(descriptions: pd.DataFrame, *, stem: bool) -> pd.DataFra
     return mention_counts(tokenize_descriptions(en, "en", stem=stem))
 
 
+PICTURE = REPO / "docs" / "images" / "predict_contact_sheet.jpg"
+
+
+def picture_settings(config: dict, probabilities: pd.DataFrame, seed: int) -> dict:
+    """What made the README's picture: the ranking, features, method and label
+    rule of its run (tests/test_readme_picture.py compares them with the defaults)."""
+    return {
+        "rank_by": str(probabilities["rank_by"].iloc[0]),
+        "feature_set": str(probabilities["features"].iloc[0]),
+        "method": str(probabilities["method"].iloc[0]),
+        "labels": config["labels"],
+        "models_labels": config["models"]["labels"],
+        "new_objects_seed": seed,
+        "command": "python perf/predict_ranking.py --picture",
+    }
+
+
+def make_picture(workdir: Path, config: dict, overrides: list[str], seed: int, path: Path) -> None:
+    """The README's first picture: a `predict` run of the new objects with every
+    `predict` setting at its default (feature set, ranking, method), its contact
+    sheet as JPEG and its settings beside it (<path>.json)."""
+    import json
+
+    from PIL import Image
+    from predict_speed import snakemake
+
+    spec = {"name": "readme", "dataset": "synthetic", "images": LAYOUT}
+    (workdir / "readme.yaml").write_text(yaml.safe_dump({"predict": spec}))
+    snakemake(workdir, "predict", "--configfile", DEFAULT, *overrides, "models.yaml", "readme.yaml")
+    out = workdir / "results" / "synthetic" / "predict"
+    probabilities = pd.read_parquet(out / "readme.parquet")
+    shown = probabilities[probabilities["language"] == probabilities["language"].iloc[0]]
+    sheet = Image.open(out / "readme_contact_sheet.png").convert("RGB")
+    sheet.save(path, quality=85, optimize=True)
+    settings = picture_settings(config, shown[shown["method"] == shown["method"].iloc[0]], seed)
+    path.with_suffix(".json").write_text(json.dumps(settings, indent=2, sort_keys=True) + "\n")
+    print(f"wrote {path} and {path.with_suffix('.json').name}: {settings}")
+
+
 def main() -> None:
     from predict_speed import new_objects, snakemake
 
@@ -191,6 +230,7 @@ def main() -> None:
     parser.add_argument("--images", type=int, default=100)
     parser.add_argument("--features", nargs="+", default=["kernel"])
     parser.add_argument("--seed", type=int, default=777)
+    parser.add_argument("--picture", action="store_true", help=f"also remake {PICTURE.relative_to(REPO)} (and .json)")
     parser.add_argument("--said-only", action="store_true", help="print only what the descriptions said")
     parser.add_argument("--keep", type=Path, help="working directory to use and keep")
     parser.add_argument("--forcerun", nargs="*", default=[], help="rules to rerun (e.g. train_classifiers)")
@@ -255,6 +295,14 @@ def main() -> None:
         print("\n-- calibration on held-out folds:")
         with pd.option_context("display.width", 250, "display.float_format", "{:.3f}".format):
             print(calibration[calibration["language"] == "en"].to_string(index=False))
+    if args.picture:
+        from udm.core.config import validated
+
+        effective = yaml.safe_load(Path(DEFAULT).read_text())
+        for extra in overrides:
+            for key, value in (yaml.safe_load(Path(extra).read_text()) or {}).items():
+                effective[key] = {**effective.get(key, {}), **value} if isinstance(value, dict) else value
+        make_picture(workdir, validated(effective), overrides, args.seed, PICTURE)
     print(f"working directory: {workdir}")
 
 

@@ -40,7 +40,9 @@ def image_scores(
     vocab = ranked["concept"].drop_duplicates()
     said = mentions[mentions["token"].isin(set(vocab))].rename(columns={"token": "concept"})
     said = said[["instance_id", "concept", "n_descriptions"]]
-    rows = ranked[["image_id", "instance_id", "concept", "score"]].merge(said, on=["instance_id", "concept"], how="left")
+    rows = ranked[["image_id", "instance_id", "concept", "score"]].merge(
+        said, on=["instance_id", "concept"], how="left"
+    )
     rows["n_descriptions"] = rows["n_descriptions"].fillna(0).to_numpy(np.float64)
     rows = rows.sort_values(["image_id", "score", "concept"], ascending=[True, False, True], kind="mergesort")
     rows["position"] = rows.groupby("image_id").cumcount()
@@ -105,7 +107,9 @@ def reference_rankings(
     by_class = share.groupby(["class", "token"])["share"].sum().rename("total").reset_index()
     by_class["score"] = by_class["total"] / by_class["class"].map(n_class).to_numpy(float)
     oracle = grid.merge(new_classes, on="instance_id").merge(
-        by_class.rename(columns={"token": "concept"})[["class", "concept", "score"]], on=["class", "concept"], how="left"
+        by_class.rename(columns={"token": "concept"})[["class", "concept", "score"]],
+        on=["class", "concept"],
+        how="left",
     )
     # ties (words no training object of the class used) go to the frequency order
     oracle["score"] = oracle["score"].fillna(0.0) + 1e-6 * oracle["n_pos_instances"] / max(1, len(train_classes))
