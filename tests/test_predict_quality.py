@@ -4,12 +4,18 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pandas as pd
 import pytest
+import yaml
 
+from udm.core.config import validated
+from udm.core.errors import InputError
 from udm.evaluation.predict_quality import image_scores, reference_rankings, summarise
 from udm.text.deploy_labels import deployed_labels, label_params, share_labels
+
+DEFAULT = Path(__file__).resolve().parents[1] / "config" / "config.yaml"
 
 
 def _labels(rows):
@@ -40,9 +46,20 @@ def test_deployed_labels_drop_concepts_without_enough_positives():
     )
     out = deployed_labels(labels, tokens, min_share=0.6, min_positive_instances=3)
     assert set(out["concept"]) == {"red"}
+    with pytest.raises(InputError, match=r"models.labels.min_share 0.6: no word is positive for 4 objects.*red 3"):
+        deployed_labels(labels, tokens, min_share=0.6, min_positive_instances=4)
     assert deployed_labels(labels, tokens, min_share=None, min_positive_instances=3) is labels
     assert label_params({"min_mentions": 2, "min_positive_instances": 3}, {"min_share": 0.2})["min_mentions"] == 1
     assert label_params({"min_mentions": 2}, {"min_share": None}) == {"min_mentions": 2}
+
+
+@pytest.mark.parametrize("share", [0, 1.5, "a lot"])
+def test_a_bad_share_fails_naming_the_key(share):
+    config = yaml.safe_load(DEFAULT.read_text())
+    for labels, key in (({"min_share": share}, "min_share"), ({"min_shares": 0.2}, "min_shares")):
+        with pytest.raises(Exception) as info:  # the schema's message names the key
+            validated({**config, "models": {"labels": labels}})
+        assert key in str(info.value)
 
 
 def _case():

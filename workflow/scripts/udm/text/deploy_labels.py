@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from udm.core.errors import InputError
+
 # a share is compared as a count: n >= min_share * n_descriptions, less this much
 # (so 0.3 of 10 descriptions is 3, not 3.0000000000000004)
 _TOLERANCE = 1e-9
@@ -54,6 +56,13 @@ def deployed_labels(
     train = out[out["split"] == "train"] if "split" in out.columns else out
     n_pos = (train["label"] == 1).groupby(train["concept"]).sum()
     concepts = n_pos[n_pos >= min_positive_instances].index
+    if len(concepts) == 0:
+        best = n_pos.sort_values(ascending=False).head(3)
+        raise InputError(
+            None,
+            f"models.labels.min_share {min_share}: no word is positive for {min_positive_instances} objects "
+            f"(labels.min_positive_instances); most: {', '.join(f'{w} {k}' for w, k in best.items()) or 'none'}",
+        )
     return out[out["concept"].isin(concepts)].reset_index(drop=True)
 
 
