@@ -70,6 +70,10 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         cv_labels = relabelled(cv_labels, inputs.get("tokens"), params.get("deploy_labels") or {})
         labels = {language: test_labels(lab) for language, lab in cv_labels.items()}
         oof = out_of_fold(predictions, labels, read_table(inputs["images"], "images"), settings)
+        if (params.get("deploy_labels") or {}).get("min_share") is not None:
+            # the final models' own rule: only their concepts (most of the cross-validation's
+            # one-mention concepts have almost no positive under a share rule)
+            oof = oof.merge(rates[["language", "concept"]], on=["language", "concept"])
         priors = fold_priors(cv_labels, oof)
     else:
         log.warning("no cross-validation of feature set %s: every map is the identity", wildcards["fs"])
