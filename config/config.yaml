@@ -110,7 +110,7 @@ experiments:
 # (docs/predict.md, measured on new objects' own descriptions)
 models:
   labels:
-    min_share: 0.2
+    min_share: 0.1
 
 run_experiments: [table1, low_resource, multilingual, larger]
 

@@ -525,7 +525,7 @@ properties:
             type: [number, "null"]
             exclusiveMinimum: 0
             maximum: 1
-            default: 0.2
+            default: 0.1
       calibration:
         description: >
           how each final classifier's probabilities are calibrated, on the cross-validation's out-of-fold
