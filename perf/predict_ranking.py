@@ -217,8 +217,14 @@ def make_picture(workdir: Path, config: dict, overrides: list[str], seed: int, p
     probabilities = pd.read_parquet(out / "readme.parquet")
     shown = probabilities[probabilities["language"] == probabilities["language"].iloc[0]]
     sheet = Image.open(out / "readme_contact_sheet.png").convert("RGB")
-    sheet.save(path, quality=85, optimize=True)
-    settings = picture_settings(config, shown[shown["method"] == shown["method"].iloc[0]], seed)
+    if sheet.width > 1600:  # a README picture, not the full-resolution figure
+        sheet = sheet.resize((1600, round(sheet.height * 1600 / sheet.width)), Image.LANCZOS)
+    sheet.save(path, quality=80, optimize=True)
+    from udm.core.deploy import Deploy
+    from udm.core.plan import Plan
+
+    method = Deploy({**config, "predict": spec}, Plan(config)).predict["method"]  # the contact sheet's
+    settings = picture_settings(config, shown[shown["method"] == method], seed)
     path.with_suffix(".json").write_text(json.dumps(settings, indent=2, sort_keys=True) + "\n")
     print(f"wrote {path} and {path.with_suffix('.json').name}: {settings}")
 
