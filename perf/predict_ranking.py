@@ -112,7 +112,7 @@ def said_table(workdir: Path, probabilities: pd.DataFrame, summary: pd.DataFrame
     """`udm.evaluation.predict_quality` of every method and ranking, and of the
     two references: what the new objects' own descriptions said."""
     from udm.evaluation.predict_quality import image_scores, reference_rankings, summarise
-    from udm.models.word_ranking import RANKINGS, ranking_score
+    from udm.models.deploy.word_ranking import RANKINGS, ranking_score
     from udm.text.deploy_labels import description_counts
 
     r = workdir / "results" / "synthetic"
