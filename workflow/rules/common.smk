@@ -242,7 +242,9 @@ def figure_params(wc):
     exp = PLAN.experiments[wc.experiment].__dict__
     params = {k: v for k, v in exp.items() if k not in ("figures", "name", "dataset")}
     if "losses" in FIGURE_KINDS[wc.figure].reads:  # the folders of the VAEs behind the experiment's fractions
-        params["vae_subsets"] = sorted({PLAN.vae_subset(wc.dataset, TrainingFraction.of(f).path) for f in exp["fractions"]})
+        params["vae_subsets"] = sorted(
+            {PLAN.vae_subset(wc.dataset, TrainingFraction.of(f).path) for f in exp["fractions"]}
+        )
     return params
 
 

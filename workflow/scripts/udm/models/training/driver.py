@@ -31,11 +31,11 @@ import pyarrow as pa
 from threadpoolctl import threadpool_limits
 
 from udm.core.errors import InputError
+from udm.models.methods import interface as mth
 
 # loaded with this module, not on first fit: it loads scipy's BLAS, which the
 # job's threadpoolctl limit only covers if loaded before the limit is set
 from udm.models.solvers.logistic import fit_logistic_batched  # noqa: F401
-from udm.models.methods import interface as mth
 from udm.models.training.checks import check_params, check_settings
 from udm.models.training.encoding import job_codes
 from udm.models.training.folds import FoldImages
