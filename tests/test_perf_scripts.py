@@ -50,6 +50,7 @@ def test_help(script):
 # smallest real cases that take seconds: script -> its arguments ("{repo}" is
 # this checkout, "{tmp}" a temporary directory)
 CHEAP = {
+    "cnn_speed.py": "--images 2 --batch-sizes 1 --repeat 1",
     "content_digests.py": "--images 6 --size 8",
     "logistic_speed.py": "--concepts 2",
     "large_primal.py": "--N 200 --d 20 --concepts 4 --direct 2 --repeat 1",

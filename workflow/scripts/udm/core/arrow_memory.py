@@ -3,9 +3,8 @@
 pyarrow's default pool (mimalloc, in the Linux wheels) hands freed pages back to
 the system eagerly.  Jobs that build and drop multi-million-row string columns
 (the predictions, the evaluation) then spend much of that work faulting pages
-in again: building the default run's `kernel` predictions took 2.3-3.2 s of CPU
-with it and 0.6 s with jemalloc, which keeps freed memory for reuse.  The values
-are the same with either pool.
+in again; jemalloc keeps freed memory for reuse (docs/performance.md,
+"Classifiers").  The values are the same with either pool.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ import yaml
 from udm.core.figure_kinds import FIGURE_KINDS
 
 SCHEMA_PATH = Path(__file__).resolve().parents[3] / "schemas" / "config.schema.yaml"
-# libyaml's loader where installed: 8x faster, and every Snakemake start reads this
+# libyaml's loader where installed: faster, and every Snakemake start reads this
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _SCHEMA = yaml.load(SCHEMA_PATH.read_text(encoding="utf-8"), Loader=_LOADER)
 _EXPERIMENT = _SCHEMA["$defs"]["experiment"]["properties"]

@@ -116,7 +116,7 @@ def _check_unique_images(gid: np.ndarray, img: np.ndarray, image_ids: np.ndarray
             return
     pair = gid * (len(image_ids) + 1) + img
     ordered = np.sort(pair)
-    if not (ordered[1:] == ordered[:-1]).any():  # a sort is ~10x faster than hashing millions of keys
+    if not (ordered[1:] == ordered[:-1]).any():  # a sort is faster than hashing millions of keys
         return
     i = int(np.flatnonzero(pd.Index(pair).duplicated())[0])
     raise InputError(

@@ -20,9 +20,10 @@ Preprocessing, and why:
 
 Inference is in eval mode under torch.inference_mode, batched, on one thread
 (torch.set_num_threads(1)); the result is deterministic on a given machine and
-batch size (other batch sizes differ by ~1e-6, float rounding).  Small batches are
-faster on this CPU (1 thread: ~27 ms/image at batch 4, ~60 ms at batch 32: the
-activations of big batches fall out of cache), hence the default of 4.
+batch size (other batch sizes differ in the last bits, float rounding).  Small
+batches are faster on one thread, because the activations of big batches fall out
+of cache, hence the default of 4 (docs/performance.md, "The CNN";
+perf/cnn_speed.py measures it).
 
 Speed-ups that leave every bit of the features as it was (checked on the default
 datasets' 1824 images): the stride-1 convolutions pad themselves instead of through
@@ -87,8 +88,8 @@ def load_model():
 def pad_inside_convolutions(model):
     """Give every convolution whose TF-style "same" padding is symmetric (the
     stride-1 ones) that padding as its own, in place of the ZeroPad2d layer in
-    front of it.  The explicit pad copies the whole activation map (~15% of the
-    inference time); the convolution's own padding skips the zero taps, which add
+    front of it.  The explicit pad copies the whole activation map; the
+    convolution's own padding skips the zero taps, which add
     nothing, so the output is bit-identical.  The stride-2 layers' padding is
     lopsided (more at the bottom right), which Conv2d cannot express: they keep an
     explicit pad, into a reused buffer."""
@@ -108,7 +109,7 @@ def pad_inside_convolutions(model):
 class ReusedZeroPad(torch.nn.Module):
     """ZeroPad2d into one zero buffer kept between batches: only the interior is
     copied each time (the border stays zero), so the padded layers skip zero-filling
-    a fresh map per batch (~5% of the inference time); the values are the same.
+    a fresh map per batch; the values are the same.
     For inference only: the next batch overwrites what autograd would keep."""
 
     def __init__(self, padding: tuple[int, int, int, int]):
@@ -127,10 +128,10 @@ class ReusedZeroPad(torch.nn.Module):
 
 def keep_freed_memory() -> None:
     """Ask glibc's malloc to keep freed blocks instead of returning them to the
-    system.  Each batch's activation maps (up to ~20 MB each) are otherwise
-    unmapped when freed and mapped again for the next batch, page by page:
-    ~4400 page faults per image, ~15% of the inference time.  No effect on the
-    results; skipped where the C library is not glibc."""
+    system.  Each batch's activation maps are large enough to be unmapped when
+    freed and mapped again for the next batch, page by page, a page fault at a
+    time.  No effect on the results; skipped where the C library is not glibc
+    (perf/cnn_speed.py times it)."""
     m_trim_threshold, m_mmap_threshold = -1, -3  # mallopt parameters, <malloc.h>
     try:
         libc = ctypes.CDLL("libc.so.6")
@@ -179,7 +180,7 @@ def extract_cnn_features(
         raise InputError(None, f"cnn batch_size must be >= 1, got {batch_size}")
     # the convolutions' float sums depend on torch's thread count, and the VAE
     # amplifies last-bit differences in its inputs into different embeddings
-    # (measured: up to 0.013 F1 on the cnn rows); one thread keeps the features,
+    # (and different F1s on the cnn rows); one thread keeps the features,
     # and every result after them, the same whatever the job's threads
     torch.set_num_threads(1)
     cv2.setNumThreads(int(threads))

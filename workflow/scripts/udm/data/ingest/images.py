@@ -5,7 +5,7 @@ A pattern is a path relative to the image root with the placeholders ``{class}``
 ``{class}/{instance}/{image}_crop.png``.  RGB files are found by globbing the RGB
 pattern; the depth file of each is the depth pattern filled with the same values
 and must exist.  Readability is checked by decoding every file with OpenCV
-(about 0.1 ms per small crop), so a truncated PNG fails here, not hours later.
+(cheap for small crops), so a truncated PNG fails here, not hours later.
 
 Depth must be what the features read it as: one channel of 16-bit integers in
 millimetres, the size of its RGB view.  An 8-bit or a 3-channel depth file, or a
