@@ -142,21 +142,19 @@ def test_held_out_pooled_maps_take_the_prior_of_the_scored_fold_training_set():
     assert np.array_equal(held.loc[own, "calibrated"].to_numpy(), plain.loc[own, "calibrated"].to_numpy())
 
 
-def test_fold_priors_read_the_training_side_at_the_out_of_fold_fraction():
+def test_fold_priors_read_the_training_side_only():
     lab = pd.DataFrame(
         {
-            "fold": [0, 0, 0, 0, 0, 0],
+            "fold": [0, 0, 0, 0, 0, 1],
             "concept": "red",
             "instance_id": ["a", "b", "c", "d", "e", "a"],
-            "split": ["train", "train", "train", "test", "train", "train"],
-            "label": [1, 0, -1, 1, 0, 0],
+            "split": ["train", "train", "train", "test", "train", "test"],
+            "label": [1, 0, -1, 1, 0, 1],
             "n_mentions": 0,
-            "fraction": [1.0, 1.0, 1.0, 1.0, 1.0, 0.5],
         }
     )
-    oof = oof_rows("red", 0, [0.5], [1])
-    priors = fold_priors({"en": lab}, oof)
-    # train rows at fraction 1.0 labelled 0/1: a (1), b (0), e (0); the test row and the ambiguous one do not count
+    priors = fold_priors({"en": lab})
+    # fold 0's train rows labelled 0/1: a (1), b (0), e (0); the test rows and the ambiguous one do not count
     assert priors.to_dict("records") == [{"language": "en", "fold": 0, "concept": "red", "prior": pytest.approx(1 / 3)}]
 
 
@@ -190,21 +188,22 @@ def test_expected_calibration_error_by_hand():
     assert expected_calibration_error(p, y, np.ones(3)) == pytest.approx((2 * 0.35 + 0.05) / 3)
 
 
-def test_out_of_fold_takes_the_final_setting_the_largest_fraction_and_weighs_vae_seeds():
-    images = pd.DataFrame({"image_id": ["a1", "a2", "b1"], "instance_id": ["a", "a", "b"]})
+def test_out_of_fold_joins_the_held_out_labels_and_weighs_vae_seeds():
+    images = pd.DataFrame({"image_id": ["a1", "a2", "b1", "c1"], "instance_id": ["a", "a", "b", "c"]})
     rows = []
-    for fraction in (0.5, 0.7):
-        for method, latent, seed in [("lr", None, None), ("udm", 50, 0), ("udm", 50, 1), ("udm", 12, 0)]:
-            for image, fold in [("a1", 0), ("a2", 0), ("b1", 1)]:
-                rows.append(("en", "pvdm", fraction, fold, "red", method, latent, seed, image, 0.9))
+    for method, latent, seed in [("lr", None, None), ("udm", 50, 0), ("udm", 50, 1)]:
+        for image, fold in [("a1", 0), ("a2", 0), ("b1", 1), ("c1", 0)]:
+            rows.append(("en", "pvdm", 1.0, fold, "red", method, latent, seed, image, 0.9))
     columns = ["language", "negatives", "fraction", "fold", "concept", "method", "latent_dim", "vae_seed", "image_id"]
     predictions = pd.DataFrame(rows, columns=[*columns, "probability"])
-    labels = {"en": pd.DataFrame({"fold": [0, 1], "concept": "red", "instance_id": ["a", "b"], "label": [1, -1]})}
-    oof = out_of_fold(predictions, labels, images, {"methods": ["lr", "udm"], "latent_dim": 50, "negatives": "pvdm"})
-    assert set(oof["fraction"]) == {0.7}
+    # c's label is its fold 1's: a prediction of fold 0 finds no held-out label for it
+    labels = {
+        "en": pd.DataFrame({"fold": [0, 1, 1], "concept": "red", "instance_id": ["a", "b", "c"], "label": [1, -1, 0]})
+    }
+    oof = out_of_fold(predictions, labels, images)
     assert set(oof["image_id"]) == {"a1", "a2"}  # b is ambiguous (-1) for red
-    assert set(oof.loc[oof["method"] == "udm", "latent_dim"]) == {50}
     assert oof.groupby("method")["weight"].sum().to_dict() == {"lr": 2.0, "udm": 2.0}
+    assert out_of_fold(predictions.iloc[:0], labels, images).empty
 
 
 def test_base_rates_count_labelled_instances_only():

@@ -180,9 +180,10 @@ def test_top5_rates_on_new_objects_beat_the_frequency_ranking(run):
 
 
 def test_final_models_are_calibrated_on_out_of_fold_probabilities_only(run):
-    """LR's maps come from the cross-validation's LR classifiers; the tiny
-    config's cross-validation has no UDM-50, so UDM keeps its raw probability
-    (source none); the held-out ECE table covers what was calibrated."""
+    """LR's maps come from the final setting's own cross-validation
+    (cross_validate_final_models); the tiny config's experiments pretrain no
+    VAE of UDM-50, so UDM keeps its raw probability (source none); the
+    held-out ECE table covers what was calibrated."""
     workdir, _ = run
     r = workdir / "results" / "tiny"
     maps = read_table(r / "models" / "final" / "kernel" / "calibration.parquet", "calibration")

@@ -126,6 +126,7 @@ def test_tiny_run_produces_every_artifact(tiny_run):
         "figures/tiny_table_probability_matrix.pdf",
         "figures/tiny_low_low_resource_curves.png",
         # the final models' calibration on held-out folds (a table and figure of the default target)
+        "models/final/kernel/cv_predictions.parquet",
         "models/final/kernel/calibration.parquet",
         "tables/calibration.csv",
         "tables/calibration.md",
@@ -216,9 +217,8 @@ def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_pat
         "make_tables",
         "plot_figure",
         "tabulate_claims",  # the claims table reads the tables
-        # the calibration reads the out-of-fold probabilities
-        "calibrate_final_models",
-        "tabulate_calibration",
+        # not the calibration: its own cross-validation reads no VAE here (the
+        # tiny experiments pretrain none of the final models' latent size)
         "all",
     }
     assert jobs["pretrain_vae"] == 1  # one job trains every VAE of the kernel feature set

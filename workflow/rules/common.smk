@@ -336,22 +336,39 @@ def study_outputs(study):
     return tables + [f"results/{d}/figures/{study}_forest.{ext}" for ext in ("png", "pdf")]
 
 
+def final_cv_inputs(wc):
+    """What cross_validate_final_models reads: the final models' features and
+    the dataset's folds, the labels and negatives of each fold under their
+    label rule, and for UDM the experiments' fold-wise VAEs."""
+    d, fs = wc.dataset, wc.fs
+    inputs = {
+        "solver": rules.compile_solver.output.marker,
+        "features": feature_inputs(wc),
+        "images": dataset_file(d, "images"),
+        "folds": dataset_file(d, "folds"),
+        "categories": dataset_file(d, "concept_categories"),
+        "labels": per_language(rules.select_calibration_negatives.output.labels, d, DEPLOY.languages(d)),
+        "negatives": per_language(rules.select_calibration_negatives.output.negatives, d, DEPLOY.languages(d)),
+    }
+    if (DEPLOY.cv_settings(d, fs) or {}).get("embedding_methods"):
+        inputs["embeddings"] = expand(rules.pretrain_vae.output.embeddings, dataset=PLAN.vae_run(d), fs=fs)[0]
+    return inputs
+
+
 def calibration_inputs(wc):
     """What calibrate_final_models reads: the final labels (base rates) and,
-    where the cross-validation ran the feature set, its out-of-fold
-    probabilities with the test labels (none: every map is the identity)."""
+    where the final models' setting is cross-validated, its out-of-fold
+    probabilities with the folds' labels under the same label rule (without
+    them every map is the identity)."""
     d, fs = wc.dataset, wc.fs
     languages = DEPLOY.languages(d)
     inputs = {
         "final_labels": per_language(rules.select_final_negatives.output.labels, d, languages),
         "images": dataset_file(d, "images"),
     }
-    if fs in PLAN.feature_sets(d):
-        cv_languages = [lang for lang in PLAN.classifier_languages(d, fs) if lang in languages]
-        inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=fs)
-        inputs["labels"] = per_language(rules.select_negatives.output.labels, PLAN.labels_run(d), cv_languages)
-        # the instances' description counts, for a share rule (models.labels)
-        inputs["tokens"] = per_language(rules.tokenize_descriptions.output.tokens, PLAN.labels_run(d), cv_languages)
+    if DEPLOY.cv_settings(d, fs):
+        inputs["predictions"] = expand(rules.cross_validate_final_models.output.predictions, dataset=d, fs=fs)
+        inputs["labels"] = per_language(rules.select_calibration_negatives.output.labels, d, languages)
     return inputs
 
 

@@ -71,6 +71,63 @@ rule train_final_models:
         "../scripts/train_final_models.py"
 
 
+rule select_calibration_negatives:
+    input:
+        tokens=rules.tokenize_descriptions.output.tokens,
+        folds=rules.prepare_dataset.output.folds,
+    output:
+        labels="results/{dataset}/models/final/cv/labels/{lang}.parquet",
+        negatives="results/{dataset}/models/final/cv/negatives/{lang}.parquet",
+    log:
+        "logs/{dataset}/select_calibration_negatives/{lang}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/select_calibration_negatives/{lang}.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=15,
+    params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
+        strategy=config["models"]["negatives"],
+        labels=stage_params(config["labels"]),
+        # the final models' own label rule, on each fold's training side
+        deploy_labels=stage_params(config["models"]["labels"]),
+        negatives=stage_params(config["negatives"]),
+        seed=config["seed"],
+        code=code_digest("select_calibration_negatives"),
+    script:
+        "../scripts/select_calibration_negatives.py"
+
+
+rule cross_validate_final_models:
+    input:
+        unpack(final_cv_inputs),
+    output:
+        # out-of-fold probabilities of the final models' setting (calibrate_final_models)
+        predictions="results/{dataset}/models/final/{fs}/cv_predictions.parquet",
+    log:
+        "logs/{dataset}/cross_validate_final_models/{fs}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/cross_validate_final_models/{fs}.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=30,
+    params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
+        settings=lambda wc: stage_params(DEPLOY.cv_settings(wc.dataset, wc.fs)),
+        vae_subset=lambda wc: DEPLOY.vae_subset(wc.dataset),
+        classifier=stage_params(config["classifier"]),
+        methods=method_params(config["models"]["methods"]),
+        tokenize=stage_params(config["tokenize"]),
+        seed=config["seed"],
+        code=code_digest("cross_validate_final_models"),
+    script:
+        "../scripts/cross_validate_final_models.py"
+
+
 rule calibrate_final_models:
     input:
         unpack(calibration_inputs),
@@ -91,8 +148,6 @@ rule calibrate_final_models:
     params:
         settings=stage_params(DEPLOY.settings()),
         calibration=stage_params(config["models"]["calibration"]),
-        # the out-of-fold labels follow the final models' label rule
-        deploy_labels=stage_params(config["models"]["labels"]),
         code=code_digest("calibrate_final_models"),
     script:
         "../scripts/calibrate_final_models.py"

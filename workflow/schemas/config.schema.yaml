@@ -528,8 +528,8 @@ properties:
             default: 0.1
       calibration:
         description: >
-          how each final classifier's probabilities are calibrated, on the cross-validation's out-of-fold
-          probabilities of the same setting (config/README.md)
+          how each final classifier's probabilities are calibrated, on the out-of-fold probabilities of a
+          cross-validation of the final models' own setting and label rule (config/README.md)
         type: object
         additionalProperties: false
         default: {}

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from udm.core.errors import InputError
 from udm.core.run_names import VARIANTS
-from udm.core.vocab import BASE_FEATURE_SETS, feature_set_bases
+from udm.core.vocab import BASE_FEATURE_SETS, TrainingFraction, feature_set_bases
 
 # the fold of a final model (trained on all instances; no fold is held out)
 FINAL_FOLD = -1
@@ -63,6 +63,7 @@ class Deploy:
         if unknown:
             _fail("models.methods", f"unknown method '{unknown[0]}' (known: {', '.join(sorted(plan.inputs))})")
         self._inputs = plan.inputs
+        self._plan = plan
         self.predict = self._check_predict(config.get("predict"))
 
     def _default_features(self, dataset: str) -> list[str]:
@@ -106,6 +107,23 @@ class Deploy:
             "negatives": m["negatives"],
             "n_seeds": int(m["n_seeds"]),
         }
+
+    def vae_subset(self, dataset: str) -> str:
+        """The experiments' fold-wise VAEs at full data (`Plan.vae_subset`):
+        the folder the calibration's cross-validation reads UDM's embedding from."""
+        return self._plan.vae_subset(dataset, TrainingFraction.of(1.0).path)
+
+    def cv_settings(self, dataset: str, fs: str) -> dict | None:
+        """`settings` as the calibration's cross-validation of (dataset, fs)
+        trains them: a method that reads the VAE embedding only where the
+        experiments pretrain fold-wise VAEs of the latent size at full data
+        (nothing else trains VAEs per fold); None when no method is left, and
+        every map is then the identity."""
+        s = self.settings()
+        has_vaes = s["latent_dim"] in self._plan.latents(dataset, fs, self.vae_subset(dataset))
+        embedded = s["embedding_methods"] if has_vaes else []
+        methods = [m for m in s["methods"] if m in embedded or m not in s["embedding_methods"]]
+        return {**s, "methods": methods, "embedding_methods": embedded} if methods else None
 
     def _check_predict(self, raw: dict | None) -> dict | None:
         if not raw or not raw.get("name"):  # the schema fills in defaults; a name says it is set

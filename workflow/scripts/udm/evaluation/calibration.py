@@ -1,10 +1,9 @@
 """The calibration of the final models, and how well it works on held-out folds.
 
-`out_of_fold` gathers the cross-validation's test probabilities of the final
-models' setting (language, negatives, method, UDM's latent size) with each test
-image's label; the training fraction is the largest the cross-validation has
-for that language and method (1.0 when it ran the full data; a language run
-only at 0.1-0.7 calibrates on its 0.7 classifiers, recorded in ``fraction``).
+`out_of_fold` gathers the out-of-fold probabilities of the final models'
+setting (cross_validate_final_models: trained as the final models are, with
+their label rule, on the training folds at full data) with each held-out
+image's label under the same rule.
 
 `held_out` scores the calibration itself honestly: for every fold, the maps
 are fit on the other folds' out-of-fold rows and applied to that fold's, so no
@@ -29,23 +28,16 @@ SCORE_COLUMNS = [c for c in SCHEMAS["calibration_scores"][0] if c != "features"]
 
 
 def out_of_fold(
-    predictions: pd.DataFrame, test_labels: Mapping[str, pd.DataFrame], images: pd.DataFrame, settings: Mapping
+    predictions: pd.DataFrame, test_labels: Mapping[str, pd.DataFrame], images: pd.DataFrame
 ) -> pd.DataFrame:
     """Rows language, method, latent_dim, fraction, fold, concept, image_id,
-    probability, label, weight of the final models' setting (`settings`:
-    methods, latent_dim, negatives). `test_labels` per language: the test side
-    of the cross-validation's labels (fold, concept, instance_id, label);
-    ambiguous instances (label -1) are left out. ``weight`` is 1 / the number of
-    VAE seeds, so each image counts once for UDM as for the baselines."""
-    p = predictions[
-        (predictions["negatives"] == settings["negatives"]) & predictions["method"].isin(list(settings["methods"]))
-    ]
-    udm = p["method"] == "udm"
-    p = p[~udm | (p["latent_dim"].astype("Float64") == float(settings["latent_dim"])).fillna(False).to_numpy(bool)]
-    if p.empty:
+    probability, label, weight of `predictions` (a ``predictions`` artifact of
+    the final models' setting). `test_labels` per language: the test side of
+    the folds' labels (fold, concept, instance_id, label); ambiguous instances
+    (label -1) are left out. ``weight`` is 1 / the number of VAE seeds, so
+    each image counts once for UDM as for the baselines."""
+    if predictions.empty:
         return _empty_oof()
-    top = p.groupby(["language", "method"])["fraction"].transform("max")
-    p = p[np.isclose(p["fraction"].to_numpy(float), top.to_numpy(float))]
     inst = images[["image_id", "instance_id"]].astype(str)
     parts = []
     for language, lab in test_labels.items():
@@ -55,7 +47,7 @@ def out_of_fold(
         return _empty_oof()
     labels = pd.concat(parts, ignore_index=True).merge(inst, on="instance_id")
     labels["fold"] = labels["fold"].astype(int)
-    p = p.assign(fold=p["fold"].astype(int), image_id=p["image_id"].astype(str))
+    p = predictions.assign(fold=predictions["fold"].astype(int), image_id=predictions["image_id"].astype(str))
     rows = p.merge(labels, on=["language", "fold", "concept", "image_id"], how="inner")
     seeds = rows.groupby(["language", "method"])["vae_seed"].transform(lambda s: max(1, s.nunique()))
     out = pd.DataFrame(
@@ -164,18 +156,14 @@ def bins(held: pd.DataFrame) -> pd.DataFrame:
     return out[[*GROUP, "probabilities", "bin", "weight", "confidence", "frequency"]]
 
 
-def fold_priors(labels: Mapping[str, pd.DataFrame], oof: pd.DataFrame) -> pd.DataFrame:
+def fold_priors(labels: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
     """Per language, fold and concept: the share of positives among the
-    labelled training instances of the fold at the training fraction the
-    out-of-fold rows come from (the base rate the fold's classifier saw) -
-    from the training side only, so a held-out fold's labels never set it."""
+    labelled training instances of the fold (the base rate the fold's
+    classifier saw) - from the training side only, so a held-out fold's labels
+    never set it."""
     parts = []
     for language, lab in sorted(labels.items()):
-        fractions = oof.loc[oof["language"] == language, "fraction"]
-        if fractions.empty:
-            continue
         train = lab[(lab["split"] == "train") & lab["label"].isin([0, 1])]
-        train = train[np.isclose(train["fraction"].to_numpy(float), float(fractions.max()))]
         g = train.assign(pos=train["label"] == 1).groupby(["fold", "concept"])["pos"].mean().reset_index()
         parts.append(g.rename(columns={"pos": "prior"}).assign(language=language))
     if not parts:

@@ -1,9 +1,9 @@
 """Rule calibrate_final_models: per dataset and feature set, a calibration map
 for every final classifier (language, method, concept), fit on the
-cross-validation's out-of-fold probabilities of the same setting
-(`udm.evaluation.calibration`), with each concept's base rate among the
-training instances; and the calibration's own held-out scores and
-reliability curves."""
+out-of-fold probabilities of the final models' own setting and label rule
+(cross_validate_final_models, `udm.evaluation.calibration`), with each
+concept's base rate among the training instances; and the calibration's own
+held-out scores and reliability curves."""
 
 from __future__ import annotations
 
@@ -28,35 +28,9 @@ def wanted_maps(rates: pd.DataFrame, settings: dict) -> pd.DataFrame:
     return out
 
 
-def final_setting_predictions(path: str, settings: dict) -> pd.DataFrame:
-    """The out-of-fold rows of the final models' negatives, methods and UDM
-    latent size, read slice by slice (the file holds every experiment's)."""
-    columns = ["language", "negatives", "fraction", "fold", "concept", "method", "latent_dim", "vae_seed"]
-    parts = []
-    for method in sorted(settings["methods"]):
-        rows = {"negatives": settings["negatives"], "method": method}
-        if method == "udm":
-            rows["latent_dim"] = int(settings["latent_dim"])
-        parts.append(read_table(path, "predictions", columns=[*columns, "image_id", "probability"], rows=rows))
-    return pd.concat(parts, ignore_index=True)
-
-
-def relabelled(cv_labels: dict, tokens, deploy_labels: dict) -> dict:
-    """The cross-validation's labels under the final models' label rule
-    (`udm.text.deploy_labels`), so each map is fit to what they learn."""
-    from udm.text.deploy_labels import description_counts, share_labels
-
-    share = deploy_labels.get("min_share")
-    if share is None:
-        return cv_labels
-    counts = {Path(p).stem: description_counts(read_table(p, "tokens")) for p in as_paths(tokens)}
-    return {language: share_labels(lab, counts[language], share) for language, lab in cv_labels.items()}
-
-
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.evaluation.calibration import base_rates, bins, fold_priors, held_out, out_of_fold, scores
     from udm.models.calibration import fit_maps
-    from udm.text.labels import test_labels
 
     settings, spec = params["settings"], params["calibration"]
     fit = {"kind": spec["method"], "min_positives": spec["min_positives"], "min_negatives": spec["min_negatives"]}
@@ -64,20 +38,16 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     rates = base_rates(final_labels)
     paths = as_paths(inputs.get("predictions", []))
     if paths:
-        predictions = final_setting_predictions(paths[0], settings)
-        predictions = predictions[predictions["language"].isin(list(final_labels))]
+        predictions = read_table(paths[0], "predictions")
         cv_labels = {Path(p).stem: read_table(p, "labels") for p in as_paths(inputs["labels"])}
-        cv_labels = relabelled(cv_labels, inputs.get("tokens"), params.get("deploy_labels") or {})
-        labels = {language: test_labels(lab) for language, lab in cv_labels.items()}
-        oof = out_of_fold(predictions, labels, read_table(inputs["images"], "images"), settings)
-        if (params.get("deploy_labels") or {}).get("min_share") is not None:
-            # the final models' own rule: only their concepts (most of the cross-validation's
-            # one-mention concepts have almost no positive under a share rule)
-            oof = oof.merge(rates[["language", "concept"]], on=["language", "concept"])
-        priors = fold_priors(cv_labels, oof)
+        labels = {language: lab[lab["split"] == "test"] for language, lab in cv_labels.items()}
+        oof = out_of_fold(predictions, labels, read_table(inputs["images"], "images"))
+        # the final models' words only: a fold's concept they lack has no map to fit
+        oof = oof.merge(rates[["language", "concept"]], on=["language", "concept"])
+        priors = fold_priors(cv_labels)
     else:
         log.warning("no cross-validation of feature set %s: every map is the identity", wildcards["fs"])
-        oof = out_of_fold(pd.DataFrame(columns=["negatives", "method", "latent_dim"]), {}, None, settings)
+        oof = out_of_fold(pd.DataFrame(), {}, None)
         priors = None
     log.info("%d out-of-fold predictions of the final models' setting", len(oof))
     # a pooled map moves to the concept's base rate among the final models' training instances

@@ -1,11 +1,16 @@
-"""Concept labels and negatives on every instance of a dataset, for the final
-models (no held-out fold).
+"""Concept labels and negatives under the final models' label rule: on every
+instance of a dataset, for the final models (no held-out fold), and per
+cross-validation fold, for their calibration.
 
-The same rules as per fold (`udm.text.labels`, `udm.text.negatives`), with every
-described instance on the training side: a token is a concept when at least
-`min_positive_instances` instances are positive and one is a negative
-candidate; PV-DM is trained on every instance's descriptions. Rows carry
-``fold = FINAL_FOLD``.
+The same rules as per fold (`udm.text.labels`, `udm.text.negatives`). For the
+final models every described instance is on the training side: a token is a
+concept when at least `min_positive_instances` instances are positive and one
+is a negative candidate; PV-DM is trained on every instance's descriptions;
+rows carry ``fold = FINAL_FOLD``. For the calibration's cross-validation each
+fold is the experiments' fold at full data: concepts, positives and PV-DM come
+from the training folds' descriptions only (PV-DM with the experiments' seed of
+the fold, so its vectors are theirs), and the held-out fold's instances are
+labelled by the same rule from their own descriptions.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import pandas as pd
 from udm.core.deploy import FINAL_FOLD
 from udm.core.errors import InputError
 from udm.core.seeds import derive_seed
+from udm.core.vocab import TrainingFraction
 from udm.text.deploy_labels import deployed_labels
 from udm.text.deploy_labels import label_params as rule_params
 from udm.text.labels import build_fold_labels
@@ -47,8 +53,76 @@ def final_labels_and_negatives(
     instances = np.sort(tokens["instance_id"].astype(str).unique())
     # every instance on the training side: none is in the (absent) held-out fold
     folds = pd.DataFrame({"instance_id": instances, "fold": np.int16(FINAL_FOLD + 1)})
+    return _fold_labels_and_negatives(
+        tokens,
+        folds,
+        FINAL_FOLD,
+        derive_seed(seed, "pvdm", language, "final"),
+        label_params=label_params,
+        pvdm_params=pvdm_params,
+        keep_fraction=keep_fraction,
+        strategy=strategy,
+        deploy_labels=deploy_labels,
+    )
+
+
+def cv_labels_and_negatives(
+    tokens: pd.DataFrame,
+    folds: pd.DataFrame,
+    language: str,
+    seed: int,
+    *,
+    label_params: Mapping[str, object],
+    pvdm_params: Mapping[str, object],
+    keep_fraction: float,
+    strategy: str,
+    deploy_labels: Mapping[str, object] | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(labels, negatives) artifact rows of one language for every fold of
+    `folds` (the ``folds`` artifact): the final models' rule on each fold's
+    training side, its test side labelled for the fold's concepts.
+
+    PV-DM is seeded with ``derive_seed(seed, "pvdm", language, fold, "p100")``,
+    the experiments' seed of the fold at full data (`udm.text.negatives`)."""
+    if tokens.empty:
+        raise InputError(None, f"no descriptions in language '{language}'")
+    full = TrainingFraction.of(1.0).path
+    parts = [
+        _fold_labels_and_negatives(
+            tokens,
+            folds,
+            fold,
+            derive_seed(seed, "pvdm", language, fold, full),
+            label_params=label_params,
+            pvdm_params=pvdm_params,
+            keep_fraction=keep_fraction,
+            strategy=strategy,
+            deploy_labels=deploy_labels,
+        )
+        for fold in sorted(int(f) for f in folds["fold"].unique())
+    ]
+    return (
+        pd.concat([labels for labels, _ in parts], ignore_index=True),
+        pd.concat([negatives for _, negatives in parts], ignore_index=True),
+    )
+
+
+def _fold_labels_and_negatives(
+    tokens: pd.DataFrame,
+    folds: pd.DataFrame,
+    fold: int,
+    pvdm_seed: int,
+    *,
+    label_params: Mapping[str, object],
+    pvdm_params: Mapping[str, object],
+    keep_fraction: float,
+    strategy: str,
+    deploy_labels: Mapping[str, object] | None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """One fold's labels under the final models' rule and its negatives, with
+    PV-DM on the training side's descriptions only."""
     deploy_labels = dict(deploy_labels or {})
-    labels = build_fold_labels(tokens, folds, FINAL_FOLD, **rule_params(dict(label_params), deploy_labels))
+    labels = build_fold_labels(tokens, folds, fold, **rule_params(dict(label_params), deploy_labels))
     labels = deployed_labels(
         labels,
         tokens,
@@ -57,8 +131,10 @@ def final_labels_and_negatives(
     )
     vectors = None
     if strategy == "pvdm":
+        fold_of = folds.set_index("instance_id")["fold"]
+        train = tokens[tokens["instance_id"].map(fold_of).to_numpy() != fold]
         vectors = train_paragraph_vectors(
-            tokens, list(instances), seed=derive_seed(seed, "pvdm", language, "final"), **pvdm_params
+            train, sorted(train["instance_id"].astype(str).unique()), seed=pvdm_seed, **pvdm_params
         )
     negatives = select_negatives(labels, vectors, strategy=strategy, keep_fraction=keep_fraction)
     return labels, negatives
