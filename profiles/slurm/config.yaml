@@ -76,6 +76,11 @@ set-resources:
   select_final_negatives:
     mem_mb: "2000 * attempt"
     runtime: "15 * attempt"
+  # PV-DM per fold under the final models' label rule, one language a job
+  # (measured on the default run only: docs/cluster.md)
+  select_calibration_negatives:
+    mem_mb: "800 * attempt"
+    runtime: "10 * attempt"
   extract_features:
     mem_mb: "1100 * attempt"
     runtime: "40 * attempt"
@@ -87,6 +92,11 @@ set-resources:
     runtime: "30 * attempt"
   evaluate_predictions:
     mem_mb: "2800 * attempt"
+    runtime: "10 * attempt"
+  # the final models' setting per fold, for their calibration (measured on the
+  # default run only: docs/cluster.md)
+  cross_validate_final_models:
+    mem_mb: "1100 * attempt"
     runtime: "10 * attempt"
   # the default run's kernel models: 662 MB peak, 14 s (perf/predict_ranking.py's run)
   calibrate_final_models:
