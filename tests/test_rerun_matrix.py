@@ -143,23 +143,30 @@ def nothing(s: Setup) -> None:
 
 # ---- the rule sets the rows share
 
-# the tables and figures the cross-validation's classifiers feed, and the
-# calibration of the final models (it reads their out-of-fold probabilities)
+# the tables and figures the cross-validation's classifiers feed
 SCORED = {
     "train_classifiers",
     "evaluate_predictions",
     "make_tables",
     "plot_figure",
     "tabulate_claims",
-    "calibrate_final_models",
-    "tabulate_calibration",
 }
 # what the tables feed: the figures and the claims table
 TABLES = {"make_tables", "plot_figure", "tabulate_claims"}
 # the final models and what applies them
-FINAL = {"train_final_models", "calibrate_final_models", "tabulate_calibration", "predict_words", "plot_predictions"}
+FINAL_MODELS = {"train_final_models", "predict_words", "plot_predictions"}
+# their calibration: their own cross-validation (the tiny config's has no UDM:
+# its experiments pretrain no VAE of the final models' latent size)
+CALIBRATION = {
+    "cross_validate_final_models",
+    "calibrate_final_models",
+    "tabulate_calibration",
+    "predict_words",
+    "plot_predictions",
+}
+FINAL = FINAL_MODELS | CALIBRATION
 TEXT = {"tokenize_descriptions", "select_negatives"}
-LABELS = {"select_negatives", "select_final_negatives"}
+LABELS = {"select_negatives", "select_final_negatives", "select_calibration_negatives"}
 VISUAL = {"record_visual_inputs", "extract_features"}
 VAES = {"record_instance_inputs", "pretrain_vae", "plot_contact_sheet"}
 
@@ -211,7 +218,7 @@ ROWS = [
     ),
     # no experiment and no final model reads cnn features
     Row("features_cnn", "tiny", config("features: {cnn: {batch_size: 8}}\n"), S()),
-    Row("vae", "tiny", config(f"vae: {{epochs: {VAE_EPOCHS + 1}}}\n"), S("pretrain_vae", SCORED, FINAL)),
+    Row("vae", "tiny", config(f"vae: {{epochs: {VAE_EPOCHS + 1}}}\n"), S("pretrain_vae", SCORED, FINAL_MODELS)),
     Row("classifier", "tiny", config("classifier: {C: 2.0}\n"), S(SCORED, FINAL)),
     Row(
         "evaluation",
@@ -221,6 +228,13 @@ ROWS = [
     ),
     Row("figure_list", "tiny", config(f"experiments: {{tiny_table: {{figures: {FIGURES}}}}}\n"), S("plot_figure")),
     Row("predict", "tiny", config("predict: {words: [red, lemon]}\n"), S("predict_words", "plot_predictions")),
+    # the final models' label rule: they and their calibration's cross-validation, not the experiments
+    Row(
+        "models_labels",
+        "tiny",
+        config("models: {labels: {min_share: 0.2}}\n"),
+        S("select_final_negatives", "select_calibration_negatives", FINAL),
+    ),
     # ---- one library module per stage, and a rule script (in a moved checkout)
     Row(
         "module_dataset",
@@ -243,7 +257,7 @@ ROWS = [
         "module_embeddings",
         "tiny",
         module("models/embedding/vae.py"),
-        S("pretrain_vae", SCORED, FINAL, "record_platform"),
+        S("pretrain_vae", SCORED, FINAL_MODELS, "record_platform"),
         own_checkout=True,
     ),
     Row("module_predictions", "tiny", module("models/training/driver.py"), S(SCORED, FINAL), own_checkout=True),
