@@ -250,11 +250,14 @@ def main() -> None:
     args = parser.parse_args()
     workdir = args.keep or Path(tempfile.mkdtemp(prefix="udm-ranking-"))
     workdir.mkdir(parents=True, exist_ok=True)
-    truth, descriptions = new_objects(workdir, args.images, args.seed, with_descriptions=True)
     config = yaml.safe_load(Path(DEFAULT).read_text())
     overrides = [str(f.resolve()) for f in args.configfile]
+    synthetic = {}  # the training dataset's settings an override changes: the new objects follow them
     for extra in overrides:
-        config["labels"] = {**config["labels"], **(yaml.safe_load(Path(extra).read_text()) or {}).get("labels", {})}
+        extra = yaml.safe_load(Path(extra).read_text()) or {}
+        config["labels"] = {**config["labels"], **extra.get("labels", {})}
+        synthetic.update(extra.get("datasets", {}).get("synthetic", {}).get("synthetic", {}))
+    truth, descriptions = new_objects(workdir, args.images, args.seed, with_descriptions=True, synthetic=synthetic)
     # the run's own label rule says which words a new object's descriptions "use"
     min_mentions = int(config["labels"]["min_mentions"])
     mentions = new_object_mentions(descriptions, stem=bool(config["tokenize"]["stem"]))

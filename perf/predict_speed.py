@@ -44,15 +44,17 @@ def snakemake(workdir: Path, *args: str) -> float:
     return time.perf_counter() - start
 
 
-def new_objects(workdir: Path, n_images: int, seed: int, with_descriptions: bool = False):
+def new_objects(workdir: Path, n_images: int, seed: int, with_descriptions: bool = False, synthetic=None):
     """n_images new views of the default preset's classes (one or two per
     object), from another seed than the dataset's; returns the ground truth
-    (and the new objects' simulated descriptions)."""
+    (and the new objects' simulated descriptions). `synthetic`: the training
+    dataset's `synthetic` settings, when a run changes them (image size,
+    descriptions), so the new objects are drawn alike."""
     from udm.data.synthetic.generate import generate_synthetic
 
     config = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
     n = 72
-    params = {**config["datasets"]["synthetic"]["synthetic"], "n_instances": n}
+    params = {**config["datasets"]["synthetic"]["synthetic"], **(synthetic or {}), "n_instances": n}
     params["views"] = {"min": 1, "mean": n_images / n, "max": 2}
     root = workdir / "new_objects"
     if root.exists():  # another draw's views would be predicted (and scored) with this one's

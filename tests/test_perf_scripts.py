@@ -66,10 +66,11 @@ SLOW = {
     "uw300_shape.py": "{tmp}",
     "run.py": None,  # test_solver_comparison_on_a_tiny_run
     "pvdm_blas_kernels.py": None,  # test_pvdm_kernels_on_a_tiny_run
+    "predict_ranking.py": None,  # test_predict_ranking_smallest_case
 }
 # need the default config's final models or two finished runs (many minutes): --help only
 # (schedule.py: tests/test_schedule.py runs it on a recorded log and benchmark files)
-HELP_ONLY = {"predict_speed.py", "predict_ranking.py", "platform_noise.py", "schedule.py"}
+HELP_ONLY = {"predict_speed.py", "platform_noise.py", "schedule.py"}
 
 
 def arguments(line: str, tmp: Path) -> list[str]:
@@ -91,6 +92,22 @@ def test_smallest_slow_case(script, tmp_path):
 def test_portable_numerics_smallest_case():
     out = perf("portable_numerics.py", "--repeat", "1", "--epochs", "1", "--images", "2", "--settings", "host default")
     assert out.strip()
+
+
+@pytest.mark.slow
+def test_predict_ranking_smallest_case(tmp_path):
+    """The documented measure of `predict` end to end on a small dataset
+    (.test/config/predict_ranking.yaml): the final models, their calibration's
+    cross-validation and `predict`, scored by what the new objects' descriptions said."""
+    config = REPO / ".test" / "config" / "predict_ranking.yaml"
+    out = perf(
+        "predict_ranking.py", "--said-only", "--images", "72", "--features", "kernel", "--configfile", str(config),
+        "--keep", str(tmp_path / "run"), timeout=900,
+    )  # fmt: skip
+    for row in ("lr log_odds", "udm log_odds", "frequency", "class oracle"):
+        assert row in out, out
+    said = (tmp_path / "run" / "said_ranking_kernel_777.csv").read_text()
+    assert said.startswith("ranking,precision_at_5,ndcg_at_10"), said[:200]
 
 
 @pytest.fixture(scope="module")
