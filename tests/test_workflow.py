@@ -87,6 +87,8 @@ def test_default_config_dry_run_plans_every_stage():
         assert jobs.get(rule, 0) >= 1, (rule, jobs)
     # table1 + low_resource + multilingual + larger share the kernel VAE at full data
     assert jobs["prepare_dataset"] == 2
+    # the calibration's own cross-validation: per language (3 + 1), per final feature set (3 + 1)
+    assert jobs["select_calibration_negatives"] == jobs["cross_validate_final_models"] == 4, jobs
 
 
 def classifier_threads(result: subprocess.CompletedProcess) -> set[int]:
