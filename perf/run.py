@@ -415,11 +415,12 @@ def solver_shares(workdir: Path) -> pd.DataFrame:
     """Each train_classifiers job's timings record: seconds in the solver calls
     and around them (reading, training sets, prediction frames, writing)."""
     rows = []
-    for log in sorted((workdir / "logs").glob("*/train_classifiers/*.log")):
+    # logs/<dataset>/train_classifiers/<feature set>/fold<k>.log: a job per fold
+    for log in sorted((workdir / "logs").glob("*/train_classifiers/*/*.log")):
         record = timings(log)
         if "solver_seconds" in record:
             solver, around = record["solver_seconds"], record["around_solver_seconds"]
-            job = f"{log.parent.parent.name}/{log.stem}"
+            job = f"{log.parent.parent.parent.name}/{log.parent.name}/{log.stem}"
             rows.append(
                 {"job": job, "solver s": solver, "around s": around, "around share": around / (solver + around)}
             )

@@ -21,6 +21,8 @@ SNAKEFILE = REPO / "Snakefile"
 # the tiny config the tests run, which a user can run too (catalog convention)
 TINY_CONFIG = REPO / ".test" / "config" / "config.yaml"
 TINY = yaml.safe_load(TINY_CONFIG.read_text())
+# the default config's folds (the tiny config keeps them): a VAE and a classifier job each
+N_FOLDS = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["cv"]["n_folds"]
 
 
 def snakemake(
@@ -78,7 +80,9 @@ def test_default_config_dry_run_plans_every_stage():
         "select_negatives",
         "extract_features",
         "pretrain_vae",
+        "merge_vae_folds",
         "train_classifiers",
+        "merge_classifier_folds",
         "evaluate_predictions",
         "make_tables",
         "plot_figure",
@@ -97,10 +101,11 @@ def classifier_threads(result: subprocess.CompletedProcess) -> set[int]:
 
 
 def test_classifier_jobs_get_the_cores_no_other_classifier_job_needs(tmp_path):
-    """Four jobs on 2 cores: one thread each (they pack better). A lone job
-    (one feature set, as a real dataset's) gets both."""
+    """More jobs than cores: one thread each (they pack better). The tiny
+    config's 4 fold jobs share 8 cores: 2 each."""
     assert classifier_threads(snakemake(REPO, "-n", "--forceall")) == {1}
-    assert classifier_threads(snakemake(tmp_path, "-n", configfile=TINY_CONFIG)) == {2}
+    assert classifier_threads(snakemake(tmp_path, "-n", configfile=TINY_CONFIG)) == {1}
+    assert classifier_threads(snakemake(tmp_path, "-n", "--cores", "8", configfile=TINY_CONFIG)) == {2}
 
 
 def test_tiny_run_produces_every_artifact(tiny_run):
@@ -171,11 +176,11 @@ def test_job_logs_a_person_can_follow(tiny_run):
     assert re.search(r"descriptions en: \d+ kept", dataset_log)
     summary = json.loads((workdir / "results" / "tiny" / "dataset" / "summary.json").read_text())
     assert summary["n_instances"] == 24 and summary["descriptions"]["en"]["n"] > 0
-    vae_log = (logs / "pretrain_vae" / "kernel.log").read_text()
+    vae_log = (logs / "pretrain_vae" / "kernel" / "fold0.log").read_text()
     epochs = TINY["vae"]["epochs"]
     assert re.search(rf"VAE 1 of \d+ \(fold 0, latent 4, seed 0, \d+ images\): epoch {epochs}/{epochs}, loss", vae_log)
     assert len(re.findall(r"VAE 1 of .*: epoch", vae_log)) >= 5  # every few epochs, not only the last
-    classifier_log = (logs / "train_classifiers" / "kernel.log").read_text()
+    classifier_log = (logs / "train_classifiers" / "kernel" / "fold0.log").read_text()
     for pct, i in (("p100", 1), ("p50", 2)):
         assert f"{pct} ({i} of 2 training fractions): en, all negatives: lr, udm-8" in classifier_log
     # the artifacts have the permissions of the umask the run had (not mkstemp's 0600)
@@ -211,7 +216,9 @@ def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_pat
     jobs = planned_jobs(snakemake(workdir, "-n", configfile=config))
     assert set(jobs) == {
         "pretrain_vae",
+        "merge_vae_folds",
         "train_classifiers",
+        "merge_classifier_folds",
         "evaluate_predictions",
         "make_tables",
         "plot_figure",
@@ -221,7 +228,8 @@ def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_pat
         "tabulate_calibration",
         "all",
     }
-    assert jobs["pretrain_vae"] == 1  # one job trains every VAE of the kernel feature set
+    # a job per fold trains its VAEs of the kernel feature set, one job joins them
+    assert jobs["pretrain_vae"] == N_FOLDS and jobs["merge_vae_folds"] == 1
 
 
 def test_forcerun_a_figure_rule_replots_only_figures(tiny_run):

@@ -45,6 +45,8 @@ PLAN = Plan(config, {name: m.input for name, m in METHODS.items()})
 check_study_params(config, METHODS)
 check_synthetic_datasets(config["datasets"], config["cv"]["n_folds"])
 DATASETS = PLAN.datasets()
+# the cross-validation's folds: the VAE and classifier stages run a job per fold
+FOLDS = list(range(config["cv"]["n_folds"]))
 # the experiments and the study each group of the paper's claims reads (config `claims`)
 CLAIM_SOURCES = claim_sources(config)
 # the final models (`models`) and what `predict` applies them to
@@ -64,6 +66,7 @@ wildcard_constraints:
     base="kernel|cnn|external",
     pct="p[0-9]+",
     latent="[0-9]+",
+    fold="[0-9]+",
     # alternations of the known names, so "low_resource_low_resource_curves.png"
     # and "table1_all_concepts.csv" split into experiment and file unambiguously
     experiment="|".join(sorted(config["experiments"], key=len, reverse=True)),
@@ -159,7 +162,10 @@ def classifier_inputs(wc):
         "categories": dataset_file(d, "concept_categories"),
     }
     if wc.fs in PLAN.vae_feature_sets(d):
-        inputs["embeddings"] = expand(rules.pretrain_vae.output.embeddings, dataset=PLAN.vae_run(d), fs=wc.fs)[0]
+        # the fold's own VAEs: a fold's classifiers wait for no other fold
+        inputs["embeddings"] = expand(
+            rules.pretrain_vae.output.embeddings, dataset=PLAN.vae_run(d), fs=wc.fs, fold=wc.fold
+        )[0]
     return inputs
 
 
@@ -188,10 +194,10 @@ def job_threads():
 
 def classifier_threads(wc):
     """The cores each classifier job can use without taking them from another:
-    1 when the configured classifier jobs outnumber the cores (one-thread jobs
-    pack better, docs/performance.md), all of them to a lone job (a real
-    dataset with one feature set, which nothing can run beside)."""
-    n_jobs = sum(len(PLAN.feature_sets(run)) for run in PLAN.runs())
+    1 when the configured classifier jobs (one per feature set and fold)
+    outnumber the cores (one-thread jobs pack better, docs/performance.md),
+    else the cores shared among them."""
+    n_jobs = len(FOLDS) * sum(len(PLAN.feature_sets(run)) for run in PLAN.runs())
     return max(1, min(MAX_CLASSIFIER_THREADS, workflow.cores // max(n_jobs, 1)))
 
 
@@ -201,7 +207,7 @@ def evaluation_labels(wc):
 
 
 def prediction_files(dataset, output="predictions"):
-    return expand(getattr(rules.train_classifiers.output, output), dataset=dataset, fs=PLAN.feature_sets(dataset))
+    return expand(getattr(rules.merge_classifier_folds.output, output), dataset=dataset, fs=PLAN.feature_sets(dataset))
 
 
 def table_outputs(dataset, experiment):
@@ -256,12 +262,12 @@ def figure_inputs(wc):
     inputs = {}
     if "losses" in reads:  # the losses alone: drawn once the VAEs are trained, not after the evaluation
         inputs["losses"] = expand(
-            rules.pretrain_vae.output.embeddings, dataset=d, fs=exp.features if exp.udm_latents else []
+            rules.merge_vae_folds.output.embeddings, dataset=d, fs=exp.features if exp.udm_latents else []
         )
     if "scores" in reads:
         inputs["scores"] = expand(rules.evaluate_predictions.output.scores, dataset=d)[0]
     if "predictions" in reads:
-        inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=exp.features)
+        inputs["predictions"] = expand(rules.merge_classifier_folds.output.predictions, dataset=d, fs=exp.features)
         inputs["labels"] = per_language(rules.select_negatives.output.labels, d, exp.languages)
         inputs["images"] = dataset_file(d, "images")
         inputs["instances"] = dataset_file(d, "instances")  # objects grouped by class
@@ -311,12 +317,13 @@ def embedding_scale_inputs(wc):
     runs = embedding_scale_runs(config, wc.study)
     return {
         "embeddings": [
-            expand(rules.pretrain_vae.output.embeddings, dataset=PLAN.vae_run(wc.dataset), fs=fs)[0]
+            expand(rules.merge_vae_folds.output.embeddings, dataset=PLAN.vae_run(wc.dataset), fs=fs)[0]
             for fs in study["features"]
         ],
         **{
             label: [
-                expand(rules.train_classifiers.output.classifiers, dataset=run, fs=fs)[0] for fs in study["features"]
+                expand(rules.merge_classifier_folds.output.classifiers, dataset=run, fs=fs)[0]
+                for fs in study["features"]
             ]
             for label, run in runs.items()
         },
@@ -348,7 +355,7 @@ def calibration_inputs(wc):
     }
     if fs in PLAN.feature_sets(d):
         cv_languages = [lang for lang in PLAN.classifier_languages(d, fs) if lang in languages]
-        inputs["predictions"] = expand(rules.train_classifiers.output.predictions, dataset=d, fs=fs)
+        inputs["predictions"] = expand(rules.merge_classifier_folds.output.predictions, dataset=d, fs=fs)
         inputs["labels"] = per_language(rules.select_negatives.output.labels, PLAN.labels_run(d), cv_languages)
         # the instances' description counts, for a share rule (models.labels)
         inputs["tokens"] = per_language(rules.tokenize_descriptions.output.tokens, PLAN.labels_run(d), cv_languages)

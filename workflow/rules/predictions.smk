@@ -1,8 +1,11 @@
-# Predictions stage: per feature set, one job trains, for every training
-# fraction, language, negative strategy, fold and concept, the classifiers (udm
-# per latent size and VAE seed, on that VAE's [mu, sigma]; lr; predefined) - all
-# concepts of a fold that share an input solved together - on the fraction's
-# labelled training images, and scores every test image.
+# Predictions stage: per feature set and fold, one job trains, for every
+# training fraction, language, negative strategy and concept, the fold's
+# classifiers (udm per latent size and VAE seed, on that fold's VAE's [mu,
+# sigma]; lr; predefined) - all concepts that share an input solved together -
+# on the fraction's labelled training images, and scores the fold's test
+# images. Every fit's seed derives from its fold and concept: a fold's job fits
+# what a job of every fold would. merge_classifier_folds writes the feature
+# set's tables from the folds', the files every later stage reads.
 
 
 rule compile_solver:
@@ -31,15 +34,15 @@ rule train_classifiers:
     input:
         unpack(classifier_inputs),
     output:
-        predictions="results/{dataset}/predictions/{fs}.parquet",
-        summary="results/{dataset}/predictions/{fs}_summary.parquet",
+        predictions="results/{dataset}/predictions/fold{fold}/{fs}.parquet",
+        summary="results/{dataset}/predictions/fold{fold}/{fs}_summary.parquet",
         # the fitted classifiers (coefficients, intercept) and their inputs' standardization
-        classifiers="results/{dataset}/classifiers/{fs}.parquet",
-        standardization="results/{dataset}/classifiers/{fs}_standardization.parquet",
+        classifiers="results/{dataset}/classifiers/fold{fold}/{fs}.parquet",
+        standardization="results/{dataset}/classifiers/fold{fold}/{fs}_standardization.parquet",
     log:
-        "logs/{dataset}/train_classifiers/{fs}.log",
+        "logs/{dataset}/train_classifiers/{fs}/fold{fold}.log",
     benchmark:
-        "logs/{dataset}/benchmarks/train_classifiers/{fs}.tsv"
+        "logs/{dataset}/benchmarks/train_classifiers/{fs}/fold{fold}.tsv"
     # threads > 1 fit several solver calls at once, with the same results: the
     # cores that no other classifier job needs (common.smk); 2 in the SLURM profile
     threads: classifier_threads
@@ -58,6 +61,28 @@ rule train_classifiers:
         code=code_digest("train_classifiers"),
     script:
         "../scripts/train_classifiers.py"
+
+
+rule merge_classifier_folds:
+    # seconds of Arrow reading, ordering and writing: a localrule (cluster.smk)
+    input:
+        predictions=expand(rules.train_classifiers.output.predictions, fold=FOLDS, allow_missing=True),
+        summary=expand(rules.train_classifiers.output.summary, fold=FOLDS, allow_missing=True),
+        classifiers=expand(rules.train_classifiers.output.classifiers, fold=FOLDS, allow_missing=True),
+        standardization=expand(rules.train_classifiers.output.standardization, fold=FOLDS, allow_missing=True),
+    output:
+        predictions="results/{dataset}/predictions/{fs}.parquet",
+        summary="results/{dataset}/predictions/{fs}_summary.parquet",
+        classifiers="results/{dataset}/classifiers/{fs}.parquet",
+        standardization="results/{dataset}/classifiers/{fs}_standardization.parquet",
+    log:
+        "logs/{dataset}/merge_classifier_folds/{fs}.log",
+    params:
+        # the training fractions in the order the tables list them
+        pcts=lambda wc: [run["pct"] for run in PLAN.classifier_runs(wc.dataset, wc.fs)],
+        code=code_digest("merge_classifier_folds"),
+    script:
+        "../scripts/merge_classifier_folds.py"
 
 
 rule predictions:

@@ -1,8 +1,9 @@
-"""Rule pretrain_vae: every VAE of one feature set - per fold, latent size and
-VAE seed (`vae.n_seeds`) - fit unsupervised on every training-fold image (the
-paper's protocol, `vae.pretrain_on: all_training`; one set serves every training
-fraction), or with `vae.pretrain_on: labelled` one set per fraction on its
-labelled images only. Test-fold images are only embedded; Z = [mu, sigma]."""
+"""Rule pretrain_vae: the VAEs of one feature set and one fold - per latent size
+and VAE seed (`vae.n_seeds`) - fit unsupervised on every image of the fold's
+training folds (the paper's protocol, `vae.pretrain_on: all_training`; one set
+serves every training fraction), or with `vae.pretrain_on: labelled` one set per
+fraction on its labelled images only. Test-fold images are only embedded;
+Z = [mu, sigma]. merge_vae_folds joins the folds' tables."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import logging
 from pathlib import Path
 
 from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
+from udm.core.errors import InputError
 from udm.core.run_names import ALL_TRAINING
 from udm.core.vocab import TrainingFraction
 from udm.data.subsets import fold_training_images
@@ -28,6 +30,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     images = images[images["image_id"].isin(features["image_id"])]
     folds = read_table(inputs["folds"], "folds")
     n_seeds = params["vae"]["n_seeds"]
+    fold = int(wildcards["fold"])
     # the job's threads go to worker processes, each training one VAE at a time
     # on one thread: the same VAEs, whatever the threads
     with unit_map(threads) as map_units:
@@ -35,10 +38,13 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
             subset, latents = run["subset"], run["latent_dims"]
             # "all": every training-fold image (the paper); else the labelled fraction's images
             fraction = 1.0 if subset == ALL_TRAINING else TrainingFraction.parse(subset).value
+            # every fold's ids, this fold's kept: a fold's ids do not depend on the others
             train_ids = fold_training_images(images, folds, fraction, params["seed"])
+            if fold not in train_ids:
+                raise InputError(inputs["folds"], f"no fold {fold} (folds {sorted(train_ids)})")
             embeddings, losses, states = pretrain_fold_vaes(
                 features,
-                train_ids,
+                {fold: train_ids[fold]},
                 latent_dims=latents,
                 params=params["vae"],
                 seed=params["seed"],
@@ -59,6 +65,4 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
                 )
                 model = Path(outputs["models"]) / subset / f"latent{latent}.pt"
                 save_vae_states({k: v for k, v in states.items() if k[1] == latent}, model)
-            log.info(
-                "%s: %d VAEs (%d folds x latent %s x %d seeds)", subset, len(states), len(train_ids), latents, n_seeds
-            )
+            log.info("%s: %d VAEs (fold %d x latent %s x %d seeds)", subset, len(states), fold, latents, n_seeds)

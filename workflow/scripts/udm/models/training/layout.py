@@ -136,13 +136,13 @@ def concat_predictions(tables: Sequence[pa.Table]) -> pa.Table:
     themselves, and Arrow concatenates slices without copying.  A run key found
     in two tables would leave the result unsorted; `write_table` sorts anyway."""
     setting = PREDICTION_KEYS[: PREDICTION_KEYS.index("fraction") + 1]
-    runs = [(key, part) for table in tables for key, part in _runs_of(table, setting)]
+    runs = [(key, part) for table in tables for key, part in runs_of(table, setting)]
     if not runs:
         return pa.concat_tables(tables) if tables else pa.table({})
     return pa.concat_tables([part for _, part in sorted(runs, key=lambda run: run[0])])
 
 
-def _runs_of(table: pa.Table, columns: Sequence[str]) -> list[tuple[tuple, pa.Table]]:
+def runs_of(table: pa.Table, columns: Sequence[str]) -> list[tuple[tuple, pa.Table]]:
     """The runs of consecutive rows with equal `columns` in `table`, each with those values."""
     n = table.num_rows
     bounds = [*np.flatnonzero(run_starts(table, columns)).tolist(), n]
