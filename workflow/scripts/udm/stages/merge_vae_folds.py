@@ -1,7 +1,7 @@
 """Rule merge_vae_folds: the fold jobs' embedding and loss tables of one feature
 set joined into one table per (VAE subset, latent size), the files that the
 readers of every fold (the loss figure, the embedding-scale study) read. Arrow
-only: no torch, no pandas frames."""
+tables only: the job loads no torch."""
 
 from __future__ import annotations
 

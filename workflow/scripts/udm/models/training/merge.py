@@ -1,7 +1,7 @@
 """The fold jobs' tables of one feature set joined into the tables one job of
-every fold writes: the same rows in the same order, laid out in the same
-Arrow chunks (the Parquet writer cuts pages at chunk boundaries), so the files
-come out identical."""
+every fold writes: the same rows in the same order, with the same column
+types and laid out in the same Arrow chunks (the Parquet writer's pages can
+follow a table's chunks), so the files come out identical."""
 
 from __future__ import annotations
 
