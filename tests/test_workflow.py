@@ -26,7 +26,7 @@ N_FOLDS = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["cv"]["n
 
 
 def snakemake(
-    workdir: Path, *args: str, configfile: Path | None = None, check: bool = True
+    workdir: Path, *args: str, configfile: Path | None = None, check: bool = True, cores: int = 2
 ) -> subprocess.CompletedProcess:
     cmd = [
         sys.executable,
@@ -34,7 +34,7 @@ def snakemake(
         "snakemake",
         *args,
         "--cores",
-        "2",
+        str(cores),
         "--snakefile",
         str(SNAKEFILE),
         "--directory",
@@ -105,7 +105,7 @@ def test_classifier_jobs_get_the_cores_no_other_classifier_job_needs(tmp_path):
     config's 4 fold jobs share 8 cores: 2 each."""
     assert classifier_threads(snakemake(REPO, "-n", "--forceall")) == {1}
     assert classifier_threads(snakemake(tmp_path, "-n", configfile=TINY_CONFIG)) == {1}
-    assert classifier_threads(snakemake(tmp_path, "-n", "--cores", "8", configfile=TINY_CONFIG)) == {2}
+    assert classifier_threads(snakemake(tmp_path, "-n", configfile=TINY_CONFIG, cores=8)) == {2}
 
 
 def test_tiny_run_produces_every_artifact(tiny_run):

@@ -79,12 +79,16 @@ set-resources:
   extract_features:
     mem_mb: "1100 * attempt"
     runtime: "40 * attempt"
+  # pretrain_vae and train_classifiers: a job per (dataset, feature set, fold).
+  # mem_mb: the one-job-per-feature-set peaks (all folds; the 16x data's), which
+  # bound a fold's; runtime: 4 x the longest fold job of the default run
+  # (docs/cluster.md). Their joins (merge_*_folds) are localrules.
   pretrain_vae:
     mem_mb: "2300 * attempt"
-    runtime: "35 * attempt"
+    runtime: "10 * attempt"
   train_classifiers:
     mem_mb: "3300 * attempt"
-    runtime: "30 * attempt"
+    runtime: "25 * attempt"
   evaluate_predictions:
     mem_mb: "2800 * attempt"
     runtime: "10 * attempt"
