@@ -208,7 +208,10 @@ def classifier_figures(
                     images=images,
                     categories=categories,
                     embeddings={
-                        L: read_table(embedding_file(d / "embeddings" / "kernel", run["vae_subset"], L), "embeddings")
+                        # fold 0's VAEs, as its train_classifiers job reads them
+                        L: read_table(
+                            embedding_file(d / "embeddings" / "fold0" / "kernel", run["vae_subset"], L), "embeddings"
+                        )
                         for L in latents
                     },
                     labels={"en": at_fraction(all_labels, fraction)},
