@@ -294,7 +294,8 @@ def reference_tolerances(inputs, train, seconds, batched, keys, tolerances=(1e-4
 def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:
     vae = jobs[jobs["rule"] == "pretrain_vae"]
     n_models = 0
-    for loss in (workdir / "results").glob("*/embeddings/*/*/latent*_loss.parquet"):
+    # the fold jobs' own files (the joined ones exist only where a figure reads them)
+    for loss in (workdir / "results").glob("*/embeddings/fold*/*/*/latent*_loss.parquet"):
         # one VAE per (fold, seed) in each latent size's loss file
         n_models += len(pd.read_parquet(loss, columns=["fold", "vae_seed"]).drop_duplicates())
     print(
