@@ -77,7 +77,8 @@ def dry_run_stats(workdir: Path, study_config: str) -> dict[str, str]:
 def test_study_dry_run_plans_each_variant_once(tmp_path):
     stats = dry_run_stats(tmp_path, "study.yaml")
     # the dataset + 3 VAE variants (hidden units, embedding reads the dataset's VAEs, pretrain_on)
-    assert stats["merge_vae_folds"] == "3" and stats["pretrain_vae"] == str(3 * N_FOLDS)  # a job per fold
+    assert stats["pretrain_vae"] == str(3 * N_FOLDS)  # a job per fold
+    assert stats["merge_vae_folds"] == "1"  # joined where read: the dataset's loss figure
     assert stats["select_negatives"] == "2"  # the dataset's and the label rule's
     # the dataset, 5 variants and 4 predefined-baseline runs (3 single groups, mean RGB)
     assert stats["merge_classifier_folds"] == "10" and stats["evaluate_predictions"] == "10"
@@ -256,8 +257,8 @@ def test_research_code_study_dry_run_plans_its_variants(tmp_path):
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     stats = dict(line.split() for line in out.split("Job stats:")[1].splitlines()[3:] if len(line.split()) == 2)
     # the default experiments' 4 (3 feature sets of synthetic, 1 of synthetic_large) + 4 variants x 2 feature sets
-    # the variants read the dataset's VAEs
-    assert stats["merge_classifier_folds"] == "12" and stats["merge_vae_folds"] == "4"
+    # the variants read the dataset's VAEs; the joined VAE tables only where figures read them
+    assert stats["merge_classifier_folds"] == "12" and stats["merge_vae_folds"] == "2"
     assert stats["train_classifiers"] == str(12 * N_FOLDS) and stats["pretrain_vae"] == str(4 * N_FOLDS)
     assert stats["make_study_tables"] == "2" and stats["plot_study"] == "2"
     assert "results/synthetic/variants/C_100000+standardize_features_false+class_weight_tile/" in out
