@@ -29,8 +29,9 @@
 #
 # No accounting database (AccountingStorageType=accounting_storage/none): sacct
 # has nothing to report here, so status queries must go through squeue
-# (profiles/slurm sets slurm-status-command: squeue). MinJobAge is 300 s, so
-# squeue still shows a finished job for 5 minutes.
+# (profiles/slurm sets slurm-status-command: squeue). MinJobAge is 3600 s, so
+# squeue still shows a finished job for an hour: the test lists every job of its
+# run at the end (SLURM's default, 300 s, drops the first jobs of a slow run).
 #
 # Exit code 77: SLURM cannot be set up on this machine (not root, no apt-get, the
 # packages cannot be installed, or the machine has a slurm.conf of its own); the
@@ -186,7 +187,7 @@ SchedulerType=sched/backfill
 SelectType=select/cons_tres
 SelectTypeParameters=CR_CPU_Memory
 ReturnToService=2
-MinJobAge=300
+MinJobAge=3600
 KillWait=5
 InactiveLimit=0
 SlurmdTimeout=60

@@ -114,6 +114,13 @@ models:
 
 run_experiments: [table1, low_resource, multilingual, larger]
 
+# how the stages split into jobs, the same results whichever way (docs/cluster.md):
+# fold_jobs: a VAE and a classifier job per (feature set, fold), for a cluster
+# (config/examples/cluster.yaml); on a workstation one job per feature set
+# trains every fold, and no job start-up is paid per fold
+scale_out:
+  fold_jobs: false
+
 # every job's numeric libraries on their AVX2 code path, so another x86-64 CPU
 # (with AVX2 and FMA; with or without AVX-512) computes the same bits: false lets
 # each library pick the fastest path of its CPU (docs/reproducibility.md)

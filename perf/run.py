@@ -208,10 +208,7 @@ def classifier_figures(
                     images=images,
                     categories=categories,
                     embeddings={
-                        # fold 0's VAEs, as its train_classifiers job reads them
-                        L: read_table(
-                            embedding_file(d / "embeddings" / "fold0" / "kernel", run["vae_subset"], L), "embeddings"
-                        )
+                        L: read_table(embedding_file(d / "embeddings" / "kernel", run["vae_subset"], L), "embeddings")
                         for L in latents
                     },
                     labels={"en": at_fraction(all_labels, fraction)},
@@ -294,8 +291,7 @@ def reference_tolerances(inputs, train, seconds, batched, keys, tolerances=(1e-4
 def vae_figures(jobs: pd.DataFrame, workdir: Path) -> None:
     vae = jobs[jobs["rule"] == "pretrain_vae"]
     n_models = 0
-    # the fold jobs' own files (the joined ones exist only where a figure reads them)
-    for loss in (workdir / "results").glob("*/embeddings/fold*/*/*/latent*_loss.parquet"):
+    for loss in (workdir / "results").glob("*/embeddings/*/*/latent*_loss.parquet"):
         # one VAE per (fold, seed) in each latent size's loss file
         n_models += len(pd.read_parquet(loss, columns=["fold", "vae_seed"]).drop_duplicates())
     print(
@@ -419,12 +415,11 @@ def solver_shares(workdir: Path) -> pd.DataFrame:
     """Each train_classifiers job's timings record: seconds in the solver calls
     and around them (reading, training sets, prediction frames, writing)."""
     rows = []
-    # logs/<dataset>/train_classifiers/<feature set>/fold<k>.log: a job per fold
-    for log in sorted((workdir / "logs").glob("*/train_classifiers/*/*.log")):
+    for log in sorted((workdir / "logs").glob("*/train_classifiers/*.log")):
         record = timings(log)
         if "solver_seconds" in record:
             solver, around = record["solver_seconds"], record["around_solver_seconds"]
-            job = f"{log.parent.parent.parent.name}/{log.parent.name}/{log.stem}"
+            job = f"{log.parent.parent.name}/{log.stem}"
             rows.append(
                 {"job": job, "solver s": solver, "around s": around, "around share": around / (solver + around)}
             )

@@ -148,11 +148,8 @@ def test_a_plugin_that_raises_stops_its_job_with_one_message_and_no_results(tmp_
     )
     result = snakemake(tmp_path, "predictions", "--configfile", str(TINY_CONFIG), str(config), check=False)
     assert result.returncode != 0
-    # the fold jobs that ran (the first failure stops the others)
-    logs = [p.read_text() for p in (tmp_path / "logs" / "tiny" / "train_classifiers" / "kernel").glob("fold*.log")]
-    assert any(
-        "method 'broken', concept '" in log and ", fold " in log and "cannot learn this word" in log for log in logs
-    )
+    log = (tmp_path / "logs" / "tiny" / "train_classifiers" / "kernel.log").read_text()
+    assert "method 'broken', concept '" in log and ", fold " in log and "cannot learn this word" in log
     assert not list((tmp_path / "results" / "tiny" / "predictions").glob("*.parquet"))
     assert not (tmp_path / "results" / "tiny" / "classifiers").exists() or not list(
         (tmp_path / "results" / "tiny" / "classifiers").glob("*.parquet")

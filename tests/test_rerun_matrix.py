@@ -146,7 +146,6 @@ def nothing(s: Setup) -> None:
 # the tables and figures the cross-validation's classifiers feed
 SCORED = {
     "train_classifiers",
-    "merge_classifier_folds",
     "evaluate_predictions",
     "make_tables",
     "plot_figure",
@@ -169,9 +168,7 @@ FINAL = FINAL_MODELS | CALIBRATION
 TEXT = {"tokenize_descriptions", "select_negatives"}
 LABELS = {"select_negatives", "select_final_negatives", "select_calibration_negatives"}
 VISUAL = {"record_visual_inputs", "extract_features"}
-# the VAE stage: a job per fold, one joining their tables
-VAE = {"pretrain_vae", "merge_vae_folds"}
-VAES = {"record_instance_inputs", *VAE, "plot_contact_sheet"}
+VAES = {"record_instance_inputs", "pretrain_vae", "plot_contact_sheet"}
 
 
 def S(*groups) -> frozenset[str]:
@@ -217,11 +214,11 @@ ROWS = [
         "features_kernel",
         "tiny",
         config("features: {kernel: {work_size: 96}}\n"),
-        S("extract_features", VAE, SCORED, FINAL),
+        S("extract_features", "pretrain_vae", SCORED, FINAL),
     ),
     # no experiment and no final model reads cnn features
     Row("features_cnn", "tiny", config("features: {cnn: {batch_size: 8}}\n"), S()),
-    Row("vae", "tiny", config(f"vae: {{epochs: {VAE_EPOCHS + 1}}}\n"), S(VAE, SCORED, FINAL_MODELS)),
+    Row("vae", "tiny", config(f"vae: {{epochs: {VAE_EPOCHS + 1}}}\n"), S("pretrain_vae", SCORED, FINAL_MODELS)),
     Row("classifier", "tiny", config("classifier: {C: 2.0}\n"), S(SCORED, FINAL)),
     Row(
         "evaluation",
@@ -253,32 +250,17 @@ ROWS = [
         "tiny",
         module("features/kernel.py"),
         # the platform record's fingerprints run the kernel features and the VAE
-        S("extract_features", VAE, SCORED, FINAL, "record_platform"),
+        S("extract_features", "pretrain_vae", SCORED, FINAL, "record_platform"),
         own_checkout=True,
     ),
     Row(
         "module_embeddings",
         "tiny",
         module("models/embedding/vae.py"),
-        S(VAE, SCORED, FINAL_MODELS, "record_platform"),
+        S("pretrain_vae", SCORED, FINAL_MODELS, "record_platform"),
         own_checkout=True,
     ),
     Row("module_predictions", "tiny", module("models/training/driver.py"), S(SCORED, FINAL), own_checkout=True),
-    # the joins of the fold jobs' tables: no fold job retrains
-    Row(
-        "module_vae_merge",
-        "tiny",
-        module("stages/merge_vae_folds.py"),
-        S("merge_vae_folds", "plot_figure"),
-        own_checkout=True,
-    ),
-    Row(
-        "module_classifier_merge",
-        "tiny",
-        module("models/training/merge.py"),
-        S(SCORED - {"train_classifiers"}, FINAL - {"train_final_models"}),
-        own_checkout=True,
-    ),
     Row(
         "module_metrics",
         "tiny",

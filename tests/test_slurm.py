@@ -27,6 +27,11 @@ REPO = Path(__file__).resolve().parents[1]
 SNAKEFILE = REPO / "Snakefile"
 PROFILE = REPO / "profiles" / "slurm"
 TEST_CONFIG = REPO / ".test" / "config" / "config.yaml"
+# a job per (feature set, fold) for the VAE and classifier stages, as a cluster
+# runs them; the local run trains every fold in one job per feature set
+FOLD_JOBS = REPO / "config" / "examples" / "cluster.yaml"
+# the tiny config keeps the default config's folds
+N_FOLDS = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["cv"]["n_folds"]
 SLURM_SH = REPO / ".ci" / "slurm.sh"
 # .ci/slurm.sh's exit code for "SLURM cannot be set up on this machine"
 CANNOT_INSTALL = 77
@@ -101,7 +106,7 @@ def snakemake(workdir: Path, *args: str, env=None, snakefile: Path = SNAKEFILE) 
 
 
 def cluster_jobs(env) -> list[dict]:
-    """Every job the cluster knows (finished ones stay MinJobAge = 300 s)."""
+    """Every job the cluster knows (finished ones stay MinJobAge = 3600 s, .ci/slurm.sh)."""
     out = subprocess.run(
         ["squeue", "--states=all", "--noheader", "--format=%i|%k|%m|%l|%T"],
         capture_output=True,
@@ -151,12 +156,13 @@ def test_tiny_config_through_slurm_equals_local(slurm_env, tmp_path):
         str(PROFILE),
         "--configfile",
         str(TEST_CONFIG),
+        str(FOLD_JOBS),
         *FAST_STATUS,
         env=slurm_env,
     )
     print(f"\nlocal run {local_wall:.0f} s, SLURM run {slurm_wall:.0f} s")
 
-    # every table the local run wrote, the SLURM run wrote identically
+    # every table the local run wrote, the SLURM run's fold jobs wrote identically
     tables = sorted(p.relative_to(local) for p in local.glob("results/*/tables/*.csv"))
     assert len(tables) >= 8, tables
     assert sorted(p.relative_to(remote) for p in remote.glob("results/*/tables/*.csv")) == tables
@@ -188,6 +194,9 @@ def test_tiny_config_through_slurm_equals_local(slurm_env, tmp_path):
         submitted.add(name)
     assert len({j["comment"] for j in jobs}) == len(jobs), f"a job was retried: {jobs}"
     assert HEAVY <= submitted, jobs
+    # the VAE and classifier stages: a job per fold (the tiny config's one feature set)
+    for rule in ("pretrain_vae", "train_classifiers"):
+        assert sum(job_name(j["comment"]) == rule for j in jobs) == N_FOLDS, (rule, jobs)
     assert sum(job_name(j["comment"]).startswith("text_") for j in jobs) == 1, "one group job per language"
 
 

@@ -17,8 +17,6 @@ from udm.core.studies import study_rows
 from udm.report.study_tables import study_table, verdict
 
 REPO = Path(__file__).resolve().parents[1]
-# the default config's folds (the tiny config keeps them): the VAE and classifier stages run a job each
-N_FOLDS = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["cv"]["n_folds"]
 TINY = yaml.safe_load((REPO / ".test" / "config" / "config.yaml").read_text())
 STUDY = yaml.safe_load((REPO / ".test" / "config" / "study.yaml").read_text())
 
@@ -77,12 +75,10 @@ def dry_run_stats(workdir: Path, study_config: str) -> dict[str, str]:
 def test_study_dry_run_plans_each_variant_once(tmp_path):
     stats = dry_run_stats(tmp_path, "study.yaml")
     # the dataset + 3 VAE variants (hidden units, embedding reads the dataset's VAEs, pretrain_on)
-    assert stats["pretrain_vae"] == str(3 * N_FOLDS)  # a job per fold
-    assert stats["merge_vae_folds"] == "1"  # joined where read: the dataset's loss figure
+    assert stats["pretrain_vae"] == "3"
     assert stats["select_negatives"] == "2"  # the dataset's and the label rule's
     # the dataset, 5 variants and 4 predefined-baseline runs (3 single groups, mean RGB)
-    assert stats["merge_classifier_folds"] == "10" and stats["evaluate_predictions"] == "10"
-    assert stats["train_classifiers"] == str(10 * N_FOLDS)
+    assert stats["train_classifiers"] == "10" and stats["evaluate_predictions"] == "10"
     assert stats["make_study_tables"] == "1" and stats["plot_study"] == "1"
 
 
@@ -196,8 +192,7 @@ def test_crossed_study_table_has_a_column_per_factor_and_win_tie_loss_counts():
 def test_crossed_study_dry_run_plans_its_variants_and_heat_map(tmp_path):
     stats = dry_run_stats(tmp_path, "crossed_study.yaml")
     # the dataset and 3 variants (standardized; C 0.1; both), sharing the dataset's VAEs
-    assert stats["merge_classifier_folds"] == "4" and stats["merge_vae_folds"] == "1"
-    assert stats["train_classifiers"] == str(4 * N_FOLDS) and stats["pretrain_vae"] == str(N_FOLDS)
+    assert stats["train_classifiers"] == "4" and stats["pretrain_vae"] == "1"
     assert stats["plot_study_heatmap"] == "1" and "plot_study" not in stats
 
 
@@ -257,9 +252,7 @@ def test_research_code_study_dry_run_plans_its_variants(tmp_path):
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     stats = dict(line.split() for line in out.split("Job stats:")[1].splitlines()[3:] if len(line.split()) == 2)
     # the default experiments' 4 (3 feature sets of synthetic, 1 of synthetic_large) + 4 variants x 2 feature sets
-    # the variants read the dataset's VAEs; the joined VAE tables only where figures read them
-    assert stats["merge_classifier_folds"] == "12" and stats["merge_vae_folds"] == "2"
-    assert stats["train_classifiers"] == str(12 * N_FOLDS) and stats["pretrain_vae"] == str(4 * N_FOLDS)
+    assert stats["train_classifiers"] == "12" and stats["pretrain_vae"] == "4"  # the variants read the dataset's VAEs
     assert stats["make_study_tables"] == "2" and stats["plot_study"] == "2"
     assert "results/synthetic/variants/C_100000+standardize_features_false+class_weight_tile/" in out
 
@@ -267,5 +260,4 @@ def test_research_code_study_dry_run_plans_its_variants(tmp_path):
 def test_research_code_study_tiny_dry_run(tmp_path):
     stats = dry_run_stats(tmp_path, "research_code_study.yaml")
     # the dataset's kernel job and the 4 variants' (the set; C; unscaled features; tile)
-    assert stats["merge_classifier_folds"] == "5" and stats["evaluate_predictions"] == "5"
-    assert stats["train_classifiers"] == str(5 * N_FOLDS)
+    assert stats["train_classifiers"] == "5" and stats["evaluate_predictions"] == "5"

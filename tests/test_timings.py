@@ -37,15 +37,13 @@ def test_a_stage_s_timings_land_beside_its_log(tmp_path):
 def test_perf_reads_the_records(tmp_path):
     run = perf_run()
     logs = tmp_path / "logs" / "tiny"
-    # a job per fold: logs/<dataset>/train_classifiers/<feature set>/fold<k>.log
-    (logs / "train_classifiers" / "kernel").mkdir(parents=True)
-    (logs / "benchmarks" / "train_classifiers" / "kernel").mkdir(parents=True)
-    log = logs / "train_classifiers" / "kernel" / "fold0.log"
+    (logs / "train_classifiers").mkdir(parents=True)
+    (logs / "benchmarks" / "train_classifiers").mkdir(parents=True)
+    log = logs / "train_classifiers" / "kernel.log"
     log.write_text("no line here is parsed\n")
     write_timings(log, "train_classifiers", 4.0, {"solver_seconds": 1.0, "around_solver_seconds": 3.0})
-    (logs / "benchmarks" / "train_classifiers" / "kernel" / "fold0.tsv").write_text("s\tmax_rss\n5.0\t100.0\n")
+    (logs / "benchmarks" / "train_classifiers" / "kernel.tsv").write_text("s\tmax_rss\n5.0\t100.0\n")
     shares = run.solver_shares(tmp_path)
-    expected = [{"job": "tiny/kernel/fold0", "solver s": 1.0, "around s": 3.0, "around share": 0.75}]
-    assert shares.to_dict("records") == expected
+    assert shares.to_dict("records") == [{"job": "tiny/kernel", "solver s": 1.0, "around s": 3.0, "around share": 0.75}]
     jobs = run.job_records(tmp_path)
     assert jobs["work_seconds"].tolist() == [4.0] and jobs["seconds"].tolist() == [5.0]

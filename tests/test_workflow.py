@@ -21,12 +21,10 @@ SNAKEFILE = REPO / "Snakefile"
 # the tiny config the tests run, which a user can run too (catalog convention)
 TINY_CONFIG = REPO / ".test" / "config" / "config.yaml"
 TINY = yaml.safe_load(TINY_CONFIG.read_text())
-# the default config's folds (the tiny config keeps them): a VAE and a classifier job each
-N_FOLDS = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["cv"]["n_folds"]
 
 
 def snakemake(
-    workdir: Path, *args: str, configfile: Path | None = None, check: bool = True, cores: int = 2
+    workdir: Path, *args: str, configfile: Path | None = None, check: bool = True
 ) -> subprocess.CompletedProcess:
     cmd = [
         sys.executable,
@@ -34,7 +32,7 @@ def snakemake(
         "snakemake",
         *args,
         "--cores",
-        str(cores),
+        "2",
         "--snakefile",
         str(SNAKEFILE),
         "--directory",
@@ -80,9 +78,7 @@ def test_default_config_dry_run_plans_every_stage():
         "select_negatives",
         "extract_features",
         "pretrain_vae",
-        "merge_vae_folds",
         "train_classifiers",
-        "merge_classifier_folds",
         "evaluate_predictions",
         "make_tables",
         "plot_figure",
@@ -95,6 +91,29 @@ def test_default_config_dry_run_plans_every_stage():
     assert jobs["select_calibration_negatives"] == jobs["cross_validate_final_models"] == 4, jobs
 
 
+def test_fold_jobs_split_the_vae_and_classifier_stages_a_job_per_fold(tmp_path):
+    """config/examples/cluster.yaml: a VAE and a classifier job per (feature set,
+    fold), each classifier job reading its own fold's VAEs, and local merges
+    writing the one-job tables (test_slurm.py compares their tables to a one-job
+    run's, byte for byte)."""
+    n_folds = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["cv"]["n_folds"]
+    (tmp_path / "grouped").mkdir()
+    (tmp_path / "folds").mkdir()
+    grouped = planned_jobs(snakemake(tmp_path / "grouped", "-n", configfile=TINY_CONFIG))
+    assert grouped["pretrain_vae"] == grouped["train_classifiers"] == 1, grouped
+    assert "merge_vae_folds" not in grouped and "merge_classifier_folds" not in grouped
+    result = snakemake(
+        tmp_path / "folds", "-n", "--configfile", str(TINY_CONFIG), str(REPO / "config" / "examples" / "cluster.yaml")
+    )
+    jobs = planned_jobs(result)
+    assert jobs["pretrain_vae"] == jobs["train_classifiers"] == n_folds, jobs
+    assert jobs["merge_classifier_folds"] == 1 and jobs["merge_vae_folds"] == 1, jobs
+    blocks = (result.stdout + result.stderr).split("\nrule ")[1:]
+    for fold in range(n_folds):
+        job = next(b for b in blocks if b.startswith("train_classifiers:") and f"fold={fold}" in b)
+        assert f"embeddings/fold{fold}/kernel" in job and "embeddings/kernel" not in job.split("output:")[0], job
+
+
 def classifier_threads(result: subprocess.CompletedProcess) -> set[int]:
     """The threads of every train_classifiers job of a dry run (no line: 1)."""
     blocks = (result.stdout + result.stderr).split("\nrule ")[1:]
@@ -103,11 +122,10 @@ def classifier_threads(result: subprocess.CompletedProcess) -> set[int]:
 
 
 def test_classifier_jobs_get_the_cores_no_other_classifier_job_needs(tmp_path):
-    """More jobs than cores: one thread each (they pack better). The tiny
-    config's 4 fold jobs share 8 cores: 2 each."""
+    """Four jobs on 2 cores: one thread each (they pack better). A lone job
+    (one feature set, as a real dataset's) gets both."""
     assert classifier_threads(snakemake(REPO, "-n", "--forceall")) == {1}
-    assert classifier_threads(snakemake(tmp_path, "-n", configfile=TINY_CONFIG)) == {1}
-    assert classifier_threads(snakemake(tmp_path, "-n", configfile=TINY_CONFIG, cores=8)) == {2}
+    assert classifier_threads(snakemake(tmp_path, "-n", configfile=TINY_CONFIG)) == {2}
 
 
 def test_tiny_run_produces_every_artifact(tiny_run):
@@ -179,11 +197,11 @@ def test_job_logs_a_person_can_follow(tiny_run):
     assert re.search(r"descriptions en: \d+ kept", dataset_log)
     summary = json.loads((workdir / "results" / "tiny" / "dataset" / "summary.json").read_text())
     assert summary["n_instances"] == 24 and summary["descriptions"]["en"]["n"] > 0
-    vae_log = (logs / "pretrain_vae" / "kernel" / "fold0.log").read_text()
+    vae_log = (logs / "pretrain_vae" / "kernel.log").read_text()
     epochs = TINY["vae"]["epochs"]
     assert re.search(rf"VAE 1 of \d+ \(fold 0, latent 4, seed 0, \d+ images\): epoch {epochs}/{epochs}, loss", vae_log)
     assert len(re.findall(r"VAE 1 of .*: epoch", vae_log)) >= 5  # every few epochs, not only the last
-    classifier_log = (logs / "train_classifiers" / "kernel" / "fold0.log").read_text()
+    classifier_log = (logs / "train_classifiers" / "kernel.log").read_text()
     for pct, i in (("p100", 1), ("p50", 2)):
         assert f"{pct} ({i} of 2 training fractions): en, all negatives: lr, udm-8" in classifier_log
     # the artifacts have the permissions of the umask the run had (not mkstemp's 0600)
@@ -219,9 +237,7 @@ def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_pat
     jobs = planned_jobs(snakemake(workdir, "-n", configfile=config))
     assert set(jobs) == {
         "pretrain_vae",
-        "merge_vae_folds",
         "train_classifiers",
-        "merge_classifier_folds",
         "evaluate_predictions",
         "make_tables",
         "plot_figure",
@@ -230,8 +246,7 @@ def test_changing_a_vae_setting_reruns_only_vae_and_downstream(tiny_run, tmp_pat
         # tiny experiments pretrain none of the final models' latent size)
         "all",
     }
-    # a job per fold trains its VAEs of the kernel feature set, one job joins them
-    assert jobs["pretrain_vae"] == N_FOLDS and jobs["merge_vae_folds"] == 1
+    assert jobs["pretrain_vae"] == 1  # one job trains every VAE of the kernel feature set
 
 
 def test_forcerun_a_figure_rule_replots_only_figures(tiny_run):

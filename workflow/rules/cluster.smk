@@ -2,7 +2,8 @@
 # as cluster jobs (each would otherwise wait in the queue for seconds of work).
 # The tables, figures, claims table, study tables and plots, contact sheet,
 # prediction figures and report are made from finished artifacts in seconds, the
-# fold jobs' tables joined (merge_*_folds) likewise, and the visual inputs'
+# fold jobs' tables joined (merge_*_folds, localrules in their own rules, which
+# exist with `scale_out.fold_jobs` only) likewise, and the visual inputs'
 # digest from cached file digests; the named targets only collect files.
 # Memory, runtime, retries and job groups for SLURM are set in
 # profiles/slurm/config.yaml, not here.
@@ -19,8 +20,6 @@ localrules:
     measure_embedding_scale,
     record_visual_inputs,
     record_instance_inputs,
-    merge_vae_folds,
-    merge_classifier_folds,
     plot_predictions,
     tabulate_calibration,
     tabulate_claims,

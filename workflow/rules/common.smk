@@ -45,8 +45,12 @@ PLAN = Plan(config, {name: m.input for name, m in METHODS.items()})
 check_study_params(config, METHODS)
 check_synthetic_datasets(config["datasets"], config["cv"]["n_folds"])
 DATASETS = PLAN.datasets()
-# the cross-validation's folds: the VAE and classifier stages run a job per fold
+# the cross-validation's folds; with `scale_out.fold_jobs` the VAE and
+# classifier stages run a job per (feature set, fold), in these paths (a
+# workstation's one job per feature set trains every fold: no start-up per fold)
 FOLDS = list(range(config["cv"]["n_folds"]))
+FOLD_JOBS = bool(config.get("scale_out", {}).get("fold_jobs", False))
+FOLD_DIR = "fold{fold}/" if FOLD_JOBS else ""
 # the experiments and the study each group of the paper's claims reads (config `claims`)
 CLAIM_SOURCES = claim_sources(config)
 # the final models (`models`) and what `predict` applies them to
@@ -162,10 +166,11 @@ def classifier_inputs(wc):
         "categories": dataset_file(d, "concept_categories"),
     }
     if wc.fs in PLAN.vae_feature_sets(d):
-        # the fold's own VAEs: a fold's classifiers wait for no other fold
-        inputs["embeddings"] = expand(
-            rules.pretrain_vae.output.embeddings, dataset=PLAN.vae_run(d), fs=wc.fs, fold=wc.fold
-        )[0]
+        # a fold job reads its fold's own VAEs: it waits for no other fold
+        folds = {"fold": wc.fold} if FOLD_JOBS else {}
+        inputs["embeddings"] = expand(rules.pretrain_vae.output.embeddings, dataset=PLAN.vae_run(d), fs=wc.fs, **folds)[
+            0
+        ]
     return inputs
 
 
@@ -197,7 +202,7 @@ def classifier_threads(wc):
     1 when the configured classifier jobs (one per feature set and fold)
     outnumber the cores (one-thread jobs pack better, docs/performance.md),
     else the cores shared among them."""
-    n_jobs = len(FOLDS) * sum(len(PLAN.feature_sets(run)) for run in PLAN.runs())
+    n_jobs = (len(FOLDS) if FOLD_JOBS else 1) * sum(len(PLAN.feature_sets(run)) for run in PLAN.runs())
     return max(1, min(MAX_CLASSIFIER_THREADS, workflow.cores // max(n_jobs, 1)))
 
 
@@ -206,8 +211,18 @@ def evaluation_labels(wc):
     return per_language(rules.select_negatives.output.labels, run, PLAN.label_languages(wc.dataset))
 
 
+def vae_tables():
+    """The rule that writes a feature set's VAE tables (every fold's)."""
+    return rules.merge_vae_folds if FOLD_JOBS else rules.pretrain_vae
+
+
+def classifier_tables():
+    """The rule that writes a feature set's prediction and classifier tables."""
+    return rules.merge_classifier_folds if FOLD_JOBS else rules.train_classifiers
+
+
 def prediction_files(dataset, output="predictions"):
-    return expand(getattr(rules.merge_classifier_folds.output, output), dataset=dataset, fs=PLAN.feature_sets(dataset))
+    return expand(getattr(classifier_tables().output, output), dataset=dataset, fs=PLAN.feature_sets(dataset))
 
 
 def table_outputs(dataset, experiment):
@@ -261,13 +276,11 @@ def figure_inputs(wc):
     reads = FIGURE_KINDS[wc.figure].reads
     inputs = {}
     if "losses" in reads:  # the losses alone: drawn once the VAEs are trained, not after the evaluation
-        inputs["losses"] = expand(
-            rules.merge_vae_folds.output.embeddings, dataset=d, fs=exp.features if exp.udm_latents else []
-        )
+        inputs["losses"] = expand(vae_tables().output.embeddings, dataset=d, fs=exp.features if exp.udm_latents else [])
     if "scores" in reads:
         inputs["scores"] = expand(rules.evaluate_predictions.output.scores, dataset=d)[0]
     if "predictions" in reads:
-        inputs["predictions"] = expand(rules.merge_classifier_folds.output.predictions, dataset=d, fs=exp.features)
+        inputs["predictions"] = expand(classifier_tables().output.predictions, dataset=d, fs=exp.features)
         inputs["labels"] = per_language(rules.select_negatives.output.labels, d, exp.languages)
         inputs["images"] = dataset_file(d, "images")
         inputs["instances"] = dataset_file(d, "instances")  # objects grouped by class
@@ -317,14 +330,11 @@ def embedding_scale_inputs(wc):
     runs = embedding_scale_runs(config, wc.study)
     return {
         "embeddings": [
-            expand(rules.merge_vae_folds.output.embeddings, dataset=PLAN.vae_run(wc.dataset), fs=fs)[0]
+            expand(vae_tables().output.embeddings, dataset=PLAN.vae_run(wc.dataset), fs=fs)[0]
             for fs in study["features"]
         ],
         **{
-            label: [
-                expand(rules.merge_classifier_folds.output.classifiers, dataset=run, fs=fs)[0]
-                for fs in study["features"]
-            ]
+            label: [expand(classifier_tables().output.classifiers, dataset=run, fs=fs)[0] for fs in study["features"]]
             for label, run in runs.items()
         },
     }
@@ -358,7 +368,7 @@ def final_cv_inputs(wc):
         "negatives": per_language(rules.select_calibration_negatives.output.negatives, d, DEPLOY.languages(d)),
     }
     if (DEPLOY.cv_settings(d, fs) or {}).get("embedding_methods"):
-        inputs["embeddings"] = expand(rules.merge_vae_folds.output.embeddings, dataset=PLAN.vae_run(d), fs=fs)[0]
+        inputs["embeddings"] = expand(vae_tables().output.embeddings, dataset=PLAN.vae_run(d), fs=fs)[0]
     return inputs
 
 

@@ -1,11 +1,12 @@
-# Predictions stage: per feature set and fold, one job trains, for every
-# training fraction, language, negative strategy and concept, the fold's
-# classifiers (udm per latent size and VAE seed, on that fold's VAE's [mu,
-# sigma]; lr; predefined) - all concepts that share an input solved together -
-# on the fraction's labelled training images, and scores the fold's test
-# images. Every fit's seed derives from its fold and concept: a fold's job fits
-# what a job of every fold would. merge_classifier_folds writes the feature
-# set's tables from the folds', the files every later stage reads.
+# Predictions stage: per feature set, the classifiers of every training
+# fraction, language, negative strategy, fold and concept (udm per latent size
+# and VAE seed, on that fold's VAE's [mu, sigma]; lr; predefined) - all concepts
+# of a fold that share an input solved together - on the fraction's labelled
+# training images, each scoring its fold's test images. One job per feature set
+# fits every fold, or with `scale_out.fold_jobs` one job per (feature set, fold),
+# reading its fold's VAEs only, and merge_classifier_folds writes the feature
+# set's tables from the folds'. Every fit's seed derives from its fold and
+# concept: the same tables either way, byte for byte.
 
 
 rule compile_solver:
@@ -34,15 +35,15 @@ rule train_classifiers:
     input:
         unpack(classifier_inputs),
     output:
-        predictions="results/{dataset}/predictions/fold{fold}/{fs}.parquet",
-        summary="results/{dataset}/predictions/fold{fold}/{fs}_summary.parquet",
+        predictions=f"results/{{dataset}}/predictions/{FOLD_DIR}{{fs}}.parquet",
+        summary=f"results/{{dataset}}/predictions/{FOLD_DIR}{{fs}}_summary.parquet",
         # the fitted classifiers (coefficients, intercept) and their inputs' standardization
-        classifiers="results/{dataset}/classifiers/fold{fold}/{fs}.parquet",
-        standardization="results/{dataset}/classifiers/fold{fold}/{fs}_standardization.parquet",
+        classifiers=f"results/{{dataset}}/classifiers/{FOLD_DIR}{{fs}}.parquet",
+        standardization=f"results/{{dataset}}/classifiers/{FOLD_DIR}{{fs}}_standardization.parquet",
     log:
-        "logs/{dataset}/train_classifiers/{fs}/fold{fold}.log",
+        f"logs/{{dataset}}/train_classifiers/{FOLD_DIR}{{fs}}.log",
     benchmark:
-        "logs/{dataset}/benchmarks/train_classifiers/{fs}/fold{fold}.tsv"
+        f"logs/{{dataset}}/benchmarks/train_classifiers/{FOLD_DIR}{{fs}}.tsv"
     # threads > 1 fit several solver calls at once, with the same results: the
     # cores that no other classifier job needs (common.smk); 2 in the SLURM profile
     threads: classifier_threads
@@ -63,26 +64,29 @@ rule train_classifiers:
         "../scripts/train_classifiers.py"
 
 
-rule merge_classifier_folds:
-    # seconds of Arrow reading, ordering and writing: a localrule (cluster.smk)
-    input:
-        predictions=expand(rules.train_classifiers.output.predictions, fold=FOLDS, allow_missing=True),
-        summary=expand(rules.train_classifiers.output.summary, fold=FOLDS, allow_missing=True),
-        classifiers=expand(rules.train_classifiers.output.classifiers, fold=FOLDS, allow_missing=True),
-        standardization=expand(rules.train_classifiers.output.standardization, fold=FOLDS, allow_missing=True),
-    output:
-        predictions="results/{dataset}/predictions/{fs}.parquet",
-        summary="results/{dataset}/predictions/{fs}_summary.parquet",
-        classifiers="results/{dataset}/classifiers/{fs}.parquet",
-        standardization="results/{dataset}/classifiers/{fs}_standardization.parquet",
-    log:
-        "logs/{dataset}/merge_classifier_folds/{fs}.log",
-    params:
-        # the training fractions in the order the tables list them
-        pcts=lambda wc: [run["pct"] for run in PLAN.classifier_runs(wc.dataset, wc.fs)],
-        code=code_digest("merge_classifier_folds"),
-    script:
-        "../scripts/merge_classifier_folds.py"
+if FOLD_JOBS:
+
+    rule merge_classifier_folds:
+        input:
+            predictions=expand(rules.train_classifiers.output.predictions, fold=FOLDS, allow_missing=True),
+            summary=expand(rules.train_classifiers.output.summary, fold=FOLDS, allow_missing=True),
+            classifiers=expand(rules.train_classifiers.output.classifiers, fold=FOLDS, allow_missing=True),
+            standardization=expand(rules.train_classifiers.output.standardization, fold=FOLDS, allow_missing=True),
+        output:
+            predictions="results/{dataset}/predictions/{fs}.parquet",
+            summary="results/{dataset}/predictions/{fs}_summary.parquet",
+            classifiers="results/{dataset}/classifiers/{fs}.parquet",
+            standardization="results/{dataset}/classifiers/{fs}_standardization.parquet",
+        log:
+            "logs/{dataset}/merge_classifier_folds/{fs}.log",
+        # seconds of Arrow reading, ordering and writing: on the submitting machine
+        localrule: True
+        params:
+            # the training fractions in the order the tables list them
+            pcts=lambda wc: [run["pct"] for run in PLAN.classifier_runs(wc.dataset, wc.fs)],
+            code=code_digest("merge_classifier_folds"),
+        script:
+            "../scripts/merge_classifier_folds.py"
 
 
 rule predictions:

@@ -629,6 +629,18 @@ properties:
         items: {type: string}
         default: []
       leave_out_common: {type: boolean, default: false}
+  scale_out:
+    description: how the stages split into jobs (config/README.md, "scale_out"; docs/cluster.md)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      fold_jobs:
+        description: >
+          the VAE and classifier stages as a job per (feature set, fold), joined by local merge
+          jobs (a cluster); false: one job per feature set trains every fold. The same results
+        type: boolean
+        default: false
   numerics:
     description: the numeric platform of every job (config/README.md, "numerics"; docs/reproducibility.md)
     type: object

@@ -17,6 +17,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
+from udm.core.errors import InputError
 from udm.core.seeds import rng
 from udm.core.vocab import TrainingFraction
 
@@ -74,6 +75,16 @@ def fold_training_images(
     """Per fold, the training image ids kept at `fraction`."""
     merged = _with_folds(images, folds)
     return {int(k): _training_images(merged, int(k), fraction, seed) for k in sorted(folds["fold"].unique())}
+
+
+def job_folds(train_ids: dict, fold: int | None, folds_file) -> dict:
+    """A job's folds of `fold_training_images`: every fold, or a fold job's one
+    (`scale_out.fold_jobs`; a fold's ids do not depend on the others)."""
+    if fold is None:
+        return train_ids
+    if fold not in train_ids:
+        raise InputError(folds_file, f"no fold {fold} (folds {sorted(train_ids)})")
+    return {fold: train_ids[fold]}
 
 
 def at_fraction(df: pd.DataFrame, fraction: float) -> pd.DataFrame:

@@ -1,9 +1,10 @@
-"""Rule train_classifiers: every classifier of one feature set and one fold (per
-training fraction, setting and concept; UDM's per latent size and VAE seed, on
-the fold's VAEs) on the fraction's labelled training images, and its
-probabilities on the fold's test images; the classifiers themselves and their
-inputs' standardization (udm.models.training.saved). merge_classifier_folds
-joins the folds' tables."""
+"""Rule train_classifiers: every classifier of one feature set (per training
+fraction, setting, fold - every fold, or the job's one with
+`scale_out.fold_jobs` - and concept; UDM's per latent size and VAE seed, on its
+fold's VAEs) on the fraction's labelled training images, and its probabilities
+on its fold's test images; the classifiers themselves and their inputs'
+standardization (udm.models.training.saved). merge_classifier_folds joins fold
+jobs' tables."""
 
 from __future__ import annotations
 
@@ -14,9 +15,8 @@ from pathlib import Path
 import pandas as pd
 
 from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
-from udm.core.errors import InputError
 from udm.core.vocab import TrainingFraction
-from udm.data.subsets import by_fraction, fold_training_images
+from udm.data.subsets import by_fraction, fold_training_images, job_folds
 
 log = logging.getLogger(__name__)
 
@@ -46,7 +46,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> dict[str, float]:
     negatives_at = {lang: by_fraction(table) for lang, table in all_negatives.items()}
     methods = from_job_params(params.get("methods"))
     unsaved = [name for name, m in methods.items() if not m.save_fold_models]  # their fold models are not kept
-    fold = int(wildcards["fold"])
+    fold = int(wildcards["fold"]) if "fold" in wildcards else None  # None: every fold
     embeddings = {}  # read and split once: the training fractions share their VAEs' files
     predictions, summaries, classifiers, standardization = [], [], [], []
     solver_seconds = 0.0
@@ -58,10 +58,10 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> dict[str, float]:
         languages = sorted({s["language"] for s in settings})
         latents = sorted({L for s in settings for L in s["latent_dims"]})
         files = {L: embedding_file(inputs["embeddings"], run["vae_subset"], L) for L in latents}
-        # every fold's ids, this fold's kept: a fold's ids do not depend on the others
-        train_ids = fold_training_images(with_features, folds, fraction, params["seed"])
-        if fold not in train_ids:
-            raise InputError(inputs["folds"], f"no fold {fold} (folds {sorted(train_ids)})")
+        # every fold's ids, a fold job's kept: a fold's ids do not depend on the others
+        train_ids = job_folds(
+            fold_training_images(with_features, folds, fraction, params["seed"]), fold, inputs["folds"]
+        )
         embeddings = {
             f: embeddings[f] if f in embeddings else EmbeddingParts(read_table(f, "embeddings"), L)
             for L, f in files.items()
@@ -75,7 +75,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> dict[str, float]:
                 labels={lang: labels_at[lang](fraction) for lang in languages},
                 negatives={lang: negatives_at[lang](fraction) for lang in languages},
                 categories=categories,
-                folds=cross_validation_folds(images, folds, {fold: train_ids[fold]}),
+                folds=cross_validation_folds(images, folds, train_ids),
                 settings=settings,
                 params=params["classifier"],
                 feature_set=wildcards["fs"],

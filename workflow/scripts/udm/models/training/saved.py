@@ -12,7 +12,8 @@ latent_dim, vae_seed), where ``input`` is ``features`` for ``lr`` and
 ``predefined`` (all feature columns; ``predefined`` uses its group's columns
 of them) and ``embedding`` for ``udm`` (the VAE's [mu, sigma], or mu, of one
 latent size and seed; the VAE itself is the pretraining job's state, keyed
-(fold, latent_dim, vae_seed), under ``models/vae/<features>/fold<k>/<vae_subset>/``).
+(fold, latent_dim, vae_seed), under ``models/vae/<features>/<vae_subset>/``, or
+``models/vae/fold<k>/<features>/<vae_subset>/`` with ``scale_out.fold_jobs``).
 The standardization's mean and scale are float64 and ``columns`` names the
 input columns in the order ``coef`` uses them.
 
