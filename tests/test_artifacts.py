@@ -290,7 +290,9 @@ def test_every_rule_output_maps_to_its_rule():
             output = re.search(r"^    output:\n(.*?)^    \w+:", block, flags=re.M | re.S)
             if output is None:
                 continue
-            for path in re.findall(r'"(results/\{dataset\}/[^"]+)"', output.group(1)):
+            # f-strings too: a stage's outputs with its fold directory (common.smk FOLD_DIR)
+            for path in re.findall(r'f?"(results/\{\{?dataset\}\}?/[^"]+)"', output.group(1)):
+                path = path.replace("{FOLD_DIR}", "").replace("{{", "{").replace("}}", "}")
                 if Path(path).suffix not in (".parquet", ".pt", ""):  # tables, figures: never read back
                     continue
                 filled = re.sub(r"\{[a-z]+\}", "x", path.replace("{dataset}", "d"))

@@ -294,16 +294,18 @@ PRODUCERS: tuple[tuple[str, str], ...] = (
     ("labels/", "select_negatives"),
     ("negatives/", "select_negatives"),
     ("features/", "extract_features"),
-    (r"embeddings/fold\d+/", "pretrain_vae"),
-    ("embeddings/", "merge_vae_folds"),
+    # a fold job's files and the joined ones (`scale_out.fold_jobs`) alike: the
+    # stage's rule reruns both
+    ("embeddings/", "pretrain_vae"),
     ("models/vae/", "pretrain_vae"),
     ("models/final/labels/", "select_final_negatives"),
     ("models/final/negatives/", "select_final_negatives"),
+    ("models/final/cv/", "select_calibration_negatives"),
+    (r"models/final/[^/]+/cv_predictions", "cross_validate_final_models"),
     (r"models/final/[^/]+/calibration", "calibrate_final_models"),
     ("models/final/", "train_final_models"),
-    (r"(predictions|classifiers)/fold\d+/", "train_classifiers"),
-    ("predictions/", "merge_classifier_folds"),
-    ("classifiers/", "merge_classifier_folds"),
+    ("predictions/", "train_classifiers"),
+    ("classifiers/", "train_classifiers"),
     ("metrics/", "evaluate_predictions"),
     ("predict/", "predict_words"),
 )
