@@ -114,6 +114,12 @@ models:
 
 run_experiments: [table1, low_resource, multilingual, larger]
 
+# images per feature-extraction job, merged into one table per feature set (the
+# same bytes whatever the size): one shard for the default datasets' 1,500 images
+# at most, so a 2-core run starts no extra job; smaller on a cluster (docs/cluster.md)
+scale_out:
+  shard_images: 2000
+
 # every job's numeric libraries on their AVX2 code path, so another x86-64 CPU
 # (with AVX2 and FMA; with or without AVX-512) computes the same bits: false lets
 # each library pick the fastest path of its CPU (docs/reproducibility.md)

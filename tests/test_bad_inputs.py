@@ -790,8 +790,8 @@ def test_content_not_timestamps_decides_what_reruns(mini_run, tmp_path):
     assert plan() == set()
     # an image rewritten with other pixels at the same size and mtime: dataset and features
     rewrite_keeping_mtime(d / "rgbd" / RGB_PATH, lambda p: cv2.imwrite(str(p), np.full((6, 5, 3), 101, np.uint8)))
-    assert plan() == {"prepare_dataset", "record_visual_inputs", "extract_features"}
+    assert plan() == {"prepare_dataset", "record_visual_inputs", "extract_features", "merge_features"}
     # the feature table edited, mtime restored: the same
     snakemake(d, "features", "--configfile", str(config))
     rewrite_keeping_mtime(d / "features.csv", lambda p: p.write_text(p.read_text().replace("0.1", "0.2", 1)))
-    assert plan() == {"prepare_dataset", "record_visual_inputs", "extract_features"}
+    assert plan() == {"prepare_dataset", "record_visual_inputs", "extract_features", "merge_features"}

@@ -119,10 +119,10 @@ def test_editing_a_module_reruns_exactly_the_stages_that_import_it(workflow_copy
     )
     assert plan() == {"tokenize_descriptions"}
     snakemake(work, snakefile, "tokens", "features")
-    # the kernel extractor: the features stage only
+    # the kernel extractor: the features stage only (its shards and their merge)
     edit(
         lib / "features" / "kernel.py",
         "from __future__ import annotations\n",
         "from __future__ import annotations\n\n_EDITED = 1\n",
     )
-    assert plan() == {"extract_features"}
+    assert plan() == {"extract_features", "merge_features"}

@@ -332,8 +332,9 @@ def test_cnn_features_pretrained_deterministic(tmp_path, caplog):
 
 def test_feature_stage_stops_on_features_that_are_the_same_for_every_image(tmp_path):
     """Identical (here blank) images give identical kernel features: a clear
-    error from the features stage, not classifiers that all say the same."""
-    from udm.stages import extract_features
+    error from the features stage (the merge of the shards, which sees every
+    image), not classifiers that all say the same."""
+    from udm.stages import extract_features, merge_features
 
     blank = tmp_path / "blank.png"
     cv2.imwrite(str(blank), np.full((32, 32, 3), 128, np.uint8))
@@ -348,11 +349,19 @@ def test_feature_stage_stops_on_features_that_are_the_same_for_every_image(tmp_p
     )
     write_table(images, tmp_path / "images.parquet", "images")
     out = tmp_path / "features" / "kernel.parquet"
-    with pytest.raises(InputError, match=r"kernel\.parquet: every one of the 703 feature columns has a single value"):
+    shards = [tmp_path / "features" / "shards" / "kernel" / name for name in ("0-2.parquet", "2-end.parquet")]
+    for shard in shards:
         extract_features.main(
             inputs={"images": str(tmp_path / "images.parquet"), "feature_table": ""},
-            outputs={"table": str(out)},
+            outputs={"table": str(shard)},
             params={"options": KERNEL_PARAMS},
+            wildcards={"base": "kernel", "shard": shard.stem},
+        )
+    with pytest.raises(InputError, match=r"kernel\.parquet: every one of the 703 feature columns has a single value"):
+        merge_features.main(
+            inputs={"shards": [str(s) for s in shards]},
+            outputs={"table": str(out)},
+            params={},
             wildcards={"base": "kernel"},
         )
     assert not out.exists()

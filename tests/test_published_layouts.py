@@ -464,7 +464,7 @@ def check_each_edit_plans_everything(workdir: Path, example: str, edits: dict) -
     assert full["prepare_dataset"] == 1 and full["make_tables"] == ran["make_tables"] == 2
     assert full["plot_figure"] == ran["plot_figure"] and full["train_classifiers"] == ran["train_classifiers"]
     assert full["pretrain_vae"] == ran["pretrain_vae"] and "pretrain_vae" not in text_only
-    assert "extract_features" not in full  # the features read the dataset tables' content only
+    assert not {"extract_features", "merge_features"} & set(full)  # the features read the tables' content only
     for name, (paths, edit, reruns) in edits.items():
         undo = restorer(*paths)
         try:
@@ -476,6 +476,7 @@ def check_each_edit_plans_everything(workdir: Path, example: str, edits: dict) -
             if reruns == VISUAL:
                 assert planned.pop("record_visual_inputs") == 1, name
                 assert planned.pop("extract_features") == ran["extract_features"], name
+                assert planned.pop("merge_features") == ran["merge_features"], name
                 assert planned == full, name
             elif "record_instance_inputs" in planned:  # no {class} folder: the text states the classes
                 assert planned == full, name

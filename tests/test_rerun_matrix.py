@@ -160,7 +160,9 @@ TABLES = {"make_tables", "plot_figure", "tabulate_claims"}
 FINAL = {"train_final_models", "calibrate_final_models", "tabulate_calibration", "predict_words", "plot_predictions"}
 TEXT = {"tokenize_descriptions", "select_negatives"}
 LABELS = {"select_negatives", "select_final_negatives"}
-VISUAL = {"record_visual_inputs", "extract_features"}
+# the feature shards and their merge
+FEATURES = {"extract_features", "merge_features"}
+VISUAL = {"record_visual_inputs", *FEATURES}
 VAES = {"record_instance_inputs", "pretrain_vae", "plot_contact_sheet"}
 
 
@@ -207,8 +209,11 @@ ROWS = [
         "features_kernel",
         "tiny",
         config("features: {kernel: {work_size: 96}}\n"),
-        S("extract_features", "pretrain_vae", SCORED, FINAL),
+        S(FEATURES, "pretrain_vae", SCORED, FINAL),
     ),
+    # new shard files and their merge: the merged table has the same bytes, but a
+    # new timestamp, so what reads it reruns too (docs/cluster.md)
+    Row("shard_size", "tiny", config("scale_out: {shard_images: 30}\n"), S(FEATURES, "pretrain_vae", SCORED, FINAL)),
     # no experiment and no final model reads cnn features
     Row("features_cnn", "tiny", config("features: {cnn: {batch_size: 8}}\n"), S()),
     Row("vae", "tiny", config(f"vae: {{epochs: {VAE_EPOCHS + 1}}}\n"), S("pretrain_vae", SCORED, FINAL)),
@@ -236,7 +241,7 @@ ROWS = [
         "tiny",
         module("features/kernel.py"),
         # the platform record's fingerprints run the kernel features and the VAE
-        S("extract_features", "pretrain_vae", SCORED, FINAL, "record_platform"),
+        S(FEATURES, "pretrain_vae", SCORED, FINAL, "record_platform"),
         own_checkout=True,
     ),
     Row(

@@ -2,7 +2,8 @@
 # as cluster jobs (each would otherwise wait in the queue for seconds of work).
 # The tables, figures, claims table, study tables and plots, contact sheet,
 # prediction figures and report are made from finished artifacts in seconds, and the visual inputs'
-# digest from cached file digests; the named targets only collect files.
+# digest from cached file digests; the feature shards' merge joins finished
+# tables; the named targets only collect files.
 # Memory, runtime, retries and job groups for SLURM are set in
 # profiles/slurm/config.yaml, not here.
 
@@ -17,6 +18,7 @@ localrules:
     plot_study_heatmap,
     measure_embedding_scale,
     record_visual_inputs,
+    merge_features,
     record_instance_inputs,
     plot_predictions,
     tabulate_calibration,

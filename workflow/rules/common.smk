@@ -14,6 +14,7 @@ validate(config, schema="../schemas/config.schema.yaml")
 from udm.core.code_digest import Library  # noqa: E402
 from udm.core.deploy import Deploy  # noqa: E402
 from udm.core.plan import Plan  # noqa: E402
+from udm.core.shards import SHARD_PATTERN, shard_names, shard_size  # noqa: E402
 from udm.core.studies import (  # noqa: E402
     base_dataset,
     embedding_scale_runs,
@@ -26,6 +27,7 @@ from udm.core.figure_kinds import FIGURE_KINDS  # noqa: E402
 from udm.core.vocab import FIGURE_TITLES, FIGURES, TABLE_KINDS, TrainingFraction, feature_set_bases  # noqa: E402
 from udm.data.ingest.manifest import (  # noqa: E402
     check_image_folder,
+    image_count_bound,
     image_manifest_digest,
     instance_inputs_digest,
     source_digest,
@@ -137,12 +139,33 @@ def has_images(dataset):
     return spec["source"] == "synthetic" or bool(spec.get("images"))
 
 
+_IMAGE_BOUNDS = {}
+
+
+def image_shards(dataset, batch=1):
+    """The shard names of a dataset's images (udm.core.shards): config
+    scale_out.shard_images images each, rounded up to whole batches of `batch`."""
+    if dataset not in _IMAGE_BOUNDS:  # a files dataset's folder is walked once a parse
+        _IMAGE_BOUNDS[dataset] = image_count_bound(config["datasets"][dataset])
+    return shard_names(_IMAGE_BOUNDS[dataset], shard_size(config["scale_out"]["shard_images"], batch))
+
+
+def feature_shards(wc):
+    """The shard files merge_features joins; a CNN shard holds whole batches,
+    and the external table, which reads no image, is one shard."""
+    if wc.base == "external":
+        names = shard_names(0, 1)
+    else:
+        names = image_shards(wc.dataset, config["features"]["cnn"]["batch_size"] if wc.base == "cnn" else 1)
+    return expand(rules.extract_features.output.table, dataset=wc.dataset, base=wc.base, shard=names)
+
+
 def per_language(rule_output, dataset, languages):
     return expand(rule_output, dataset=dataset, lang=languages)
 
 
 def feature_inputs(wc):
-    return expand(rules.extract_features.output.table, dataset=base_dataset(wc.dataset), base=feature_set_bases(wc.fs))
+    return expand(rules.merge_features.output.table, dataset=base_dataset(wc.dataset), base=feature_set_bases(wc.fs))
 
 
 def classifier_inputs(wc):

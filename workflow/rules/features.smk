@@ -21,6 +21,10 @@ rule record_visual_inputs:
         "echo {params.digest} > {output.digest} 2> {log}"
 
 
+# One shard of a base feature set: the rows of the images table its name gives
+# (udm.core.shards), config scale_out.shard_images images a shard. Its rows come
+# from the wildcard, not from params: a new shard size plans new shard files
+# and a merge, never a rerun of the shards it keeps.
 rule extract_features:
     # str(): ancient() flags its argument in place, and the dataset rule's own output must stay plain
     input:
@@ -28,11 +32,13 @@ rule extract_features:
         feature_table=ancient(str(rules.prepare_dataset.output.feature_table)),
         visual_inputs=rules.record_visual_inputs.output.digest,
     output:
-        table="results/{dataset}/features/{base}.parquet",
+        table="results/{dataset}/features/shards/{base}/{shard}.parquet",
     log:
-        "logs/{dataset}/extract_features/{base}.log",
+        "logs/{dataset}/extract_features/{base}/{shard}.log",
     benchmark:
-        "logs/{dataset}/benchmarks/extract_features/{base}.tsv"
+        "logs/{dataset}/benchmarks/extract_features/{base}/{shard}.tsv"
+    wildcard_constraints:
+        shard=SHARD_PATTERN,
     # features gate the longest chain (VAE -> classifiers): start them first, on
     # one core each (the CNN runs on one thread for reproducibility anyway), so
     # that a 2-core machine never waits for both cores to free up
@@ -50,6 +56,26 @@ rule extract_features:
         "../scripts/extract_features.py"
 
 
+# The shards of a base feature set joined in row order: the table one job over
+# every image would write, byte for byte. Cheap (no torch): a localrule.
+rule merge_features:
+    input:
+        shards=feature_shards,
+    output:
+        table="results/{dataset}/features/{base}.parquet",
+    log:
+        "logs/{dataset}/merge_features/{base}.log",
+    priority: 2
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        code=code_digest("merge_features"),
+    script:
+        "../scripts/merge_features.py"
+
+
 rule features:
     input:
-        [expand(rules.extract_features.output.table, dataset=d, base=PLAN.base_feature_sets(d)) for d in DATASETS],
+        [expand(rules.merge_features.output.table, dataset=d, base=PLAN.base_feature_sets(d)) for d in DATASETS],

@@ -629,6 +629,20 @@ properties:
         items: {type: string}
         default: []
       leave_out_common: {type: boolean, default: false}
+  scale_out:
+    description: how the image stages split into jobs (config/README.md, "scale_out"; docs/cluster.md)
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      shard_images:
+        description: >
+          images per feature-extraction job (a CNN shard rounded up to whole batches); the
+          shards' merged table is the same whatever the size
+        type: integer
+        minimum: 1
+        maximum: 10000000
+        default: 2000
   numerics:
     description: the numeric platform of every job (config/README.md, "numerics"; docs/reproducibility.md)
     type: object

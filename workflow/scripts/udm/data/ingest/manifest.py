@@ -194,3 +194,25 @@ def check_image_folder(images: Mapping, key: str) -> None:
         return
     where = "does not exist" if not os.path.isdir(root) else f"holds no file matching {key}.rgb_pattern {pattern!r}"
     raise InputError(root, f"{key}.root {where}: there are no new images to predict")
+
+
+def image_count_bound(spec: Mapping) -> int:
+    """At least as many images as the dataset stage will find, known at DAG
+    parse time: the generator's objects x their most views, or the files under
+    the image root matching `rgb_pattern` (0 without images). The shards are cut
+    from it before the images table exists (udm.core.shards)."""
+    import re
+
+    if spec["source"] == "synthetic":
+        from udm.data.synthetic.params import resolve_params, synthetic_instance_count
+
+        p = resolve_params(spec.get("synthetic", {}))
+        return synthetic_instance_count(p) * int(p["views"]["max"])
+    images = spec.get("images")
+    if not images:
+        return 0
+    # a placeholder is one path part, as the dataset stage's file search reads it
+    parts = re.split(r"\{(?:class|instance|image)\}", str(images["rgb_pattern"]))
+    rgb = re.compile("[^/]+".join(re.escape(p) for p in parts))
+    root = str(images["root"])
+    return sum(1 for path in folder_files(root) if rgb.fullmatch(os.path.relpath(path, root).replace(os.sep, "/")))
