@@ -36,7 +36,7 @@ def perf(script: str, *args: str, cwd: Path = REPO, timeout: float = 600) -> str
 
 def test_every_perf_script_is_covered_here():
     """A new script in perf/ gets a real case below (or says why it has only --help)."""
-    covered = set(CHEAP) | set(SLOW) | set(HELP_ONLY)
+    covered = set(CHEAP) | set(SLOW) | set(HELP_ONLY) | OWN_CASE
     assert set(SCRIPTS) <= covered, sorted(set(SCRIPTS) - covered)
     assert len(SCRIPTS) > 10  # the glob found perf/
 
@@ -70,6 +70,8 @@ SLOW = {
 # need the default config's final models or two finished runs (many minutes): --help only
 # (schedule.py: tests/test_schedule.py runs it on a recorded log and benchmark files)
 HELP_ONLY = {"predict_speed.py", "predict_ranking.py", "platform_noise.py", "schedule.py"}
+# cheap, but reading files a case must write first: a test of its own below
+OWN_CASE = {"scaling.py"}
 
 
 def arguments(line: str, tmp: Path) -> list[str]:
@@ -124,3 +126,28 @@ def test_pvdm_kernels_on_a_tiny_run(tiny_run):
         timeout=1800,
     )  # fmt: skip
     assert out.strip()
+
+
+def finished_run(d: Path, images: int, shards: dict[str, list[float]]) -> Path:
+    """The files perf/scaling.py reads of a run: the dataset summary and one
+    benchmark file per job (seconds given, max_rss 100 MB a job)."""
+    (d / "results" / "big" / "dataset").mkdir(parents=True)
+    (d / "results" / "big" / "dataset" / "summary.json").write_text(f'{{"n_images": {images}}}')
+    bench = d / "logs" / "big" / "benchmarks"
+    header = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+    for stage, seconds in shards.items():
+        for i, s in enumerate(seconds):
+            path = bench / (f"{stage}.tsv" if stage == "prepare_dataset" else f"{stage}/{i}-end.tsv")
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(header + f"{s}\t0:00:01\t100\t1\t1\t1\t0\t0\t90\t{s}\n")
+    return d
+
+
+def test_scaling_smallest_case(tmp_path):
+    small = finished_run(tmp_path / "small", 10, {"prepare_dataset": [1.0], "extract_features/kernel": [2.0]})
+    large = finished_run(tmp_path / "large", 100, {"prepare_dataset": [10.0], "extract_features/kernel": [9.0, 11.0]})
+    figure = tmp_path / "scaling.png"
+    out = perf("scaling.py", str(small), str(large), "--dataset", "big", "--figure", str(figure))
+    assert "| extract_features (kernel) | 100 | 2 | 20.0 | 11.0 | 100 |" in out
+    assert "extract_features (kernel): 10.0x the images, 10.00x the time" in out
+    assert figure.stat().st_size > 0
