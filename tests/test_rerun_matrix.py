@@ -160,8 +160,9 @@ TABLES = {"make_tables", "plot_figure", "tabulate_claims"}
 FINAL = {"train_final_models", "calibrate_final_models", "tabulate_calibration", "predict_words", "plot_predictions"}
 TEXT = {"tokenize_descriptions", "select_negatives"}
 LABELS = {"select_negatives", "select_final_negatives"}
-# the feature shards and their merge
+# the feature shards and their merge; the new images' shards (predict) read the same extractors
 FEATURES = {"extract_features", "merge_features"}
+NEW_FEATURES = "extract_new_features"
 VISUAL = {"record_visual_inputs", *FEATURES}
 VAES = {"record_instance_inputs", "pretrain_vae", "plot_contact_sheet"}
 
@@ -209,11 +210,16 @@ ROWS = [
         "features_kernel",
         "tiny",
         config("features: {kernel: {work_size: 96}}\n"),
-        S(FEATURES, "pretrain_vae", SCORED, FINAL),
+        S(FEATURES, NEW_FEATURES, "pretrain_vae", SCORED, FINAL),
     ),
     # new shard files and their merge: the merged table has the same bytes, but a
     # new timestamp, so what reads it reruns too (docs/cluster.md)
-    Row("shard_size", "tiny", config("scale_out: {shard_images: 30}\n"), S(FEATURES, "pretrain_vae", SCORED, FINAL)),
+    Row(
+        "shard_size",
+        "tiny",
+        config("scale_out: {shard_images: 30}\n"),
+        S(FEATURES, NEW_FEATURES, "pretrain_vae", SCORED, FINAL),
+    ),
     # no experiment and no final model reads cnn features
     Row("features_cnn", "tiny", config("features: {cnn: {batch_size: 8}}\n"), S()),
     Row("vae", "tiny", config(f"vae: {{epochs: {VAE_EPOCHS + 1}}}\n"), S("pretrain_vae", SCORED, FINAL)),
@@ -231,7 +237,8 @@ ROWS = [
         "module_dataset",
         "tiny",
         module("data/folds.py"),
-        S("prepare_dataset", TEXT, LABELS, VISUAL, VAES, SCORED, FINAL),
+        # the new images' shards read the training images table (did it have depth?)
+        S("prepare_dataset", TEXT, LABELS, VISUAL, VAES, SCORED, FINAL, NEW_FEATURES),
         own_checkout=True,
     ),
     Row("module_tokens", "tiny", module("text/tokenize.py"), S(TEXT, LABELS, SCORED, FINAL), own_checkout=True),
@@ -241,7 +248,7 @@ ROWS = [
         "tiny",
         module("features/kernel.py"),
         # the platform record's fingerprints run the kernel features and the VAE
-        S(FEATURES, "pretrain_vae", SCORED, FINAL, "record_platform"),
+        S(FEATURES, NEW_FEATURES, "pretrain_vae", SCORED, FINAL, "record_platform"),
         own_checkout=True,
     ),
     Row(

@@ -395,11 +395,28 @@ def predict_inputs(wc):
     models = {k: expand(v, dataset=d, fs=fs)[0] for k, v in rules.train_final_models.output.items()}
     calibration = expand(rules.calibrate_final_models.output.calibration, dataset=d, fs=fs)[0]
     inputs = {**models, "calibration": calibration, "train_images": dataset_file(d, "images")}
+    if spec.get("images"):
+        inputs["new_feature_shards"] = expand(
+            rules.extract_new_features.output.table, dataset=d, name=spec["name"], shard=new_image_shards(spec)
+        )
     if spec.get("features"):
         inputs["new_features"] = spec["features"]["path"]
         if "external" in feature_set_bases(fs):
             inputs["train_feature_table"] = config["datasets"][d]["features"]["path"]
     return inputs
+
+
+# the keys of config `predict` the new images' features depend on
+NEW_IMAGE_KEYS = ("images", "instance_regex", "feature_set")
+
+
+def new_image_shards(spec):
+    """The shard names of the new images (a CNN shard: whole batches)."""
+    key = f"predict:{spec['name']}"
+    if key not in _IMAGE_BOUNDS:
+        _IMAGE_BOUNDS[key] = image_count_bound({"source": "files", "images": spec["images"]})
+    batch = config["features"]["cnn"]["batch_size"] if "cnn" in feature_set_bases(spec["feature_set"]) else 1
+    return shard_names(_IMAGE_BOUNDS[key], shard_size(config["scale_out"]["shard_images"], batch))
 
 
 def predict_outputs(wc=None):

@@ -4,6 +4,42 @@
 # ranked for chosen words, and (for images) a contact sheet and a retrieval figure.
 
 
+# One shard of the new images (config predict.images): the rows of their table,
+# sorted by image id, that its name gives (udm.core.shards), scale_out.shard_images
+# a shard; each file checked as the dataset stage checks it, then the prediction's
+# feature set extracted. predict_words joins the shards and scores them.
+rule extract_new_features:
+    input:
+        # did training have depth? (the kernel features of RGB-D models need it)
+        train_images=lambda wc: dataset_file(wc.dataset, "images"),
+    output:
+        table="results/{dataset}/predict/shards/{name}/{shard}.parquet",
+    log:
+        "logs/{dataset}/extract_new_features/{name}/{shard}.log",
+    benchmark:
+        "logs/{dataset}/benchmarks/extract_new_features/{name}/{shard}.tsv"
+    wildcard_constraints:
+        name=DEPLOY.predict["name"] if DEPLOY.predict else "no_prediction",
+        shard=SHARD_PATTERN,
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=15,
+    params:
+        # the numeric platform (common.smk): switching it reruns the job
+        numerics=NUMERICS,
+        # what the features of the new images depend on: not the words asked for
+        predict=stage_params({k: v for k, v in (DEPLOY.predict or {}).items() if k in NEW_IMAGE_KEYS}),
+        features=lambda wc: stage_params(
+            {b: o for b, o in config["features"].items() if b in feature_set_bases(DEPLOY.predict["feature_set"])}
+        ),
+        # changes when a new image is edited, added or removed (a params change reruns the job)
+        image_manifest=image_manifest_digest({"source": "files", "images": (DEPLOY.predict or {}).get("images")}),
+        code=code_digest("extract_new_features"),
+    script:
+        "../scripts/extract_new_features.py"
+
+
 rule predict_words:
     input:
         unpack(predict_inputs),

@@ -34,15 +34,26 @@ def read_new_images(spec: Mapping, base_dir: str | Path = ".") -> pd.DataFrame:
     """The ``images`` table of `spec["images"]` (root, rgb_pattern,
     depth_pattern, verify), with ``image_class`` where the pattern has
     ``{class}``; every file checked as the dataset stage checks it."""
+    images = find_new_images(spec, base_dir)
+    check_new_images(images, spec)
+    return assign_views(images)
+
+
+def find_new_images(spec: Mapping, base_dir: str | Path = ".") -> pd.DataFrame:
+    """The new image files and their depth files, found but not decoded."""
     img = spec["images"]
-    images = discover_images(
+    return discover_images(
         Path(base_dir) / img["root"], img["rgb_pattern"], img.get("depth_pattern"), instance_regex(spec)
     )
+
+
+def check_new_images(images: pd.DataFrame, spec: Mapping) -> None:
+    """Every file of `images` checked as the dataset stage checks it (`verify`)."""
+    img = spec["images"]
     if img.get("verify", "decode") == "decode":
         verify_readable(images, bool(img.get("allow_blank_depth", False)))
     else:
         verify_depth_headers(images)
-    return assign_views(images)
 
 
 def require_depth(images: pd.DataFrame, trained_with_depth: bool, feature_set: str) -> None:

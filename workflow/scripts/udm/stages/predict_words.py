@@ -20,19 +20,16 @@ log = logging.getLogger(__name__)
 
 def new_features(spec: dict, inputs: dict, params: dict, standardization: pd.DataFrame, threads: int):
     """(feature table of the new objects, their images table)."""
-    from udm.data.new_objects import read_new_feature_table, read_new_images, require_depth, table_header
-    from udm.features.combine import combine_feature_tables
-    from udm.features.extract import extract_base_features
+    from udm.data.ingest.images import assign_views
+    from udm.data.new_objects import find_new_images, read_new_feature_table, table_header
 
     fs = spec["feature_set"]
     bases = feature_set_bases(fs)
     if spec.get("images"):
-        images = read_new_images(spec)
-        trained_with_depth = bool(read_table(inputs["train_images"], "images")["depth_path"].notna().any())
-        require_depth(images, trained_with_depth, fs)
-        tables = [extract_base_features(images, base, params["features"][base], threads=threads) for base in bases]
-        features, _ = combine_feature_tables(tables, names=bases)
-        return features, images
+        # the shards (rule extract_new_features) checked and extracted the images, in image_id order
+        shards = [read_table(path, "feature_table") for path in inputs["new_feature_shards"]]
+        features = pd.concat(shards, ignore_index=True)
+        return features, assign_views(find_new_images(spec))
     if bases == ["external"]:
         train = params["dataset_features"]
         header = table_header(inputs["train_feature_table"], train.get("format"))
