@@ -6,7 +6,10 @@ dataset's tables and feature sets. Per run and stage it reads
 `logs/<dataset>/benchmarks/...`: `prepare_dataset.tsv`, and every shard of
 `extract_features/<base>/` (or a run from before the shards:
 `extract_features/<base>.tsv`). A stage's time is the sum of its jobs' `s`
-(wall seconds, the mean of repeats), so that it compares across shard sizes;
+(wall seconds, the mean of repeats), so that it compares across shard sizes,
+and its CPU time the sum of their `cpu_time` (less swayed by other jobs on a
+shared machine, but sampled: Snakemake reads it every 30 s after a job's first
+30 s, so it can miss up to a sampling interval at a job's end);
 its longest job and its jobs' largest `max_rss` (MB) are the figures a cluster
 job must fit. The images are `n_images` of `results/<dataset>/dataset/summary.json`.
 
@@ -34,6 +37,7 @@ class Stage:
     name: str
     images: int
     seconds: tuple[float, ...]
+    cpu: tuple[float, ...]
     max_rss: tuple[float, ...]
 
     @property
@@ -41,14 +45,16 @@ class Stage:
         return sum(self.seconds)
 
 
-def benchmark(path: Path) -> tuple[float, float]:
-    """(mean wall seconds, largest max_rss) of a Snakemake benchmark file."""
+def benchmark(path: Path) -> tuple[float, float, float]:
+    """(mean wall seconds, mean CPU seconds, largest max_rss) of a Snakemake
+    benchmark file."""
     with path.open() as fh:
         rows = list(csv.DictReader(fh, delimiter="\t"))
     if not rows:
         raise ValueError(f"{path}: an empty benchmark file")
     rss = [float(r["max_rss"]) for r in rows if r["max_rss"] not in ("", "NA", "-")]
-    return statistics.fmean(float(r["s"]) for r in rows), max(rss, default=float("nan"))
+    cpu = statistics.fmean(float(r["cpu_time"]) for r in rows)
+    return statistics.fmean(float(r["s"]) for r in rows), cpu, max(rss, default=float("nan"))
 
 
 def stage_files(bench: Path) -> dict[str, list[Path]]:
@@ -70,7 +76,7 @@ def read_run(run: Path, dataset: str) -> list[Stage]:
     out = []
     for name, files in stage_files(run / "logs" / dataset / "benchmarks").items():
         records = [benchmark(f) for f in files]
-        out.append(Stage(name, images, tuple(s for s, _ in records), tuple(m for _, m in records)))
+        out.append(Stage(name, images, *(tuple(r[i] for r in records) for i in range(3))))
     if not out:
         raise SystemExit(f"{run}: no benchmark file of {dataset}'s image stages under logs/{dataset}/benchmarks")
     return out
@@ -78,12 +84,12 @@ def read_run(run: Path, dataset: str) -> list[Stage]:
 
 def table(stages: list[Stage]) -> str:
     lines = [
-        "| stage | images | jobs | time (s, all jobs) | longest job (s) | peak memory (MB) |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| stage | images | jobs | time (s, all jobs) | CPU (s, all jobs) | longest job (s) | peak memory (MB) |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for s in sorted(stages, key=lambda s: (s.name, s.images)):
         lines.append(
-            f"| {s.name} | {s.images:,} | {len(s.seconds)} | {s.total:.1f} | {max(s.seconds):.1f} "
+            f"| {s.name} | {s.images:,} | {len(s.seconds)} | {s.total:.1f} | {sum(s.cpu):.1f} | {max(s.seconds):.1f} "
             f"| {max(s.max_rss):.0f} |"
         )
     return "\n".join(lines)
@@ -98,6 +104,7 @@ def ratios(stages: list[Stage]) -> list[str]:
             a, b = runs[-2], runs[-1]
             lines.append(
                 f"{name}: {b.images / a.images:.1f}x the images, {b.total / a.total:.2f}x the time, "
+                f"{sum(b.cpu) / max(sum(a.cpu), 1e-9):.2f}x the CPU time, "
                 f"{max(b.max_rss) / max(a.max_rss):.2f}x the peak memory"
             )
     return lines

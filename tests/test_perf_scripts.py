@@ -148,6 +148,6 @@ def test_scaling_smallest_case(tmp_path):
     large = finished_run(tmp_path / "large", 100, {"prepare_dataset": [10.0], "extract_features/kernel": [9.0, 11.0]})
     figure = tmp_path / "scaling.png"
     out = perf("scaling.py", str(small), str(large), "--dataset", "big", "--figure", str(figure))
-    assert "| extract_features (kernel) | 100 | 2 | 20.0 | 11.0 | 100 |" in out
+    assert "| extract_features (kernel) | 100 | 2 | 20.0 | 20.0 | 11.0 | 100 |" in out
     assert "extract_features (kernel): 10.0x the images, 10.00x the time" in out
     assert figure.stat().st_size > 0
