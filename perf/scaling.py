@@ -11,7 +11,9 @@ and its CPU time the sum of their `cpu_time` (less swayed by other jobs on a
 shared machine, but sampled: Snakemake reads it every 30 s after a job's first
 30 s, so it can miss up to a sampling interval at a job's end);
 its longest job and its jobs' largest `max_rss` (MB) are the figures a cluster
-job must fit. The images are `n_images` of `results/<dataset>/dataset/summary.json`.
+job must fit. The images are a shard's (from its name) or `n_images` of
+`results/<dataset>/dataset/summary.json`, so a run stopped before every
+shard finished counts the images its finished shards hold.
 
     python perf/scaling.py RUN300 RUN3000 --dataset synthetic_large \\
         --figure docs/images/scaling.png
@@ -25,6 +27,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import re
 import statistics
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,12 +73,24 @@ def stage_files(bench: Path) -> dict[str, list[Path]]:
     return stages
 
 
+def shard_images(path: Path, n_images: int) -> int:
+    """The images of a job's benchmark file: a shard's from its name
+    (``<start>-<stop>``, ``<start>-end``), else every image of the dataset."""
+    m = re.fullmatch(r"([0-9]+)-([0-9]+|end)", path.stem)
+    if m is None:
+        return n_images
+    stop = n_images if m[2] == "end" else min(int(m[2]), n_images)
+    return max(stop - int(m[1]), 0)
+
+
 def read_run(run: Path, dataset: str) -> list[Stage]:
     summary = run / "results" / dataset / "dataset" / "summary.json"
-    images = int(json.loads(summary.read_text())["n_images"])
+    n_images = int(json.loads(summary.read_text())["n_images"])
     out = []
     for name, files in stage_files(run / "logs" / dataset / "benchmarks").items():
         records = [benchmark(f) for f in files]
+        # an unfinished run's stage: the images of the jobs that finished
+        images = sum(shard_images(f, n_images) for f in files)
         out.append(Stage(name, images, *(tuple(r[i] for r in records) for i in range(3))))
     if not out:
         raise SystemExit(f"{run}: no benchmark file of {dataset}'s image stages under logs/{dataset}/benchmarks")

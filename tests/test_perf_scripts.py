@@ -137,7 +137,10 @@ def finished_run(d: Path, images: int, shards: dict[str, list[float]]) -> Path:
     header = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
     for stage, seconds in shards.items():
         for i, s in enumerate(seconds):
-            path = bench / (f"{stage}.tsv" if stage == "prepare_dataset" else f"{stage}/{i}-end.tsv")
+            # shards of half the images each
+            half = images // 2
+            name = f"{i * half}-{(i + 1) * half}" if i + 1 < len(seconds) else f"{i * half}-end"
+            path = bench / (f"{stage}.tsv" if stage == "prepare_dataset" else f"{stage}/{name}.tsv")
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(header + f"{s}\t0:00:01\t100\t1\t1\t1\t0\t0\t90\t{s}\n")
     return d
