@@ -727,7 +727,7 @@ def e2e_artifacts(mini_run, tmp_path):
     assert result.returncode != 0
     assert "images.parquet: cannot be read as Parquet" in result.stderr
     assert "snakemake --forcerun prepare_dataset" in result.stderr
-    assert "Traceback" not in (d / "logs" / "mini" / "extract_features" / "external.log").read_text()
+    assert "Traceback" not in (d / "logs" / "mini" / "extract_features" / "external" / "0-end.log").read_text()
 
 
 def e2e_predict(mini_run, tmp_path):

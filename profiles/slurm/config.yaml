@@ -49,7 +49,7 @@ set-threads:
 # rule's script, rounded up to 100 MB; runtime (minutes) = 4 x the longest
 # measured job, rounded up to 5, at least 10. Both grow with the attempt.
 # The light rules (tables, figures, study tables and plots, contact sheet,
-# prediction figures, report, named targets) are localrules (workflow/rules/cluster.smk): they never reach
+# prediction figures, report, the feature shards' merge, named targets) are localrules (workflow/rules/cluster.smk): they never reach
 # the queue.
 set-resources:
   compile_solver:
@@ -76,9 +76,17 @@ set-resources:
   select_final_negatives:
     mem_mb: "2000 * attempt"
     runtime: "15 * attempt"
+  # one shard (scale_out.shard_images images): the cnn shard's peak over the
+  # default run and 10x the larger preset, the longest shard of that run (a
+  # 1,000-image cnn shard on a loaded machine); a larger shard needs more time
   extract_features:
-    mem_mb: "1100 * attempt"
-    runtime: "40 * attempt"
+    mem_mb: "1200 * attempt"
+    runtime: "20 * attempt"
+  # the new images' shards (predict): the same extractors on shards of the same
+  # size, extract_features' resources (not measured apart)
+  extract_new_features:
+    mem_mb: "1200 * attempt"
+    runtime: "20 * attempt"
   pretrain_vae:
     mem_mb: "2300 * attempt"
     runtime: "35 * attempt"

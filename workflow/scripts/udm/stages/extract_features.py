@@ -15,6 +15,8 @@ log = logging.getLogger(__name__)
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     base, rows = wildcards["base"], shard_rows(wildcards["shard"])
+    # read for every base: a broken images table stops the features stage, naming it
+    images = read_table(inputs["images"], "images")
     if base == "external":
         groups = read_metadata(inputs["feature_table"]).get("groups", {})
         if not groups:
@@ -26,7 +28,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         from udm.features.extract import extract_base_features
 
         # the shard's rows of the table sorted as the extractors sort it: only their images are read
-        images = read_table(inputs["images"], "images").sort_values("image_id", kind="mergesort").iloc[rows]
+        images = images.sort_values("image_id", kind="mergesort").iloc[rows]
         table, groups = extract_base_features(images, base, params["options"], threads=threads)
     log.info("%s features, shard %s: %d images, groups %s", base, wildcards["shard"], len(table), groups)
     write_table(table, outputs["table"], "feature_table", metadata={"groups": groups})
