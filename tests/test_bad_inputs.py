@@ -727,7 +727,7 @@ def e2e_artifacts(mini_run, tmp_path):
     assert result.returncode != 0
     assert "images.parquet: cannot be read as Parquet" in result.stderr
     assert "snakemake --forcerun prepare_dataset" in result.stderr
-    assert "Traceback" not in (d / "logs" / "mini" / "extract_features" / "external.log").read_text()
+    assert "Traceback" not in (d / "logs" / "mini" / "extract_features" / "external" / "0-end.log").read_text()
 
 
 def e2e_predict(mini_run, tmp_path):
@@ -790,8 +790,8 @@ def test_content_not_timestamps_decides_what_reruns(mini_run, tmp_path):
     assert plan() == set()
     # an image rewritten with other pixels at the same size and mtime: dataset and features
     rewrite_keeping_mtime(d / "rgbd" / RGB_PATH, lambda p: cv2.imwrite(str(p), np.full((6, 5, 3), 101, np.uint8)))
-    assert plan() == {"prepare_dataset", "record_visual_inputs", "extract_features"}
+    assert plan() == {"prepare_dataset", "record_visual_inputs", "extract_features", "merge_features"}
     # the feature table edited, mtime restored: the same
     snakemake(d, "features", "--configfile", str(config))
     rewrite_keeping_mtime(d / "features.csv", lambda p: p.write_text(p.read_text().replace("0.1", "0.2", 1)))
-    assert plan() == {"prepare_dataset", "record_visual_inputs", "extract_features"}
+    assert plan() == {"prepare_dataset", "record_visual_inputs", "extract_features", "merge_features"}

@@ -49,7 +49,7 @@ set-threads:
 # rule's script, rounded up to 100 MB; runtime (minutes) = 4 x the longest
 # measured job, rounded up to 5, at least 10. Both grow with the attempt.
 # The light rules (tables, figures, study tables and plots, contact sheet,
-# prediction figures, report, named targets) are localrules (workflow/rules/cluster.smk): they never reach
+# prediction figures, report, the feature shards' merge, named targets) are localrules (workflow/rules/cluster.smk): they never reach
 # the queue.
 set-resources:
   compile_solver:
@@ -81,19 +81,28 @@ set-resources:
   select_calibration_negatives:
     mem_mb: "800 * attempt"
     runtime: "10 * attempt"
+  # pretrain_vae and train_classifiers: a job per (dataset, feature set), or per
+  # fold with scale_out.fold_jobs (config/examples/cluster.yaml). The
+  # one-job-per-feature-set peaks and runtimes (all folds; the 16x data's),
+  # which bound a fold job's too (docs/cluster.md). The fold jobs' joins
+  # (merge_*_folds) are localrules.
+  # one shard (scale_out.shard_images images): the cnn shard's peak over the
+  # default run and 10x the larger preset, the longest shard of that run (a
+  # 1,000-image cnn shard on a loaded machine); a larger shard needs more time
   extract_features:
-    mem_mb: "1100 * attempt"
-    runtime: "40 * attempt"
-  # pretrain_vae and train_classifiers: a job per (dataset, feature set, fold).
-  # mem_mb: the one-job-per-feature-set peaks (all folds; the 16x data's), which
-  # bound a fold's; runtime: 4 x the longest fold job of the default run
-  # (docs/cluster.md). Their joins (merge_*_folds) are localrules.
+    mem_mb: "1200 * attempt"
+    runtime: "20 * attempt"
+  # the new images' shards (predict): the same extractors on shards of the same
+  # size, extract_features' resources (not measured apart)
+  extract_new_features:
+    mem_mb: "1200 * attempt"
+    runtime: "20 * attempt"
   pretrain_vae:
     mem_mb: "2300 * attempt"
-    runtime: "10 * attempt"
+    runtime: "35 * attempt"
   train_classifiers:
     mem_mb: "3300 * attempt"
-    runtime: "25 * attempt"
+    runtime: "30 * attempt"
   evaluate_predictions:
     mem_mb: "2800 * attempt"
     runtime: "10 * attempt"

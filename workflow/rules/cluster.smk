@@ -4,7 +4,8 @@
 # prediction figures and report are made from finished artifacts in seconds, the
 # fold jobs' tables joined (merge_*_folds, localrules in their own rules, which
 # exist with `scale_out.fold_jobs` only) likewise, and the visual inputs'
-# digest from cached file digests; the named targets only collect files.
+# digest from cached file digests; the feature shards' merge joins finished
+# tables; the named targets only collect files.
 # Memory, runtime, retries and job groups for SLURM are set in
 # profiles/slurm/config.yaml, not here.
 
@@ -19,6 +20,7 @@ localrules:
     plot_study_heatmap,
     measure_embedding_scale,
     record_visual_inputs,
+    merge_features,
     record_instance_inputs,
     plot_predictions,
     tabulate_calibration,

@@ -641,6 +641,14 @@ properties:
           jobs (a cluster); false: one job per feature set trains every fold. The same results
         type: boolean
         default: false
+      shard_images:
+        description: >
+          images per feature-extraction job (a CNN shard rounded up to whole batches); the
+          shards' merged table is the same whatever the size
+        type: integer
+        minimum: 1
+        maximum: 10000000
+        default: 2000
   numerics:
     description: the numeric platform of every job (config/README.md, "numerics"; docs/reproducibility.md)
     type: object
