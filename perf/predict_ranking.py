@@ -1,6 +1,6 @@
 """Measure how well each `predict.rank_by` ranking names new objects (asserts nothing).
 
-    python perf/predict_ranking.py [--images 100] [--features kernel] [--keep DIR] [--forcerun RULE ...]
+    python perf/predict_ranking.py [--images 100] [--features cnn kernel] [--keep DIR] [--forcerun RULE ...]
                                    [--configfile EXTRA.yaml ...]
 
 In a working directory (fresh, or --keep DIR holding a run of the default
@@ -234,7 +234,9 @@ def main() -> None:
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--images", type=int, default=100)
-    parser.add_argument("--features", nargs="+", default=["kernel"])
+    # default: the feature sets `predict` prefers (config predict.preferred_features),
+    # so that --picture shows the default predict's own final models
+    parser.add_argument("--features", nargs="+", default=None)
     parser.add_argument("--seed", type=int, default=777)
     parser.add_argument("--picture", action="store_true", help=f"also remake {PICTURE.relative_to(REPO)} (and .json)")
     parser.add_argument("--said-only", action="store_true", help="print only what the descriptions said")
@@ -248,6 +250,10 @@ def main() -> None:
         help="config files applied after the default (e.g. a label rule)",
     )
     args = parser.parse_args()
+    if args.features is None:
+        from udm.core.config import validated
+
+        args.features = list(validated(yaml.safe_load(Path(DEFAULT).read_text()))["predict"]["preferred_features"])
     workdir = args.keep or Path(tempfile.mkdtemp(prefix="udm-ranking-"))
     workdir.mkdir(parents=True, exist_ok=True)
     config = yaml.safe_load(Path(DEFAULT).read_text())
