@@ -293,7 +293,8 @@ PRODUCERS: tuple[tuple[str, str], ...] = (
     ("tokens/", "tokenize_descriptions"),
     ("labels/", "select_negatives"),
     ("negatives/", "select_negatives"),
-    ("features/", "extract_features"),
+    ("features/shards/", "extract_features"),
+    ("features/", "merge_features"),
     # a fold job's files and the joined ones (`scale_out.fold_jobs`) alike: the
     # stage's rule reruns both
     ("embeddings/", "pretrain_vae"),
