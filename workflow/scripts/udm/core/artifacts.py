@@ -308,6 +308,7 @@ PRODUCERS: tuple[tuple[str, str], ...] = (
     ("predictions/", "train_classifiers"),
     ("classifiers/", "train_classifiers"),
     ("metrics/", "evaluate_predictions"),
+    ("predict/shards/", "extract_new_features"),
     ("predict/", "predict_words"),
 )
 _RESULT_PATH = re.compile(r"(?:^|/)results/[A-Za-z0-9_]+(?:/variants/[A-Za-z0-9_.+-]+)?/(?P<rest>.+)$")
