@@ -449,14 +449,14 @@ CASES = [
         "artifacts",
         truncated_artifact("table"),
         "error",
-        ("kernel.parquet", "truncated or corrupt", "--forcerun extract_features"),
+        ("kernel.parquet", "truncated or corrupt", "--forcerun merge_features"),
     ),
     Case(
         "truncated_parquet_metadata",
         "artifacts",
         truncated_artifact("metadata"),
         "error",
-        ("kernel.parquet", "--forcerun extract_features"),
+        ("kernel.parquet", "--forcerun merge_features"),
     ),
     # predict feature tables
     Case(
