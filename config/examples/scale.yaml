@@ -6,7 +6,8 @@
 # Run (in the repository, so that it is merged over config/config.yaml):
 #        snakemake --cores 2 --configfile config/examples/scale.yaml
 # or on a cluster (docs/cluster.md, "The full-size case"):
-#        snakemake --workflow-profile profiles/slurm --configfile config/examples/scale.yaml
+#        snakemake --workflow-profile profiles/slurm \
+#            --configfile config/examples/scale.yaml config/examples/cluster.yaml
 #
 # The image stages' time and memory against the 300-object preset are in
 # docs/performance.md ("Ten times the data"; perf/scaling.py draws the figure).
