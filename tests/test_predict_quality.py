@@ -35,6 +35,11 @@ def test_share_rule_labels_by_share_of_descriptions():
     out = share_labels(labels, counts, 0.3).set_index("instance_id")["label"]
     assert out.to_dict() == {"a": 1, "b": -1, "c": 0}  # 0.3 of 10 is exactly 3: positive
     assert share_labels(labels, counts, 0.25).set_index("instance_id")["label"]["b"] == 1
+    # below the share: a negative candidate instead of left out, when asked
+    negative = share_labels(labels, counts, 0.3, "negative").set_index("instance_id")["label"]
+    assert negative.to_dict() == {"a": 1, "b": 0, "c": 0}
+    with pytest.raises(ValueError, match="below_share 'never'"):
+        share_labels(labels, counts, 0.3, "never")
 
 
 def test_deployed_labels_drop_concepts_without_enough_positives():
@@ -56,7 +61,11 @@ def test_deployed_labels_drop_concepts_without_enough_positives():
 @pytest.mark.parametrize("share", [0, 1.5, "a lot"])
 def test_a_bad_share_fails_naming_the_key(share):
     config = yaml.safe_load(DEFAULT.read_text())
-    for labels, key in (({"min_share": share}, "min_share"), ({"min_shares": 0.2}, "min_shares")):
+    for labels, key in (
+        ({"min_share": share}, "min_share"),
+        ({"min_shares": 0.2}, "min_shares"),
+        ({"below_share": "dropped"}, "below_share"),
+    ):
         with pytest.raises(Exception) as info:  # the schema's message names the key
             validated({**config, "models": {"labels": labels}})
         assert key in str(info.value)

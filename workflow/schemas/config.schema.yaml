@@ -526,6 +526,13 @@ properties:
             exclusiveMinimum: 0
             maximum: 1
             default: 0.1
+          below_share:
+            description: >
+              an object some but fewer than min_share of whose descriptions use a word - excluded from the
+              word's training, or a negative candidate
+            type: string
+            enum: [excluded, negative]
+            default: excluded
       calibration:
         description: >
           how each final classifier's probabilities are calibrated, on the out-of-fold probabilities of a

@@ -128,6 +128,7 @@ def _fold_labels_and_negatives(
         tokens,
         min_share=deploy_labels.get("min_share"),
         min_positive_instances=int(label_params["min_positive_instances"]),
+        below_share=str(deploy_labels.get("below_share", "excluded")),
     )
     vectors = None
     if strategy == "pvdm":
