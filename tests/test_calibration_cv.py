@@ -16,7 +16,7 @@ from test_negatives import LABELS, PV, make_dataset
 from udm.core.config import validated
 from udm.core.deploy import Deploy
 from udm.core.plan import Plan
-from udm.text.final_labels import cv_labels_and_negatives
+from udm.text.final_labels import FinalLabelRule, cv_labels_and_negatives
 from udm.text.negatives import labels_and_negatives
 from udm.text.tokenize import tokenize_descriptions
 
@@ -24,17 +24,10 @@ DEFAULT = Path(__file__).resolve().parents[1] / "config" / "config.yaml"
 
 
 def cv(tokens, folds, share):
-    return cv_labels_and_negatives(
-        tokens,
-        folds,
-        "en",
-        11,
-        label_params=LABELS,
-        pvdm_params=PV,
-        keep_fraction=0.5,
-        strategy="pvdm",
-        deploy_labels={"min_share": share},
+    rule = FinalLabelRule(
+        label_params=LABELS, pvdm_params=PV, keep_fraction=0.5, strategy="pvdm", deploy_labels={"min_share": share}
     )
+    return cv_labels_and_negatives(tokens, folds, "en", 11, rule)
 
 
 def test_under_the_experiments_rule_the_folds_are_the_experiments_own():

@@ -12,7 +12,7 @@ log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
-    from udm.text.final_labels import cv_labels_and_negatives
+    from udm.text.final_labels import FinalLabelRule, cv_labels_and_negatives
 
     language = wildcards["lang"]
     labels, negatives = cv_labels_and_negatives(
@@ -20,11 +20,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         read_table(inputs["folds"], "folds"),
         language,
         params["seed"],
-        label_params=params["labels"],
-        pvdm_params=params["negatives"]["pvdm"],
-        keep_fraction=params["negatives"]["keep_fraction"],
-        strategy=params["strategy"],
-        deploy_labels=params.get("deploy_labels"),
+        FinalLabelRule.from_params(params),
     )
     log.info(
         "%s: concepts per fold %s (%s negatives; label rule %s)",

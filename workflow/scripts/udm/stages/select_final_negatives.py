@@ -11,18 +11,14 @@ log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
-    from udm.text.final_labels import final_labels_and_negatives
+    from udm.text.final_labels import FinalLabelRule, final_labels_and_negatives
 
     language = wildcards["lang"]
     labels, negatives = final_labels_and_negatives(
         read_table(inputs["tokens"], "tokens"),
         language,
         params["seed"],
-        label_params=params["labels"],
-        pvdm_params=params["negatives"]["pvdm"],
-        keep_fraction=params["negatives"]["keep_fraction"],
-        strategy=params["strategy"],
-        deploy_labels=params.get("deploy_labels"),
+        FinalLabelRule.from_params(params),
     )
     log.info(
         "%s: %d concepts on %d instances (%s negatives; label rule %s)",

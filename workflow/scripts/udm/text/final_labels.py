@@ -16,6 +16,7 @@ labelled by the same rule from their own descriptions.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -31,52 +32,52 @@ from udm.text.negatives import select_negatives
 from udm.text.pvdm import train_paragraph_vectors
 
 
+@dataclass(frozen=True)
+class FinalLabelRule:
+    """How the final models' labels and negatives are made: the experiments'
+    label rule (config ``labels``) under the final models' own
+    (``models.labels``, `udm.text.deploy_labels`; None or no ``min_share``: the
+    experiments' rule), and the negatives (``negatives``: PV-DM settings and
+    kept fraction; `strategy` from ``models.negatives``). One object, because
+    the final models and their calibration's cross-validation must use the
+    very same rule."""
+
+    label_params: Mapping[str, object]
+    pvdm_params: Mapping[str, object]
+    keep_fraction: float
+    strategy: str
+    deploy_labels: Mapping[str, object] | None = None
+
+    @classmethod
+    def from_params(cls, params: Mapping[str, object]) -> FinalLabelRule:
+        """The rule of a job's params (rules select_final_negatives and
+        select_calibration_negatives, which carry the same keys)."""
+        return cls(
+            label_params=params["labels"],
+            pvdm_params=params["negatives"]["pvdm"],
+            keep_fraction=params["negatives"]["keep_fraction"],
+            strategy=params["strategy"],
+            deploy_labels=params.get("deploy_labels"),
+        )
+
+
 def final_labels_and_negatives(
-    tokens: pd.DataFrame,
-    language: str,
-    seed: int,
-    *,
-    label_params: Mapping[str, object],
-    pvdm_params: Mapping[str, object],
-    keep_fraction: float,
-    strategy: str,
-    deploy_labels: Mapping[str, object] | None = None,
+    tokens: pd.DataFrame, language: str, seed: int, rule: FinalLabelRule
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(labels, negatives) artifact rows of one language on all instances.
 
     PV-DM (strategy ``pvdm``) is seeded with ``derive_seed(seed, "pvdm",
-    language, "final")``. `deploy_labels`: the final models' own label rule
-    (config ``models.labels``, `udm.text.deploy_labels`); None or no
-    ``min_share``: the experiments' rule."""
+    language, "final")``."""
     if tokens.empty:
         raise InputError(None, f"no descriptions in language '{language}'")
     instances = np.sort(tokens["instance_id"].astype(str).unique())
     # every instance on the training side: none is in the (absent) held-out fold
     folds = pd.DataFrame({"instance_id": instances, "fold": np.int16(FINAL_FOLD + 1)})
-    return _fold_labels_and_negatives(
-        tokens,
-        folds,
-        FINAL_FOLD,
-        derive_seed(seed, "pvdm", language, "final"),
-        label_params=label_params,
-        pvdm_params=pvdm_params,
-        keep_fraction=keep_fraction,
-        strategy=strategy,
-        deploy_labels=deploy_labels,
-    )
+    return _fold_labels_and_negatives(tokens, folds, FINAL_FOLD, derive_seed(seed, "pvdm", language, "final"), rule)
 
 
 def cv_labels_and_negatives(
-    tokens: pd.DataFrame,
-    folds: pd.DataFrame,
-    language: str,
-    seed: int,
-    *,
-    label_params: Mapping[str, object],
-    pvdm_params: Mapping[str, object],
-    keep_fraction: float,
-    strategy: str,
-    deploy_labels: Mapping[str, object] | None = None,
+    tokens: pd.DataFrame, folds: pd.DataFrame, language: str, seed: int, rule: FinalLabelRule
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(labels, negatives) artifact rows of one language for every fold of
     `folds` (the ``folds`` artifact): the final models' rule on each fold's
@@ -88,17 +89,7 @@ def cv_labels_and_negatives(
         raise InputError(None, f"no descriptions in language '{language}'")
     full = TrainingFraction.of(1.0).path
     parts = [
-        _fold_labels_and_negatives(
-            tokens,
-            folds,
-            fold,
-            derive_seed(seed, "pvdm", language, fold, full),
-            label_params=label_params,
-            pvdm_params=pvdm_params,
-            keep_fraction=keep_fraction,
-            strategy=strategy,
-            deploy_labels=deploy_labels,
-        )
+        _fold_labels_and_negatives(tokens, folds, fold, derive_seed(seed, "pvdm", language, fold, full), rule)
         for fold in sorted(int(f) for f in folds["fold"].unique())
     ]
     return (
@@ -108,20 +99,12 @@ def cv_labels_and_negatives(
 
 
 def _fold_labels_and_negatives(
-    tokens: pd.DataFrame,
-    folds: pd.DataFrame,
-    fold: int,
-    pvdm_seed: int,
-    *,
-    label_params: Mapping[str, object],
-    pvdm_params: Mapping[str, object],
-    keep_fraction: float,
-    strategy: str,
-    deploy_labels: Mapping[str, object] | None,
+    tokens: pd.DataFrame, folds: pd.DataFrame, fold: int, pvdm_seed: int, rule: FinalLabelRule
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """One fold's labels under the final models' rule and its negatives, with
     PV-DM on the training side's descriptions only."""
-    deploy_labels = dict(deploy_labels or {})
+    label_params = rule.label_params
+    deploy_labels = dict(rule.deploy_labels or {})
     labels = build_fold_labels(tokens, folds, fold, **rule_params(dict(label_params), deploy_labels))
     labels = deployed_labels(
         labels,
@@ -131,11 +114,11 @@ def _fold_labels_and_negatives(
         below_share=str(deploy_labels.get("below_share", "excluded")),
     )
     vectors = None
-    if strategy == "pvdm":
+    if rule.strategy == "pvdm":
         fold_of = folds.set_index("instance_id")["fold"]
         train = tokens[tokens["instance_id"].map(fold_of).to_numpy() != fold]
         vectors = train_paragraph_vectors(
-            train, sorted(train["instance_id"].astype(str).unique()), seed=pvdm_seed, **pvdm_params
+            train, sorted(train["instance_id"].astype(str).unique()), seed=pvdm_seed, **rule.pvdm_params
         )
-    negatives = select_negatives(labels, vectors, strategy=strategy, keep_fraction=keep_fraction)
+    negatives = select_negatives(labels, vectors, strategy=rule.strategy, keep_fraction=rule.keep_fraction)
     return labels, negatives
