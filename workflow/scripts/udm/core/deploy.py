@@ -35,6 +35,22 @@ def check_feature_set(spec: dict, dataset: str, fs: str, key: str) -> None:
             _fail(key, f"'{base}' features need images, and 'datasets.{dataset}.images' is not set")
 
 
+def language_settings(settings: dict, languages, latent_dims: list[int]) -> list[dict]:
+    """The fold driver's settings entries (`TrainingRequest.settings`) of a
+    final-model job's `settings` (`Deploy.settings`, `Deploy.cv_settings`):
+    one per language, sorted. Shared by the final models and their
+    calibration's cross-validation, which must train the same settings."""
+    return [
+        {
+            "language": lang,
+            "negatives": settings["negatives"],
+            "methods": settings["methods"],
+            "latent_dims": list(latent_dims),
+        }
+        for lang in sorted(languages)
+    ]
+
+
 class Deploy:
     """The final model sets (dataset, feature set) and the prediction input.
 

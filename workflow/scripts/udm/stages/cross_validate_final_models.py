@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
+from udm.core.deploy import language_settings
 
 log = logging.getLogger(__name__)
 
@@ -57,15 +58,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
             folds=cross_validation_folds(
                 images, folds, fold_training_images(with_features, folds, 1.0, params["seed"])
             ),
-            settings=[
-                {
-                    "language": lang,
-                    "negatives": settings["negatives"],
-                    "methods": settings["methods"],
-                    "latent_dims": [latent] if embedded else [],
-                }
-                for lang in sorted(labels)
-            ],
+            settings=language_settings(settings, labels, [latent] if embedded else []),
             params=params["classifier"],
             feature_set=wildcards["fs"],
             fraction=1.0,

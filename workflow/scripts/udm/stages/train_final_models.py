@@ -8,7 +8,7 @@ import logging
 from pathlib import Path
 
 from udm.core.artifacts import as_paths, read_feature_tables, read_table, write_table
-from udm.core.deploy import FINAL_FOLD
+from udm.core.deploy import FINAL_FOLD, language_settings
 
 log = logging.getLogger(__name__)
 
@@ -60,15 +60,7 @@ def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
         labels=labels,
         negatives=negatives,
         categories=categories,
-        settings=[
-            {
-                "language": lang,
-                "negatives": settings["negatives"],
-                "methods": settings["methods"],
-                "latent_dims": [latent] if embedded else [],
-            }
-            for lang in sorted(labels)
-        ],
+        settings=language_settings(settings, labels, [latent] if embedded else []),
         params=params["classifier"],
         feature_set=fs,
         threads=threads,
