@@ -10,33 +10,27 @@ from __future__ import annotations
 
 import logging
 import time
-from pathlib import Path
 
-from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
+from udm.core.artifacts import embedding_file, read_table, write_table
 from udm.core.deploy import language_settings
+from udm.stages.classifier_tables import read_classifier_tables
 
 log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.data.subsets import fold_training_images
-    from udm.features.combine import combine_feature_tables
     from udm.models.methods.interface import from_job_params
     from udm.models.training.driver import TrainingRequest, train
     from udm.models.training.folds import cross_validation_folds
-    from udm.text.tokenize import normalize_categories
 
     start = time.perf_counter()
     settings = params["settings"]
-    paths = as_paths(inputs["features"])
-    features, groups = combine_feature_tables(read_feature_tables(paths), names=paths)
-    images = read_table(inputs["images"], "images")
+    # the inputs all three classifier-training stages share (udm.stages.classifier_tables)
+    tables = read_classifier_tables(inputs, params["tokenize"]["stem"])
+    features, groups, images = tables.features, tables.groups, tables.images
+    categories, labels, negatives = tables.categories, tables.labels, tables.negatives
     folds = read_table(inputs["folds"], "folds")
-    categories = normalize_categories(
-        read_table(inputs["categories"], "concept_categories"), params["tokenize"]["stem"]
-    )
-    labels = {Path(p).stem: read_table(p, "labels") for p in as_paths(inputs["labels"])}
-    negatives = {Path(p).stem: read_table(p, "negatives") for p in as_paths(inputs["negatives"])}
     latent = int(settings["latent_dim"])
     embedded = bool(settings["embedding_methods"])
     embeddings = {}

@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import logging
 import time
-from pathlib import Path
 
 import pandas as pd
 
-from udm.core.artifacts import as_paths, embedding_file, read_feature_tables, read_table, write_table
+from udm.core.artifacts import embedding_file, read_table, write_table
 from udm.core.vocab import TrainingFraction
 from udm.data.subsets import by_fraction, fold_training_images, job_folds
+from udm.stages.classifier_tables import read_classifier_tables
 
 log = logging.getLogger(__name__)
 
@@ -24,23 +24,17 @@ log = logging.getLogger(__name__)
 def main(*, inputs, outputs, params, wildcards, threads=1) -> dict[str, float]:
     """Returns the job's time in the solver calls and around them (the job's timings record)."""
     job_start = time.perf_counter()
-    from udm.features.combine import combine_feature_tables
     from udm.models.methods.interface import from_job_params
     from udm.models.training.driver import TrainingRequest, train
     from udm.models.training.folds import cross_validation_folds
     from udm.models.training.layout import concat_predictions
     from udm.models.training.views import EmbeddingParts
-    from udm.text.tokenize import normalize_categories
 
-    paths = as_paths(inputs["features"])
-    features, groups = combine_feature_tables(read_feature_tables(paths), names=paths)
-    images = read_table(inputs["images"], "images")
+    # the inputs all three classifier-training stages share (udm.stages.classifier_tables)
+    tables = read_classifier_tables(inputs, params["tokenize"]["stem"])
+    features, groups, images = tables.features, tables.groups, tables.images
+    categories, all_labels, all_negatives = tables.categories, tables.labels, tables.negatives
     folds = read_table(inputs["folds"], "folds")
-    categories = normalize_categories(
-        read_table(inputs["categories"], "concept_categories"), params["tokenize"]["stem"]
-    )
-    all_labels = {Path(p).stem: read_table(p, "labels") for p in as_paths(inputs["labels"])}
-    all_negatives = {Path(p).stem: read_table(p, "negatives") for p in as_paths(inputs["negatives"])}
     with_features = images[images["image_id"].isin(features["image_id"])]
     labels_at = {lang: by_fraction(table) for lang, table in all_labels.items()}
     negatives_at = {lang: by_fraction(table) for lang, table in all_negatives.items()}

@@ -5,31 +5,25 @@ fold); UDM on VAEs trained on every image (their states are saved too)."""
 from __future__ import annotations
 
 import logging
-from pathlib import Path
 
-from udm.core.artifacts import as_paths, read_feature_tables, read_table, write_table
+from udm.core.artifacts import write_table
 from udm.core.deploy import FINAL_FOLD, language_settings
+from udm.stages.classifier_tables import read_classifier_tables
 
 log = logging.getLogger(__name__)
 
 
 def main(*, inputs, outputs, params, wildcards, threads=1) -> None:
     from udm.core.workers import unit_map
-    from udm.features.combine import combine_feature_tables
     from udm.models.deploy.final import train_final_classifiers
     from udm.models.embedding.pretraining import pretrain_fold_vaes, save_vae_states
     from udm.models.methods.interface import from_job_params
-    from udm.text.tokenize import normalize_categories
 
     fs, settings = wildcards["fs"], params["settings"]
-    paths = as_paths(inputs["features"])
-    features, groups = combine_feature_tables(read_feature_tables(paths), names=paths)
-    images = read_table(inputs["images"], "images")
-    categories = normalize_categories(
-        read_table(inputs["categories"], "concept_categories"), params["tokenize"]["stem"]
-    )
-    labels = {Path(p).stem: read_table(p, "labels") for p in as_paths(inputs["labels"])}
-    negatives = {Path(p).stem: read_table(p, "negatives") for p in as_paths(inputs["negatives"])}
+    # the inputs all three classifier-training stages share (udm.stages.classifier_tables)
+    tables = read_classifier_tables(inputs, params["tokenize"]["stem"])
+    features, groups, images = tables.features, tables.groups, tables.images
+    categories, labels, negatives = tables.categories, tables.labels, tables.negatives
     latent = settings["latent_dim"]
     embeddings, states = {}, {}
     embedded = settings.get("embedding_methods", ["udm"] if "udm" in settings["methods"] else [])
