@@ -149,14 +149,12 @@ def print_said(table: pd.DataFrame) -> None:
     print("  goals: " + ", ".join(f"{m} >= {g}" for m, g in GOALS.items()))
 
 
-def clean_label_table(workdir: Path, fs: str, name: str, truth: pd.DataFrame) -> pd.DataFrame:
-    """`udm.evaluation.ranking.clean_label_accuracy` of one feature set: the
-    training images' features as the workflow made them, the new views'
-    extracted again by the same extractors."""
+def feature_tables(workdir: Path, fs: str, name: str) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """One feature set's tables: the training images' as the workflow made
+    them, the new views' extracted again by the same extractors."""
     from udm.core.artifacts import read_metadata
     from udm.core.config import validated
     from udm.core.vocab import feature_set_bases
-    from udm.evaluation.ranking import clean_label_accuracy
     from udm.features.combine import combine_feature_tables
     from udm.features.extract import extract_base_features
 
@@ -168,11 +166,44 @@ def clean_label_table(workdir: Path, fs: str, name: str, truth: pd.DataFrame) ->
         path = r / "features" / f"{base}.parquet"
         train.append((pd.read_parquet(path), read_metadata(path)["groups"]))
         new.append(extract_base_features(images, base, options[base], base_dir=workdir))
-    train_truth = pd.read_parquet(r / "dataset" / "ground_truth.parquet")
-    en = train_truth["language"] == "en"
-    (train_features, _), (new_features, _) = combine_feature_tables(train), combine_feature_tables(new)
-    rows = clean_label_accuracy(train_features, train_truth[en], new_features, truth[truth["language"] == "en"])
+    return combine_feature_tables(train)[0], combine_feature_tables(new)[0]
+
+
+def training_truth(workdir: Path) -> pd.DataFrame:
+    truth = pd.read_parquet(workdir / "results" / "synthetic" / "dataset" / "ground_truth.parquet")
+    return truth[truth["language"] == "en"]
+
+
+def clean_label_table(features: tuple[pd.DataFrame, pd.DataFrame], train_truth, truth: pd.DataFrame) -> pd.DataFrame:
+    """`udm.evaluation.ranking.clean_label_accuracy` of one feature set's
+    (training, new) feature tables."""
+    from udm.evaluation.ranking import clean_label_accuracy
+
+    train_features, new_features = features
+    rows = clean_label_accuracy(train_features, train_truth, new_features, truth[truth["language"] == "en"])
     return pd.DataFrame(rows).set_index("category")
+
+
+def limits_table(workdir: Path, features, summary: pd.DataFrame, mentions: pd.DataFrame) -> pd.DataFrame:
+    """`udm.evaluation.label_limits.top_word_accuracy` of the final models'
+    words: one reference classifier under the final rule's labels, with the
+    objects it excludes as negatives, and with the true words."""
+    from udm.evaluation.label_limits import top_word_accuracy
+
+    labels = pd.read_parquet(workdir / "results" / "synthetic" / "models" / "final" / "labels" / "en.parquet")
+    categories = summary[["concept", "category"]].drop_duplicates("concept")
+    labels = labels[labels["concept"].isin(set(categories["concept"]))]
+    train_features, new_features = features
+    return top_word_accuracy(train_features, labels, training_truth(workdir), new_features, mentions, categories)
+
+
+def print_limits(table: pd.DataFrame) -> None:
+    print(
+        "  what limits the best word of each category: one reference classifier (a logistic regression per word,"
+        " C=1, on the features) under three label sets, scored as top_<category> above:"
+    )
+    with pd.option_context("display.width", 250, "display.float_format", "{:.3f}".format):
+        print(table.to_string())
 
 
 def new_object_mentions(descriptions: pd.DataFrame, *, stem: bool) -> pd.DataFrame:
@@ -290,6 +321,8 @@ def main() -> None:
         )
         said = said_table(workdir, probabilities, summary, mentions, truth)
         print_said(said)
+        features = feature_tables(workdir, fs, name)
+        print_limits(limits_table(workdir, features, summary, mentions))
         if args.said_only:
             said.assign(features=fs, seed=args.seed).to_csv(workdir / f"said_{name}_{args.seed}.csv")
             continue
@@ -300,7 +333,7 @@ def main() -> None:
         kept = summary[~summary["concept"].isin(common)]
         print_table(quality_table(probabilities, kept, en, leave_out=set(common)))
         print_described(described_table(probabilities, kept, mentions, min_mentions, leave_out=set(common)))
-        ceiling = clean_label_table(workdir, fs, name, truth)
+        ceiling = clean_label_table(features, training_truth(workdir), truth)
         print(
             "\n-- with clean labels (a multinomial LR on the training objects' true words, applied to the new views):"
         )
