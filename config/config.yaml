@@ -106,11 +106,14 @@ experiments:
 
 # the deployed (final) models' own label rule; the experiments above keep the
 # paper's (labels.min_mentions). A word is positive for an object when at least
-# min_share of its descriptions use it: the words people would say of it
+# min_share of its descriptions use it: the words people would say of it; an
+# object fewer of whose descriptions use it is a negative candidate
+# (below_share: negative), so "cube" learns from the cuboids a few call a cube
 # (docs/predict.md, measured on new objects' own descriptions)
 models:
   labels:
     min_share: 0.1
+    below_share: negative
 
 run_experiments: [table1, low_resource, multilingual, larger]
 

@@ -515,7 +515,8 @@ properties:
       labels:
         description: >
           the final models' own label rule (the experiments keep `labels`): an object is positive for a word
-          when at least min_share of its descriptions use it, a negative candidate when none does
+          when at least min_share of its descriptions use it, a negative candidate when none does (and, with
+          below_share negative, when fewer do)
         type: object
         additionalProperties: false
         default: {}
@@ -532,7 +533,7 @@ properties:
               word's training, or a negative candidate
             type: string
             enum: [excluded, negative]
-            default: excluded
+            default: negative
       calibration:
         description: >
           how each final classifier's probabilities are calibrated, on the out-of-fold probabilities of a
