@@ -28,14 +28,18 @@ def case():
     train = _features(train_at, 6, rng, noise=0.2)
     truth = pd.DataFrame({"instance_id": list(train_at), "object": [o.rstrip("0123456789") for o in train_at]})
 
-    def label(word, obj):
+    def label(word, obj):  # (label under below_share: negative, descriptions that use the word)
         kind = obj.rstrip("0123456789")
         if kind == word:
-            return 1
-        return -1 if (word, kind) == ("cube", "cuboid") else 0  # said of it, too rarely: excluded
+            return 1, 9
+        return (0, 2) if (word, kind) == ("cube", "cuboid") else (0, 0)  # said of it, too rarely
 
     labels = pd.DataFrame(
-        [{"instance_id": o, "concept": w, "label": label(w, o)} for w in ("cube", "cuboid", "ball") for o in train_at]
+        [
+            {"instance_id": o, "concept": w, "label": label(w, o)[0], "n_mentions": label(w, o)[1]}
+            for w in ("cube", "cuboid", "ball")
+            for o in train_at
+        ]
     )
     new = _features({"new_cuboid0": (0.3, 0.0), "new_cuboid1": (0.3, 0.0)}, 2, rng, noise=0.0)
     # the new cuboids' own descriptions: mostly "cuboid", some "cube"
@@ -52,11 +56,16 @@ def case():
 
 def test_the_label_sets_differ_only_where_they_should(case):
     _, labels, truth, *_ = case
-    sets = label_sets(labels, truth, "object")
-    excluded = labels["label"] == -1
-    assert excluded.sum() == 4
-    assert (sets["below share as negative"]["label"][excluded] == 0).all()
-    assert sets["below share as negative"]["label"][~excluded].tolist() == labels["label"][~excluded].tolist()
+    said_too_rarely = (labels["label"] == 0) & (labels["n_mentions"] > 0)
+    assert said_too_rarely.sum() == 4
+    excluded_rule = labels.assign(label=labels["label"].where(~said_too_rarely, -1))  # below_share: excluded
+    # the same two variants whichever rule made the final labels
+    for rule in (labels, excluded_rule):
+        sets = label_sets(rule, truth, "object")
+        assert (sets["below share excluded"]["label"][said_too_rarely] == -1).all()
+        assert (sets["below share as negative"]["label"][said_too_rarely] == 0).all()
+        for name in ("below share excluded", "below share as negative"):
+            assert sets[name]["label"][~said_too_rarely].tolist() == labels["label"][~said_too_rarely].tolist()
     assert (sets["true word"]["label"] >= 0).all()
 
 
@@ -64,7 +73,7 @@ def test_excluding_the_near_objects_names_the_wider_word(case):
     train, labels, truth, new, mentions, categories = case
     table = top_word_accuracy(train, labels, truth, new, mentions, categories)
     # the cube classifier never saw a cuboid as a negative, so it outbids "cuboid"
-    assert table.loc["final rule", "object"] == 0.0
+    assert table.loc["below share excluded", "object"] == 0.0
     assert table.loc["below share as negative", "object"] == 1.0
     assert table.loc["true word", "object"] == 1.0
     assert list(table.columns) == ["object"]  # no colour or shape word: no column

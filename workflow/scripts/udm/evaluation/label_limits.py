@@ -10,9 +10,11 @@ regression (C=1, standardized features, not tuned) on the training images,
 applied to the new images, the best word being the one of highest
 probability. The label sets:
 
-- ``final rule``: the final models' labels as the workflow made them
-  (``models/final/labels``), an excluded object (-1) left out of the word's fit;
-- ``below share as negative``: the same with every excluded object a negative;
+- ``below share excluded``: the final models' positives (``models/final/labels``);
+  an object some but too few of whose descriptions use the word is left out of
+  the word's fit (``models.labels.below_share: excluded``);
+- ``below share as negative``: the same positives, every other object a
+  negative (``below_share: negative``);
 - ``true word``: the object's ground truth (its drawn colour, its shape, its
   class): clean labels, without what people said.
 
@@ -27,19 +29,22 @@ import pandas as pd
 
 from udm.evaluation.predict_quality import image_scores
 
-LABEL_SETS = ("final rule", "below share as negative", "true word")
+LABEL_SETS = ("below share excluded", "below share as negative", "true word")
 
 
 def label_sets(final_labels: pd.DataFrame, train_truth: pd.DataFrame, category: str) -> dict[str, pd.DataFrame]:
     """The three label sets (instance_id, concept, label: 1, 0 or -1) of
-    `final_labels`' words; `train_truth`: instance_id -> the category's true word."""
-    rule = final_labels[["instance_id", "concept", "label"]].astype({"instance_id": str})
+    `final_labels`' words (label, n_mentions: under either ``below_share``);
+    `train_truth`: instance_id -> the category's true word."""
+    rule = final_labels[["instance_id", "concept", "label", "n_mentions"]].astype({"instance_id": str})
+    said_too_rarely = (rule["label"] != 1) & (rule["n_mentions"] > 0)
     true_word = rule[["instance_id", "concept"]].merge(train_truth[["instance_id", category]], on="instance_id")
     true_word["label"] = (true_word["concept"] == true_word[category]).astype("int8")
+    columns = ["instance_id", "concept", "label"]
     return {
-        "final rule": rule,
-        "below share as negative": rule.assign(label=rule["label"].clip(lower=0)),
-        "true word": true_word[["instance_id", "concept", "label"]],
+        "below share excluded": rule.assign(label=rule["label"].where(~said_too_rarely, -1))[columns],
+        "below share as negative": rule.assign(label=rule["label"].where(~said_too_rarely, 0))[columns],
+        "true word": true_word[columns],
     }
 
 
