@@ -77,3 +77,9 @@ def test_excluding_the_near_objects_names_the_wider_word(case):
     assert table.loc["below share as negative", "object"] == 1.0
     assert table.loc["true word", "object"] == 1.0
     assert list(table.columns) == ["object"]  # no colour or shape word: no column
+
+
+def test_a_category_without_two_classes_to_learn_from_is_left_out(case):
+    train, labels, truth, new, mentions, categories = case
+    only_positive = labels[labels["label"] == 1]  # no negative of any word
+    assert top_word_accuracy(train, only_positive, truth, new, mentions, categories).empty

@@ -68,6 +68,8 @@ def word_probabilities(train: pd.DataFrame, labels: pd.DataFrame, new: pd.DataFr
             continue
         model = LogisticRegression(C=1.0, max_iter=5000).fit(x_train[fit], y[fit].astype(int))
         rows.append(new[["image_id", "instance_id"]].assign(concept=word, score=model.predict_proba(x_new)[:, 1]))
+    if not rows:
+        return pd.DataFrame(columns=["image_id", "instance_id", "concept", "score"])
     return pd.concat(rows, ignore_index=True)
 
 
@@ -95,7 +97,11 @@ def top_word_accuracy(
         own = final_labels[final_labels["concept"].isin(words)]
         for name, labels in label_sets(own, train_truth, category).items():
             ranked = word_probabilities(train, labels, new)
+            if ranked.empty:  # no word of the category had both classes to learn from
+                continue
             scores = image_scores(ranked, mentions, categories)
             out[(name, category)] = float(scores[f"top_{category}"].mean())
+    if not out:
+        return pd.DataFrame(index=pd.Index([], name="labels"))
     table = pd.Series(out).unstack()
     return table.reindex([n for n in LABEL_SETS if n in table.index])
