@@ -139,13 +139,18 @@ def said_table(workdir: Path, probabilities: pd.DataFrame, summary: pd.DataFrame
     return pd.DataFrame(rows).set_index("ranking")
 
 
-def print_said(table: pd.DataFrame) -> None:
-    print(
-        "  what people said of each new object (precision@5: top 5 words its descriptions use; nDCG@10 by their"
-        " counts; top_<category>: the category's best word is the one its descriptions use most):"
-    )
+def print_titled(title: str, table: pd.DataFrame) -> None:
+    print(title)
     with pd.option_context("display.width", 250, "display.float_format", "{:.3f}".format):
         print(table.to_string())
+
+
+def print_said(table: pd.DataFrame) -> None:
+    print_titled(
+        "  what people said of each new object (precision@5: top 5 words its descriptions use; nDCG@10 by their"
+        " counts; top_<category>: the category's best word is the one its descriptions use most):",
+        table,
+    )
     print("  goals: " + ", ".join(f"{m} >= {g}" for m, g in GOALS.items()))
 
 
@@ -198,12 +203,11 @@ def limits_table(workdir: Path, features, summary: pd.DataFrame, mentions: pd.Da
 
 
 def print_limits(table: pd.DataFrame) -> None:
-    print(
+    print_titled(
         "  what limits the best word of each category: one reference classifier (a logistic regression per word,"
-        " C=1, on the features) under three label sets, scored as top_<category> above:"
+        " C=1, on the features) under three label sets, scored as top_<category> above:",
+        table,
     )
-    with pd.option_context("display.width", 250, "display.float_format", "{:.3f}".format):
-        print(table.to_string())
 
 
 def new_object_mentions(descriptions: pd.DataFrame, *, stem: bool) -> pd.DataFrame:
