@@ -41,4 +41,11 @@ def merge_by_fraction(tables: Sequence[pa.Table], artifact: str, fractions: Sequ
     # nulls first, as pandas sorts them (na_position="first")
     keys = [(k, "ascending", "at_start") for k in SCHEMAS[artifact][1]]
     parts = [table.filter(pc.equal(table["fraction"], fraction)).sort_by(keys) for fraction in fractions]
-    return frame_of(pa.concat_tables(parts))
+    frame = frame_of(pa.concat_tables(parts))
+    # the job's frame holds a text column as pandas' str dtype (written as
+    # large_string) or as objects (written as string), depending on how it was
+    # built; to_pandas gives str for both, so keep the fold files' own type
+    for field in table.schema:
+        if pa.types.is_string(field.type):
+            frame[field.name] = frame[field.name].astype(object).where(frame[field.name].notna(), None)
+    return frame
