@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from udm.evaluation.predict_quality import image_scores
+from udm.evaluation.ranking import standardized_features
 
 LABEL_SETS = ("below share excluded", "below share as negative", "true word")
 
@@ -53,12 +54,8 @@ def word_probabilities(train: pd.DataFrame, labels: pd.DataFrame, new: pd.DataFr
     probability (image_id, instance_id, concept, score). `train` / `new`:
     feature tables (image_id, instance_id, feature columns)."""
     from sklearn.linear_model import LogisticRegression
-    from sklearn.preprocessing import StandardScaler
 
-    columns = [c for c in train.columns if c not in ("image_id", "instance_id")]
-    scaler = StandardScaler().fit(train[columns].to_numpy(dtype=np.float64))
-    x_train = scaler.transform(train[columns].to_numpy(dtype=np.float64))
-    x_new = scaler.transform(new[columns].to_numpy(dtype=np.float64))
+    x_train, x_new = standardized_features(train, new)
     instance = train["instance_id"].astype(str)
     rows = []
     for word, word_labels in labels.groupby("concept", sort=True):

@@ -183,6 +183,19 @@ def described_precision(
     return out
 
 
+def standardized_features(train: pd.DataFrame, new: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """The feature columns of `train` and `new` (feature tables: image_id,
+    instance_id, features) standardized with the training images' statistics
+    only, for the references' classifiers."""
+    from sklearn.preprocessing import StandardScaler
+
+    columns = [c for c in train.columns if c not in ("image_id", "instance_id")]
+    scaler = StandardScaler().fit(train[columns].to_numpy(dtype=np.float64))
+    return scaler.transform(train[columns].to_numpy(dtype=np.float64)), scaler.transform(
+        new[columns].to_numpy(dtype=np.float64)
+    )
+
+
 def clean_label_accuracy(
     train: pd.DataFrame, train_truth: pd.DataFrame, new: pd.DataFrame, new_truth: pd.DataFrame, *, k: int = 2
 ) -> list[dict]:
@@ -199,12 +212,8 @@ def clean_label_accuracy(
     `train` / `new`: feature tables (image_id, instance_id, feature columns);
     `*_truth`: instance_id -> colour, shape, object (one language)."""
     from sklearn.linear_model import LogisticRegression
-    from sklearn.preprocessing import StandardScaler
 
-    columns = [c for c in train.columns if c not in ("image_id", "instance_id")]
-    scaler = StandardScaler().fit(train[columns].to_numpy(dtype=np.float64))
-    x_train = scaler.transform(train[columns].to_numpy(dtype=np.float64))
-    x_new = scaler.transform(new[columns].to_numpy(dtype=np.float64))
+    x_train, x_new = standardized_features(train, new)
     truth_train = train[["instance_id"]].merge(train_truth, on="instance_id", how="left")
     truth_new = new[["instance_id"]].merge(new_truth, on="instance_id", how="left")
     out = []

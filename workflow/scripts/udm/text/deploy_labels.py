@@ -8,8 +8,9 @@ least that share of its descriptions use it, and a negative candidate when none
 does. In between (some use it, fewer than the share), ``below_share`` decides:
 ``excluded`` leaves the object out of the word's training (-1); ``negative``
 makes it a negative candidate, so a word's classifier also learns from the
-objects it is only sometimes said of (a cuboid that a few people call a cube). A word is a concept when at least
-``labels.min_positive_instances`` objects are positive under the rule.
+objects it is only sometimes said of (a cuboid that a few people call a cube).
+A word is a concept when at least ``labels.min_positive_instances`` objects are
+positive under the rule.
 
 The same rule labels the cross-validation's instances where the final
 models' calibration reads them, so a map is fit to the labels the final
